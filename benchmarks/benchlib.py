@@ -1,0 +1,60 @@
+"""Small helpers shared by the benchmark modules (no test framework needed).
+
+Each `bench_*.py` in this folder defines `run(report)` and adds rows with
+`report.add(...)`. `run_all.py` runs them all in one process, one after the
+other, and rewrites docs/BENCHMARKS.md, so every ratio compares figures
+measured in the same run on the same machine.
+"""
+
+import statistics
+import time
+from dataclasses import dataclass, field
+
+
+def median_time_s(fn, repeat=7, number=1, warmup=1):
+    """Median over `repeat` rounds of the time of `number` calls to fn, per call [s]."""
+    for _ in range(warmup):
+        fn()
+    rounds = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            fn()
+        rounds.append((time.perf_counter() - start) / number)
+    return statistics.median(rounds)
+
+
+@dataclass
+class Row:
+    section: str
+    metric: str
+    value: float
+    unit: str
+    baseline: str = ''
+    baseline_value: float = float('nan')
+    target: str = ''
+    met: object = None
+    note: str = ''
+
+    @property
+    def ratio(self) -> float:
+        if self.baseline_value and self.baseline_value == self.baseline_value:
+            return self.value / self.baseline_value
+        return float('nan')
+
+
+@dataclass
+class Report:
+    rows: list = field(default_factory=list)
+
+    def add(self, section, metric, value, unit, baseline='', baseline_value=float('nan'),
+            target='', met=None, note=''):
+        """Add one measured figure. ratio = value / baseline_value (same run)."""
+        row = Row(section, metric, float(value), unit, baseline, float(baseline_value),
+                  target, met, note)
+        self.rows.append(row)
+        print(f'  {section}: {metric} = {value:.4g} {unit}'
+              + (f' (ratio {row.ratio:.3g} vs {baseline})' if baseline else '')
+              + (f' target {target}: {"met" if met else "NOT met"}' if target else ''),
+              flush=True)
+        return row

@@ -1,0 +1,106 @@
+"""Actuator parameters (Table 1 of Sudani, Deng, Wakimoto, Actuators 2018, 7, 26).
+
+All values in SI. Table 1's "l, initial length 0.66 mm" is the length of one
+bellow unit: eqs. (3)-(4) use it per unit and the whole actuator is n*l long.
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import yaml
+
+
+@dataclass(frozen=True)
+class ActuatorParameters:
+    """Geometry and material of the actuator, SI units.
+
+    Paper symbols: l=unit_length_m, t=thickness_m, r1=small_inner_radius_m,
+    R1=small_radius_m, r2=large_inner_radius_m, R2=large_radius_m,
+    n=n_bellows, E=youngs_modulus_pa. dead_zone_pa is the low-pressure dead
+    zone seen in the experiment (Figs. 5 and 12): p_eff = max(0, p - p_dead).
+    """
+
+    unit_length_m: float = 0.66e-3
+    thickness_m: float = 0.15e-3
+    small_inner_radius_m: float = 0.25e-3
+    small_radius_m: float = 0.325e-3
+    large_inner_radius_m: float = 0.85e-3
+    large_radius_m: float = 0.925e-3
+    n_bellows: int = 11
+    youngs_modulus_pa: float = 0.96e6
+    dead_zone_pa: float = 0.0
+
+    def __post_init__(self):
+        validate(self)
+
+    @property
+    def length_m(self) -> float:
+        """Straight length of the whole actuator, n*l."""
+        return self.n_bellows * self.unit_length_m
+
+    def replace(self, **changes) -> 'ActuatorParameters':
+        """A copy with some fields changed (validated)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict) -> 'ActuatorParameters':
+        """Build from a mapping; unknown keys are an error naming them."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f'unknown actuator parameter(s): {", ".join(unknown)}; '
+                             f'known: {", ".join(sorted(known))}')
+        return cls(**values)
+
+    @classmethod
+    def from_yaml(cls, path) -> 'ActuatorParameters':
+        """Load from a YAML file with the field names as keys (missing keys keep Table 1)."""
+        with open(path, encoding='utf-8') as stream:
+            data = yaml.safe_load(stream) or {}
+        if not isinstance(data, dict):
+            raise ValueError(f'{path}: expected a mapping of parameter names to values')
+        data = data.get('actuator', data)
+        return cls.from_dict(data)
+
+    def to_yaml(self, path) -> None:
+        with open(path, 'w', encoding='utf-8') as stream:
+            yaml.safe_dump({'actuator': self.to_dict()}, stream, sort_keys=False)
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise ValueError(message)
+
+
+def validate(params: ActuatorParameters) -> None:
+    """Raise ValueError naming the field and value if the parameters are not physical."""
+    lengths = ('unit_length_m', 'thickness_m', 'small_inner_radius_m', 'small_radius_m',
+               'large_inner_radius_m', 'large_radius_m', 'youngs_modulus_pa')
+    for name in lengths + ('dead_zone_pa',):
+        value = getattr(params, name)
+        _require(isinstance(value, (int, float)) and not isinstance(value, bool),
+                 f'{name} must be a number, got {value!r}')
+        _require(math.isfinite(value), f'{name} must be finite, got {value!r}')
+    for name in lengths:
+        value = getattr(params, name)
+        _require(value > 0, f'{name} must be > 0, got {value!r}')
+    _require(params.dead_zone_pa >= 0, f'dead_zone_pa must be >= 0, got {params.dead_zone_pa!r}')
+    n = params.n_bellows
+    _require(isinstance(n, int) and not isinstance(n, bool) and n >= 1,
+             f'n_bellows must be an integer >= 1, got {n!r}')
+    r1t = params.small_inner_radius_m + params.thickness_m
+    _require(r1t < params.large_inner_radius_m,
+             'small_inner_radius_m + thickness_m must be < large_inner_radius_m, got '
+             f'{params.small_inner_radius_m!r} + {params.thickness_m!r} = {r1t!r} >= '
+             f'{params.large_inner_radius_m!r}')
+    _require(params.small_radius_m < params.large_radius_m,
+             f'small_radius_m must be < large_radius_m, got {params.small_radius_m!r} >= '
+             f'{params.large_radius_m!r}')
+
+
+#: Table 1 of the paper, no dead zone.
+TABLE1 = ActuatorParameters()

@@ -1,0 +1,29 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'actuator_model'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml') + glob('config/*.xml')),
+        ('share/' + PACKAGE + '/launch', glob('launch/*.py')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Actuator control team',
+    maintainer_email='actuator-team@example.org',
+    description='Neo-Hookean bellows model of the miniature pneumatic bending rubber actuator (Sudani et al. 2018): pressure to angle, inverse, valid range, identification.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'fit_model = actuator_model.fit_model:main',
+            'model_figures = actuator_model.model_figures:main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Bending angle of the actuator from camera images (red tip marker, blue root marker)."""

@@ -1,0 +1,28 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'plant_sim'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml') + glob('config/*.xml')),
+        ('share/' + PACKAGE + '/launch', glob('launch/*.py')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Actuator control team',
+    maintainer_email='actuator-team@example.org',
+    description='Simulated pneumatic bending actuator: regulator lag, tube delay, dead zone, bending dynamics and a rendered camera.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'plant = plant_sim.plant_node:main',
+        ],
+    },
+)
