@@ -1,0 +1,1 @@
+"""Shared ROS glue for the actuator nodes (parameter specs, QoS, CLI help)."""

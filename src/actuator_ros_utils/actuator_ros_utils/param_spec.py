@@ -1,0 +1,95 @@
+"""Parameter specifications and their validation, without rclpy.
+
+A ParamSpec says everything a node declares about one parameter: default,
+description, unit, numeric range or allowed choices. `check_value` is the pure
+validation used both at declaration (values from a YAML file) and for updates
+at run time, so a bad value is refused the same way wherever it comes from.
+"""
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One node parameter: name, default, description, unit and allowed values.
+
+    `min_value`/`max_value` bound numbers (inclusive); `choices` restricts
+    strings; `read_only` parameters can only be set at start-up.
+    """
+
+    name: str
+    default: object
+    description: str
+    unit: str = ''
+    min_value: Optional[float] = None
+    max_value: Optional[float] = None
+    choices: Optional[Tuple[str, ...]] = None
+    read_only: bool = False
+
+    def __post_init__(self):
+        error = check_value(self, self.default)
+        if error:
+            raise ValueError(f'default of parameter {self.name!r} is invalid: {error}')
+
+    @property
+    def full_description(self) -> str:
+        unit = f' [{self.unit}]' if self.unit else ''
+        return f'{self.description}{unit}'
+
+    @property
+    def range_text(self) -> str:
+        if self.choices:
+            return 'one of ' + ', '.join(self.choices)
+        if self.min_value is not None or self.max_value is not None:
+            low = '-inf' if self.min_value is None else f'{self.min_value:g}'
+            high = 'inf' if self.max_value is None else f'{self.max_value:g}'
+            return f'[{low}, {high}]'
+        return ''
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def check_value(spec: ParamSpec, value) -> Optional[str]:
+    """None if `value` is acceptable for `spec`, else the reason it is not."""
+    default = spec.default
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            return f'{spec.name} must be a bool, got {value!r}'
+        return None
+    if isinstance(default, float):
+        if not _is_number(value):
+            return f'{spec.name} must be a number, got {value!r}'
+        if not math.isfinite(value):
+            return f'{spec.name} must be finite, got {value!r}'
+    elif isinstance(default, int):
+        if not isinstance(value, int) or isinstance(value, bool):
+            return f'{spec.name} must be an integer, got {value!r}'
+    elif isinstance(default, str):
+        if not isinstance(value, str):
+            return f'{spec.name} must be a string, got {value!r}'
+        if spec.choices and value not in spec.choices:
+            return f'{spec.name} must be one of {", ".join(spec.choices)}, got {value!r}'
+        return None
+    elif isinstance(default, (list, tuple)):
+        if not isinstance(value, (list, tuple)):
+            return f'{spec.name} must be a list, got {value!r}'
+        return None
+    if spec.min_value is not None and value < spec.min_value:
+        return f'{spec.name} must be >= {spec.min_value:g} {spec.unit}'.rstrip() + f', got {value!r}'
+    if spec.max_value is not None and value > spec.max_value:
+        return f'{spec.name} must be <= {spec.max_value:g} {spec.unit}'.rstrip() + f', got {value!r}'
+    return None
+
+
+def help_text(program: str, summary: str, specs) -> str:
+    """Usage text listing every parameter with default, unit and range."""
+    lines = [f'usage: {program} [--ros-args --params-file FILE.yaml -p NAME:=VALUE ...]', '',
+             summary, '', 'parameters:']
+    for spec in specs:
+        extra = f' {spec.range_text}' if spec.range_text else ''
+        lines.append(f'  {spec.name} (default {spec.default!r}{extra}): {spec.full_description}')
+    return '\n'.join(lines)

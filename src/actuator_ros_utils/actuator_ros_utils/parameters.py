@@ -1,0 +1,100 @@
+"""Declare ParamSpecs on a node and validate updates at run time."""
+
+import sys
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.parameter import Parameter
+
+from .param_spec import ParamSpec, check_value, help_text
+
+
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """ParameterDescriptor with description, unit and range of `spec`."""
+    text = spec.full_description
+    if spec.range_text:
+        text += f'; {spec.range_text}'
+    desc = ParameterDescriptor(description=text, read_only=spec.read_only)
+    default = spec.default
+    has_range = spec.min_value is not None or spec.max_value is not None
+    if has_range and isinstance(default, float):
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=float(-sys.float_info.max if spec.min_value is None else spec.min_value),
+            to_value=float(sys.float_info.max if spec.max_value is None else spec.max_value),
+            step=0.0)]
+    elif has_range and isinstance(default, int) and not isinstance(default, bool):
+        desc.integer_range = [IntegerRange(
+            from_value=int(-2**62 if spec.min_value is None else spec.min_value),
+            to_value=int(2**62 if spec.max_value is None else spec.max_value), step=1)]
+    return desc
+
+
+def _coerce(spec: ParamSpec, value):
+    # YAML writes 1 for 1.0; accept integers for float parameters.
+    if isinstance(spec.default, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def declare_parameters(node, specs) -> dict:
+    """Declare every spec on `node`; return {name: value} after overrides.
+
+    An override (YAML or -p) that fails its spec raises ValueError naming it:
+    a node must not start with a value it would refuse at run time.
+    """
+    values = {}
+    for spec in specs:
+        param = node.declare_parameter(spec.name, spec.default, descriptor(spec),
+                                       ignore_override=False)
+        value = _coerce(spec, param.value)
+        error = check_value(spec, value)
+        if error:
+            raise ValueError(f'parameter {spec.name}: {error}')
+        values[spec.name] = value
+    return values
+
+
+def make_set_parameters_callback(specs, apply):
+    """Callback for `node.add_on_set_parameters_callback`.
+
+    Each update is checked against its spec; then `apply(new_values)` is
+    called with {name: value} for the parameters in this update. `apply`
+    returns None to accept (and must then have applied them) or a reason
+    string to reject, in which case nothing may have changed.
+    """
+    by_name = {spec.name: spec for spec in specs}
+
+    def callback(parameters):
+        updates = {}
+        for param in parameters:
+            spec = by_name.get(param.name)
+            if spec is None:
+                continue  # e.g. use_sim_time: not ours to judge
+            value = _coerce(spec, param.value)
+            if param.type_ == Parameter.Type.NOT_SET:
+                return SetParametersResult(successful=False,
+                                           reason=f'{param.name} cannot be undeclared')
+            error = check_value(spec, value)
+            if error:
+                return SetParametersResult(successful=False, reason=error)
+            updates[param.name] = value
+        if not updates:
+            return SetParametersResult(successful=True)
+        try:
+            reason = apply(updates)
+        except ValueError as exc:
+            reason = str(exc)
+        if reason:
+            return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    return callback
+
+
+def exit_if_help(argv, program: str, summary: str, specs) -> None:
+    """Print usage and exit 0 when argv asks for --help/-h (before any ROS start-up)."""
+    args = list(sys.argv if argv is None else argv)
+    user_args = args[:args.index('--ros-args')] if '--ros-args' in args else args
+    if '--help' in user_args or '-h' in user_args:
+        print(help_text(program, summary, specs))
+        sys.exit(0)

@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>actuator_ros_utils</name>
+  <version>0.1.0</version>
+  <description>Shared ROS glue for the actuator nodes: parameter specs with ranges and validation, QoS profiles chosen in one place.</description>
+  <maintainer email="actuator-team@example.org">Actuator control team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

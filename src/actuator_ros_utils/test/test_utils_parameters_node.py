@@ -1,0 +1,47 @@
+import pytest
+from rclpy.parameter import Parameter
+
+from actuator_ros_utils.param_spec import ParamSpec
+from actuator_ros_utils.parameters import declare_parameters, make_set_parameters_callback
+
+SPECS = [ParamSpec('kp', 1.0, 'gain', unit='1', min_value=0.0, max_value=10.0),
+         ParamSpec('mode', 'a', 'mode', choices=('a', 'b'))]
+
+
+@pytest.mark.node
+def test_declared_ranges_and_runtime_rejection(ros_context):
+    import rclpy
+    context, executor, _ = ros_context
+    node = rclpy.create_node('utils_test', context=context)
+    executor.add_node(node)
+    applied = {}
+    values = declare_parameters(node, SPECS)
+    assert values == {'kp': 1.0, 'mode': 'a'}
+
+    def apply(updates):
+        if updates.get('kp') == 7.0:
+            return 'seven is refused by the node'
+        applied.update(updates)
+        return None
+
+    node.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, apply))
+    desc = node.describe_parameter('kp')
+    assert desc.floating_point_range[0].to_value == 10.0 and 'gain' in desc.description
+    ok = node.set_parameters([Parameter('kp', value=2.0)])[0]
+    assert ok.successful and applied == {'kp': 2.0}
+    bad = node.set_parameters([Parameter('mode', value='c')])[0]
+    assert not bad.successful and 'one of a, b' in bad.reason
+    refused = node.set_parameters([Parameter('kp', value=7.0)])[0]
+    assert not refused.successful and 'seven' in refused.reason
+    assert node.get_parameter('kp').value == 2.0 and applied == {'kp': 2.0}
+
+
+@pytest.mark.node
+def test_override_outside_range_refuses_to_start(ros_context):
+    import rclpy
+    context, _, _ = ros_context
+    node = rclpy.create_node('utils_override', context=context,
+                             parameter_overrides=[Parameter('mode', value='z')])
+    with pytest.raises(ValueError, match='mode'):
+        declare_parameters(node, SPECS)
+    node.destroy_node()
