@@ -1,0 +1,175 @@
+"""Workspace-level checks: every package is a real ament_python package and
+every executable resolves and runs the way `ros2 run` would start it."""
+
+import ast
+import configparser
+import json
+import os
+import pathlib
+import re
+import subprocess
+import sys
+
+import pytest
+from catkin_pkg.package import parse_package
+
+WORKSPACE = pathlib.Path(__file__).resolve().parents[1]
+PACKAGE_DIRS = sorted(p.parent for p in (WORKSPACE / 'src').glob('*/package.xml'))
+PACKAGE_NAMES = [p.name for p in PACKAGE_DIRS]
+REQUIRED = {'actuator_model', 'angle_estimator', 'operator_controller', 'plant_sim'}
+# Import names of pip/apt dependencies -> package.xml keys that provide them.
+THIRD_PARTY = {
+    'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
+    'cv2': 'python3-opencv', 'matplotlib': 'python3-matplotlib', 'rclpy': 'rclpy',
+    'std_msgs': 'std_msgs', 'sensor_msgs': 'sensor_msgs', 'rcl_interfaces': 'rcl_interfaces',
+    'ament_index_python': 'ament_index_python',
+    'builtin_interfaces': 'builtin_interfaces',
+}
+
+
+def _setup_call(pkg_dir):
+    tree = ast.parse((pkg_dir / 'setup.py').read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and getattr(node.func, 'id', '') == 'setup':
+            return node
+    raise AssertionError(f'{pkg_dir}/setup.py has no setup() call')
+
+
+def _setup_keyword(pkg_dir, name):
+    constants = {}
+    tree = ast.parse((pkg_dir / 'setup.py').read_text())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and isinstance(node.value, ast.Constant):
+            constants[node.targets[0].id] = node.value.value
+    for keyword in _setup_call(pkg_dir).keywords:
+        if keyword.arg == name:
+            if isinstance(keyword.value, ast.Name):
+                return constants[keyword.value.id]
+            return ast.literal_eval(keyword.value)
+    return None
+
+
+def console_scripts(pkg_dir):
+    entry_points = _setup_keyword(pkg_dir, 'entry_points') or {}
+    scripts = []
+    for line in entry_points.get('console_scripts', []):
+        name, target = (part.strip() for part in line.split('='))
+        scripts.append((name, target))
+    return scripts
+
+
+def test_required_packages_present():
+    assert REQUIRED <= set(PACKAGE_NAMES)
+    assert (WORKSPACE / 'colcon.meta').is_file() and (WORKSPACE / 'bags').is_dir()
+
+
+@pytest.mark.parametrize('pkg_dir', PACKAGE_DIRS, ids=PACKAGE_NAMES)
+def test_package_is_ament_python_and_consistent(pkg_dir):
+    package = parse_package(str(pkg_dir / 'package.xml'))  # catkin_pkg validates, as colcon does
+    assert package.package_format == 3
+    assert package.name == pkg_dir.name
+    assert package.get_build_type() == 'ament_python'
+    assert _setup_keyword(pkg_dir, 'name') == package.name
+    assert _setup_keyword(pkg_dir, 'version') == package.version, 'setup.py vs package.xml'
+    assert (pkg_dir / 'resource' / package.name).is_file()
+    assert (pkg_dir / package.name / '__init__.py').is_file()
+    cfg = configparser.ConfigParser()
+    cfg.read(pkg_dir / 'setup.cfg')
+    assert cfg['develop']['script_dir'] == f'$base/lib/{package.name}'
+    assert cfg['install']['install_scripts'] == f'$base/lib/{package.name}'
+
+
+def _imported_top_levels(paths):
+    names = set()
+    for path in paths:
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                names.update(alias.name.split('.')[0] for alias in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split('.')[0])
+    return names
+
+
+@pytest.mark.parametrize('pkg_dir', PACKAGE_DIRS, ids=PACKAGE_NAMES)
+def test_declared_dependencies_cover_imports(pkg_dir):
+    """What the code imports from the workspace and from ROS/pip is declared in package.xml."""
+    package = parse_package(str(pkg_dir / 'package.xml'))
+    run_deps = {d.name for d in package.exec_depends + package.build_export_depends}
+    test_deps = run_deps | {d.name for d in package.test_depends}
+    code = sorted((pkg_dir / package.name).rglob('*.py'))
+    tests = sorted((pkg_dir / 'test').rglob('*.py'))
+    for files, declared, kind in ((code, run_deps, 'exec_depend'),
+                                  (tests, test_deps, 'test_depend or exec_depend')):
+        for name in sorted(_imported_top_levels(files)):
+            key = name if name in PACKAGE_NAMES else THIRD_PARTY.get(name)
+            if key is None or name == package.name:
+                continue
+            assert key in declared, f'{package.name} imports {name}: needs <{kind}>{key}'
+
+
+def test_actuator_model_is_pure():
+    files = sorted((WORKSPACE / 'src' / 'actuator_model' / 'actuator_model').rglob('*.py'))
+    assert 'rclpy' not in _imported_top_levels(files)
+
+
+def test_colcon_meta_names_only_workspace_packages():
+    meta = json.loads((WORKSPACE / 'colcon.meta').read_text())
+    assert set(meta['names']) <= set(PACKAGE_NAMES)
+
+
+def test_ci_runs_the_readme_test_command():
+    readme = (WORKSPACE / 'README.md').read_text()
+    ci = (WORKSPACE / '.ci' / 'run').read_text()
+    assert 'bash scripts/test.sh' in readme and 'bash scripts/test.sh' in ci
+    assert 'bash scripts/run_experiment.sh' in readme
+
+
+# --- after the build: what `ros2 run` sees ------------------------------------
+
+ALL_SCRIPTS = [(p.name, name, target) for p in PACKAGE_DIRS for name, target in console_scripts(p)]
+
+
+def test_workspace_is_built_and_sourced():
+    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
+    for name in PACKAGE_NAMES:
+        assert any(pathlib.Path(p).name == name and 'install' in p for p in prefixes), (
+            f'{name} is not on AMENT_PREFIX_PATH: run through scripts/test.sh')
+
+
+@pytest.mark.parametrize('pkg_dir', PACKAGE_DIRS, ids=PACKAGE_NAMES)
+def test_share_files_installed(pkg_dir):
+    from ament_index_python.packages import get_package_share_directory
+    share = pathlib.Path(get_package_share_directory(pkg_dir.name))
+    assert (share / 'package.xml').is_file()
+    for config in (pkg_dir / 'config').glob('*.yaml'):
+        assert (share / 'config' / config.name).is_file(), f'{config.name} not installed'
+
+
+@pytest.mark.parametrize('package, executable, target', ALL_SCRIPTS,
+                         ids=[f'{p}/{e}' for p, e, _ in ALL_SCRIPTS])
+def test_executable_resolves_and_answers_help(package, executable, target):
+    from actuator_bringup.executables import resolve_executable
+    path = resolve_executable(package, executable)
+    assert path.endswith(os.path.join('lib', package, executable)) and os.access(path, os.X_OK)
+    result = subprocess.run([path, '--help'], capture_output=True, text=True, timeout=60,
+                            stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert re.search(r'usage', result.stdout + result.stderr, re.IGNORECASE)
+
+
+def test_missing_executable_is_a_clear_error():
+    from actuator_bringup.executables import ExecutableNotFoundError, resolve_executable
+    with pytest.raises(ExecutableNotFoundError, match='no executable'):
+        resolve_executable('plant_sim', 'does_not_exist')
+    with pytest.raises(ExecutableNotFoundError, match='not in the ament index'):
+        resolve_executable('no_such_package', 'x')
+
+
+def test_ros2_run_script_execs_like_ros2_run():
+    result = subprocess.run([str(WORKSPACE / 'scripts' / 'ros2_run'), 'actuator_model',
+                             'fit_model', '--help'], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0 and 'usage' in result.stdout.lower(), result.stderr
+    missing = subprocess.run([str(WORKSPACE / 'scripts' / 'ros2_run'), 'plant_sim', 'nope'],
+                             capture_output=True, text=True, timeout=60)
+    assert missing.returncode == 1 and 'no executable' in missing.stderr
+
