@@ -2,7 +2,7 @@
 
 Sudani, Deng, Wakimoto, "Modelling and Operator-Based Nonlinear Control for a
 Miniature Pneumatic Bending Rubber Actuator Considering Bellows", Actuators
-2018, 7(2), 26. Pure Python and numpy; SI units throughout (Pa, rad, m).
+2018, 7(2), 26. Pure Python, numpy and scipy; SI units throughout (Pa, rad, m).
 """
 
 from .bellows import (BellowsCoefficients, OutOfRangeError, Saturated, angle_from_pressure,
@@ -10,13 +10,24 @@ from .bellows import (BellowsCoefficients, OutOfRangeError, Saturated, angle_fro
                       critical_angle_rad, critical_pressure_pa, effective_pressure_pa,
                       max_command_pressure_pa, pressure_from_angle,
                       pressure_from_angle_saturated)
-from .parameters import TABLE1, ActuatorParameters, validate
+from .exact_balance import (NORMALISATIONS, SmallStrainCoefficients, angle_from_pressure_exact,
+                            balance_residual_n_m, elastic_moment_n_m,
+                            neo_hookean_moment_integral, pressure_from_angle_exact,
+                            pressure_moment_per_pa_m3, quadratic_angle_rad,
+                            small_strain_coefficients)
+from .fit_model import FitResult, fit_csv, fit_parameters, read_csv
+from .parameters import TABLE1, TABLE1_YAML, ActuatorParameters, default_config_path, validate
 from .rubber import hooke_stress_pa, neo_hookean_stress_pa
 
 __all__ = [
-    'ActuatorParameters', 'BellowsCoefficients', 'OutOfRangeError', 'Saturated', 'TABLE1',
-    'angle_from_pressure', 'angle_from_pressure_saturated', 'angle_slope_rad_per_pa',
-    'coefficients', 'critical_angle_rad', 'critical_pressure_pa', 'effective_pressure_pa',
-    'hooke_stress_pa', 'max_command_pressure_pa', 'neo_hookean_stress_pa',
-    'pressure_from_angle', 'pressure_from_angle_saturated', 'validate',
+    'ActuatorParameters', 'BellowsCoefficients', 'FitResult', 'NORMALISATIONS',
+    'OutOfRangeError', 'Saturated', 'SmallStrainCoefficients', 'TABLE1', 'TABLE1_YAML',
+    'angle_from_pressure', 'angle_from_pressure_exact', 'angle_from_pressure_saturated',
+    'angle_slope_rad_per_pa', 'balance_residual_n_m', 'coefficients', 'critical_angle_rad',
+    'critical_pressure_pa', 'default_config_path', 'effective_pressure_pa',
+    'elastic_moment_n_m', 'fit_csv', 'fit_parameters', 'hooke_stress_pa',
+    'max_command_pressure_pa', 'neo_hookean_moment_integral', 'neo_hookean_stress_pa',
+    'pressure_from_angle', 'pressure_from_angle_exact', 'pressure_from_angle_saturated',
+    'pressure_moment_per_pa_m3', 'quadratic_angle_rad', 'read_csv',
+    'small_strain_coefficients', 'validate',
 ]

@@ -163,7 +163,9 @@ def _pressure_closed_form(theta, params):
 def angle_slope_rad_per_pa(pressure_pa, params: ActuatorParameters):
     """d theta / d p [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p_eff).
 
-    Zero inside the dead zone; infinite at p_crit. Input must be in range.
+    Zero inside the dead zone (p < p_dead), the right derivative n C3 / C2 at
+    p = p_dead (so p = 0 without a dead zone gives the small-signal slope, not 0);
+    infinite at p_crit. Input must be in range.
     """
     angle_from_pressure(pressure_pa, params)  # range and finiteness check
     c1, c2, c3 = coefficients(params)
@@ -171,5 +173,5 @@ def angle_slope_rad_per_pa(pressure_pa, params: ActuatorParameters):
     p_eff = effective_pressure_pa(p, params.dead_zone_pa)
     with np.errstate(divide='ignore'):
         slope = params.n_bellows * c3 / np.sqrt(np.maximum(c2**2 - 4.0 * c1 * c3 * p_eff, 0.0))
-    slope = np.where(p > params.dead_zone_pa, slope, 0.0)
+    slope = np.where(p >= params.dead_zone_pa, slope, 0.0)
     return _like_input(slope, pressure_pa)

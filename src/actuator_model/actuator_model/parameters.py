@@ -6,9 +6,14 @@ bellow unit: eqs. (3)-(4) use it per unit and the whole actuator is n*l long.
 
 import dataclasses
 import math
+import numbers
+import pathlib
 from dataclasses import dataclass
 
 import yaml
+
+#: File name of the Table 1 configuration installed in share/actuator_model/config/.
+TABLE1_YAML = 'table1.yaml'
 
 
 @dataclass(frozen=True)
@@ -33,6 +38,11 @@ class ActuatorParameters:
 
     def __post_init__(self):
         validate(self)
+        # Store plain Python numbers (numpy scalars are accepted but would not dump to YAML).
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            object.__setattr__(self, field.name,
+                               int(value) if field.name == 'n_bellows' else float(value))
 
     @property
     def length_m(self) -> float:
@@ -64,11 +74,51 @@ class ActuatorParameters:
         if not isinstance(data, dict):
             raise ValueError(f'{path}: expected a mapping of parameter names to values')
         data = data.get('actuator', data)
-        return cls.from_dict(data)
+        if not isinstance(data, dict):
+            raise ValueError(f"{path}: 'actuator' must be a mapping of parameter names to values")
+        return cls.from_dict({key: _number_from_yaml(key, value) for key, value in data.items()})
 
-    def to_yaml(self, path) -> None:
+    def to_yaml(self, path, extra: dict = None) -> None:
+        """Write {'actuator': fields} (plus optional top-level `extra` sections) to YAML.
+
+        from_yaml reads only the 'actuator' section, so extra sections (e.g. fit
+        statistics) do not stop the file from loading.
+        """
+        document = {'actuator': self.to_dict()}
+        for key, value in (extra or {}).items():
+            if key == 'actuator':
+                raise ValueError("extra section may not be called 'actuator'")
+            document[key] = value
         with open(path, 'w', encoding='utf-8') as stream:
-            yaml.safe_dump({'actuator': self.to_dict()}, stream, sort_keys=False)
+            yaml.safe_dump(document, stream, sort_keys=False)
+
+
+def _number_from_yaml(key, value):
+    # YAML 1.1 (PyYAML) reads "0.96e6" or "1e-3" as strings: accept them as numbers.
+    if isinstance(value, str):
+        try:
+            number = float(value)
+        except ValueError:
+            return value  # validate() names the field and the bad value
+        if key == 'n_bellows' and number.is_integer():
+            return int(number)
+        return number
+    return value
+
+
+def default_config_path(name: str = TABLE1_YAML) -> pathlib.Path:
+    """Path of a configuration file of this package (share/actuator_model/config/<name>).
+
+    Uses the ament index when the package is installed, else the source tree.
+    """
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = pathlib.Path(get_package_share_directory('actuator_model')) / 'config' / name
+        if path.exists():
+            return path
+    except (ImportError, LookupError, ValueError):
+        pass
+    return pathlib.Path(__file__).resolve().parent.parent / 'config' / name
 
 
 def _require(condition: bool, message: str) -> None:
@@ -82,7 +132,8 @@ def validate(params: ActuatorParameters) -> None:
                'large_inner_radius_m', 'large_radius_m', 'youngs_modulus_pa')
     for name in lengths + ('dead_zone_pa',):
         value = getattr(params, name)
-        _require(isinstance(value, (int, float)) and not isinstance(value, bool),
+        # numbers.Real accepts numpy floats and ints too; bool is not a length.
+        _require(isinstance(value, numbers.Real) and not isinstance(value, bool),
                  f'{name} must be a number, got {value!r}')
         _require(math.isfinite(value), f'{name} must be finite, got {value!r}')
     for name in lengths:
@@ -90,7 +141,7 @@ def validate(params: ActuatorParameters) -> None:
         _require(value > 0, f'{name} must be > 0, got {value!r}')
     _require(params.dead_zone_pa >= 0, f'dead_zone_pa must be >= 0, got {params.dead_zone_pa!r}')
     n = params.n_bellows
-    _require(isinstance(n, int) and not isinstance(n, bool) and n >= 1,
+    _require(isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= 1,
              f'n_bellows must be an integer >= 1, got {n!r}')
     r1t = params.small_inner_radius_m + params.thickness_m
     _require(r1t < params.large_inner_radius_m,

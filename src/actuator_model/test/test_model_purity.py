@@ -1,0 +1,24 @@
+"""actuator_model is pure Python: no rclpy, and scipy/matplotlib only on first use."""
+
+import pathlib
+import re
+import subprocess
+import sys
+
+PACKAGE_DIR = pathlib.Path(__file__).resolve().parent.parent / 'actuator_model'
+
+
+def test_no_rclpy_in_package_sources():
+    sources = sorted(PACKAGE_DIR.glob('*.py'))
+    assert len(sources) >= 6
+    offenders = [p.name for p in sources
+                 if re.search(r'^\s*(import|from)\s+rclpy', p.read_text(), re.MULTILINE)]
+    assert offenders == []
+
+
+def test_import_loads_neither_rclpy_nor_scipy_nor_matplotlib():
+    code = ('import sys, actuator_model; '
+            'print(sorted(m for m in ("rclpy", "scipy", "matplotlib") if m in sys.modules))')
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                            timeout=60, check=True)
+    assert result.stdout.strip() == '[]'
