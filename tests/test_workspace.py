@@ -148,7 +148,7 @@ def test_share_files_installed(pkg_dir):
 @pytest.mark.parametrize('package, executable, target', ALL_SCRIPTS,
                          ids=[f'{p}/{e}' for p, e, _ in ALL_SCRIPTS])
 def test_executable_resolves_and_answers_help(package, executable, target):
-    from actuator_bringup.executables import resolve_executable
+    from actuator_ros_utils.executables import resolve_executable
     path = resolve_executable(package, executable)
     assert path.endswith(os.path.join('lib', package, executable)) and os.access(path, os.X_OK)
     result = subprocess.run([path, '--help'], capture_output=True, text=True, timeout=60,
@@ -158,7 +158,7 @@ def test_executable_resolves_and_answers_help(package, executable, target):
 
 
 def test_missing_executable_is_a_clear_error():
-    from actuator_bringup.executables import ExecutableNotFoundError, resolve_executable
+    from actuator_ros_utils.executables import ExecutableNotFoundError, resolve_executable
     with pytest.raises(ExecutableNotFoundError, match='no executable'):
         resolve_executable('plant_sim', 'does_not_exist')
     with pytest.raises(ExecutableNotFoundError, match='not in the ament index'):
