@@ -13,6 +13,7 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
+  <test_depend>actuator_ros_utils</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -1,7 +1,6 @@
 """Identification of E and p_dead (fit_model), its CLI, and the figure script."""
 
 import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -128,11 +127,8 @@ def test_fit_model_cli_errors_are_clear(tmp_path, capsys):
 
 
 def _executable(name):
-    try:
-        from actuator_bringup.executables import resolve_executable
-        return [resolve_executable('actuator_model', name)]
-    except (ImportError, LookupError):
-        return [sys.executable, '-m', f'actuator_model.{name}']
+    from actuator_ros_utils.executables import resolve_executable
+    return [resolve_executable('actuator_model', name)]
 
 
 @pytest.mark.parametrize('name', ['fit_model', 'model_figures'])

@@ -1,0 +1,31 @@
+# Defaults of `ros2 run plant_sim plant` (see docs/plant_sim.md for the reasoning).
+# Load with: ros2 run plant_sim plant --ros-args --params-file config/plant.yaml
+plant:
+  ros__parameters:
+    actuator_yaml: ''
+    youngs_modulus_pa: 960000.0
+    dead_zone_pa: 2000.0
+    regulator_time_constant_s: 0.05
+    tube_delay_s: 0.02
+    regulator_min_pa: 0.0
+    regulator_max_pa: 100000.0
+    safety_cap_pa: 60000.0
+    natural_frequency_rad_s: 30.0
+    damping_ratio: 0.7
+    internal_step_s: 0.001
+    camera_rate_hz: 10.0
+    width_px: 640
+    height_px: 480
+    scale_px_per_m: 34435.26170798898
+    base_x_fraction: 0.5
+    base_y_fraction: 0.7708333333333334
+    base_axis_rad: -1.5707963267948966
+    body_width_px: 8.0
+    marker_radius_px: 6.0
+    image_noise_std: 0.0
+    blur_sigma_px: 0.0
+    illumination_gradient: 0.0
+    drop_probability: 0.0
+    encoding: 'rgb8'
+    frame_id: 'camera_optical_frame'
+    seed: 0

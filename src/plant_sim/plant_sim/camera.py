@@ -1,0 +1,258 @@
+"""Synthetic camera images of the bending actuator with a red tip and a blue root marker.
+
+Geometry (shared with angle_estimator): image x right, y down, pixels. The
+straight actuator leaves base_px along a = (cos beta, sin beta), beta =
+base_axis_rad (default -pi/2: up in the image); the lateral direction is
+b = (-sin beta, cos beta) (default (1, 0): a positive angle bends to the
+right). The body is a constant-curvature arc of length L = length_m *
+scale_px_per_m [px], curvature kappa = theta / L; the point at arc length s is
+
+    base + a sin(kappa s)/kappa + b (1 - cos(kappa s))/kappa,
+
+computed as s*sinc and s*(x/2)*sinc^2 forms so theta = 0 is the straight line.
+The blue root marker is centred on the base point, the red tip marker on the
+arc end; the chord root -> tip makes theta/2 with a (paper eq. 23).
+
+Rendering: the background (with the illumination gradient) is precomputed.
+Per frame only a region of interest around the actuator is drawn (OpenCV
+anti-aliased polyline and circles with 1/16 px sub-pixel precision), blurred
+and lit; then optional noise and frame drops are applied. Colours are given
+as RGB; with encoding 'bgr8' the image channels are in BGR order.
+
+Noise: additive Gaussian of noise_std (grey levels), saturating. For speed
+the per-frame field is a window at a random offset into one seeded Gaussian
+sequence of twice the frame size (regenerated on reset()), so frames differ
+but are not statistically independent of each other: good for robustness
+tests of an estimator, not for noise statistics across frames.
+
+Dropped frames: with probability drop_probability a frame is dropped:
+Frame.dropped is True and Frame.image is None (the node then publishes
+nothing for that tick); tip_px/root_px still hold the truth.
+"""
+
+import math
+from dataclasses import dataclass, replace
+from typing import NamedTuple, Optional, Tuple
+
+import cv2
+import numpy as np
+
+#: Straight actuator of Table 1 (n l = 7.26 mm) about 250 px long.
+DEFAULT_SCALE_PX_PER_M = 250.0 / 7.26e-3
+_SHIFT = 4  # OpenCV sub-pixel bits: coordinates in 1/16 px
+_ONE = 1 << _SHIFT
+
+
+@dataclass(frozen=True)
+class CameraParameters:
+    """Synthetic camera: resolution, pose of the actuator in the image, looks, defects.
+
+    base_px: root (base) point (x, y) [px]; base_axis_rad: direction of the
+    straight actuator in the image [rad]; body_width_px: drawn body thickness
+    (thinner than the real 1.85 mm so the tip and root markers stay apart at
+    large bends); marker_radius_px: radius of the red and blue discs.
+    noise_std: Gaussian sensor noise [grey levels]; blur_sigma_px: Gaussian
+    blur sigma [px] (0: none); illumination_gradient: relative brightness
+    change across the image along illumination_angle_rad (0.4: from 0.8 to
+    1.2 of the nominal); drop_probability: chance a frame is dropped.
+    """
+
+    width_px: int = 640
+    height_px: int = 480
+    scale_px_per_m: float = DEFAULT_SCALE_PX_PER_M
+    base_px: Tuple[float, float] = (320.0, 370.0)
+    base_axis_rad: float = -math.pi / 2
+    body_width_px: float = 8.0
+    marker_radius_px: float = 6.0
+    body_rgb: Tuple[int, int, int] = (205, 195, 170)
+    background_rgb: Tuple[int, int, int] = (80, 85, 90)
+    tip_rgb: Tuple[int, int, int] = (220, 30, 30)
+    root_rgb: Tuple[int, int, int] = (30, 60, 220)
+    noise_std: float = 0.0
+    blur_sigma_px: float = 0.0
+    illumination_gradient: float = 0.0
+    illumination_angle_rad: float = 0.0
+    drop_probability: float = 0.0
+    encoding: str = 'rgb8'
+    seed: int = 0
+    arc_points: int = 48
+
+    def __post_init__(self):
+        def need(ok, message, value):
+            if not ok:
+                raise ValueError(f'{message}, got {value!r}')
+        for name in ('width_px', 'height_px', 'seed', 'arc_points'):
+            value = getattr(self, name)
+            need(isinstance(value, (int, np.integer)) and not isinstance(value, bool),
+                 f'{name} must be an integer', value)
+        need(16 <= self.width_px <= 8192, 'width_px must be in [16, 8192]', self.width_px)
+        need(16 <= self.height_px <= 8192, 'height_px must be in [16, 8192]', self.height_px)
+        need(self.arc_points >= 2, 'arc_points must be >= 2', self.arc_points)
+        for name in ('scale_px_per_m', 'base_axis_rad', 'body_width_px', 'marker_radius_px',
+                     'noise_std', 'blur_sigma_px', 'illumination_gradient',
+                     'illumination_angle_rad', 'drop_probability'):
+            value = getattr(self, name)
+            need(isinstance(value, (int, float, np.floating)) and not isinstance(value, bool)
+                 and math.isfinite(value), f'{name} must be a finite number', value)
+        need(self.scale_px_per_m > 0, 'scale_px_per_m must be > 0', self.scale_px_per_m)
+        need(self.body_width_px >= 1, 'body_width_px must be >= 1', self.body_width_px)
+        need(self.marker_radius_px >= 1, 'marker_radius_px must be >= 1',
+             self.marker_radius_px)
+        need(self.noise_std >= 0, 'noise_std must be >= 0', self.noise_std)
+        need(self.blur_sigma_px >= 0, 'blur_sigma_px must be >= 0', self.blur_sigma_px)
+        need(0 <= self.illumination_gradient < 2,
+             'illumination_gradient must be in [0, 2)', self.illumination_gradient)
+        need(0 <= self.drop_probability <= 1, 'drop_probability must be in [0, 1]',
+             self.drop_probability)
+        need(self.encoding in ('rgb8', 'bgr8'), "encoding must be 'rgb8' or 'bgr8'",
+             self.encoding)
+        need(len(self.base_px) == 2 and all(math.isfinite(v) for v in self.base_px),
+             'base_px must be two finite numbers (x, y)', self.base_px)
+        for name in ('body_rgb', 'background_rgb', 'tip_rgb', 'root_rgb'):
+            value = getattr(self, name)
+            need(len(value) == 3 and all(0 <= int(c) <= 255 for c in value),
+                 f'{name} must be three integers in [0, 255]', value)
+
+    def replace(self, **changes) -> 'CameraParameters':
+        return replace(self, **changes)
+
+
+class Frame(NamedTuple):
+    """A rendered image (H x W x 3 uint8, or None if dropped) and the true marker centres."""
+
+    image: Optional[np.ndarray]
+    tip_px: Tuple[float, float]
+    root_px: Tuple[float, float]
+    dropped: bool
+
+
+def arc_points_px(angle_rad: float, length_px: float, base_px, base_axis_rad: float,
+                  count: int = 48) -> np.ndarray:
+    """(count, 2) points [px] of the constant-curvature arc, from the base to the tip.
+
+    p(s) = base + a sin(kappa s)/kappa + b (1 - cos(kappa s))/kappa with
+    kappa = theta / L, a = (cos beta, sin beta), b = (-sin beta, cos beta);
+    written with x = kappa s as s sinc(x) and s (x/2) sinc(x/2)^2 (finite at 0).
+    """
+    s = np.linspace(0.0, length_px, count)
+    x = angle_rad * s / length_px
+    along = s * np.sinc(x / math.pi)
+    lateral = s * (x / 2.0) * np.sinc(x / (2.0 * math.pi)) ** 2
+    ca, sa = math.cos(base_axis_rad), math.sin(base_axis_rad)
+    points = np.empty((count, 2))
+    points[:, 0] = base_px[0] + along * ca - lateral * sa
+    points[:, 1] = base_px[1] + along * sa + lateral * ca
+    return points
+
+
+def tip_px(angle_rad: float, length_px: float, base_px, base_axis_rad: float):
+    """Arc end point (x, y) [px]: the centre of the red tip marker."""
+    end = arc_points_px(angle_rad, length_px, base_px, base_axis_rad, count=2)[-1]
+    return float(end[0]), float(end[1])
+
+
+class CameraRenderer:
+    """Renders frames of an actuator of straight length length_m [m]."""
+
+    def __init__(self, camera_params: CameraParameters, length_m: float):
+        if not (math.isfinite(length_m) and length_m > 0):
+            raise ValueError(f'length_m must be > 0, got {length_m!r}')
+        self._params = cp = camera_params
+        self._length_px = length_m * cp.scale_px_per_m
+        order = (lambda c: tuple(int(v) for v in c)) if cp.encoding == 'rgb8' else (
+            lambda c: tuple(int(v) for v in c[::-1]))
+        self._body, self._tip, self._root = order(cp.body_rgb), order(cp.tip_rgb), \
+            order(cp.root_rgb)
+        self._bg_colour = np.array(order(cp.background_rgb), dtype=np.uint8)
+        h, w = cp.height_px, cp.width_px
+        self._gain = None
+        if cp.illumination_gradient > 0:
+            ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+            u = ((xs - (w - 1) / 2) * math.cos(cp.illumination_angle_rad)
+                 + (ys - (h - 1) / 2) * math.sin(cp.illumination_angle_rad))
+            extent = float(np.abs(u).max()) or 1.0
+            gain = 1.0 + cp.illumination_gradient * 0.5 * u / extent
+            self._gain = np.repeat(gain[:, :, None], 3, axis=2).astype(np.float32)
+        plain = np.empty((h, w, 3), dtype=np.uint8)
+        plain[:] = self._bg_colour
+        self._background = self._light(plain, (0, h, 0, w))
+        self._margin = int(math.ceil(max(cp.body_width_px / 2, cp.marker_radius_px)
+                                     + 3 * cp.blur_sigma_px + 3))
+        self.reset()
+
+    @property
+    def params(self) -> CameraParameters:
+        return self._params
+
+    @property
+    def length_px(self) -> float:
+        return self._length_px
+
+    def reset(self) -> None:
+        """Re-seed the noise and drop generator (same seed, same sequence of frames)."""
+        cp = self._params
+        self._rng = np.random.default_rng(cp.seed)
+        self._noise = None
+        if cp.noise_std > 0:
+            size = cp.height_px * cp.width_px * 3
+            field = np.rint(self._rng.standard_normal(2 * size) * cp.noise_std)
+            field = np.clip(field, -255, 255)
+            self._noise_pos = np.maximum(field, 0).astype(np.uint8)
+            self._noise_neg = np.maximum(-field, 0).astype(np.uint8)
+            self._noise = size
+
+    def _light(self, image, box):
+        if self._gain is None:
+            return image
+        y0, y1, x0, x1 = box
+        lit = image.astype(np.float32)
+        cv2.multiply(lit, self._gain[y0:y1, x0:x1], dst=lit)
+        return np.clip(lit, 0, 255, out=lit).astype(np.uint8)
+
+    def marker_centres_px(self, angle_rad: float):
+        """(tip_px, root_px), each (x, y) [px], for the angle [rad]."""
+        cp = self._params
+        tip = tip_px(angle_rad, self._length_px, cp.base_px, cp.base_axis_rad)
+        return tip, (float(cp.base_px[0]), float(cp.base_px[1]))
+
+    def render(self, angle_rad: float) -> Frame:
+        """A frame of the actuator bent to angle_rad [rad] (must be finite)."""
+        if not math.isfinite(angle_rad):
+            raise ValueError(f'angle_rad must be finite, got {angle_rad!r}')
+        cp = self._params
+        points = arc_points_px(angle_rad, self._length_px, cp.base_px, cp.base_axis_rad,
+                               cp.arc_points)
+        tip = (float(points[-1, 0]), float(points[-1, 1]))
+        root = (float(cp.base_px[0]), float(cp.base_px[1]))
+        if cp.drop_probability > 0 and self._rng.random() < cp.drop_probability:
+            return Frame(None, tip, root, True)
+        h, w = cp.height_px, cp.width_px
+        m = self._margin
+        x0 = max(int(math.floor(points[:, 0].min())) - m, 0)
+        x1 = min(int(math.ceil(points[:, 0].max())) + m + 1, w)
+        y0 = max(int(math.floor(points[:, 1].min())) - m, 0)
+        y1 = min(int(math.ceil(points[:, 1].max())) + m + 1, h)
+        image = self._background.copy()
+        if x1 > x0 and y1 > y0:
+            roi = np.empty((y1 - y0, x1 - x0, 3), dtype=np.uint8)
+            roi[:] = self._bg_colour
+            fixed = np.rint((points - (x0, y0)) * _ONE).astype(np.int32)
+            cv2.polylines(roi, [fixed.reshape(-1, 1, 2)], False, self._body,
+                          thickness=max(int(round(cp.body_width_px)), 1),
+                          lineType=cv2.LINE_AA, shift=_SHIFT)
+            radius = int(round(cp.marker_radius_px * _ONE))
+            for centre, colour in ((root, self._root), (tip, self._tip)):
+                c = (int(round((centre[0] - x0) * _ONE)), int(round((centre[1] - y0) * _ONE)))
+                cv2.circle(roi, c, radius, colour, thickness=-1, lineType=cv2.LINE_AA,
+                           shift=_SHIFT)
+            if cp.blur_sigma_px > 0:
+                cv2.GaussianBlur(roi, (0, 0), cp.blur_sigma_px, dst=roi,
+                                 borderType=cv2.BORDER_REPLICATE)
+            image[y0:y1, x0:x1] = self._light(roi, (y0, y1, x0, x1))
+        if self._noise is not None:
+            size = self._noise
+            offset = int(self._rng.integers(0, size))
+            shape = image.shape
+            cv2.add(image, self._noise_pos[offset:offset + size].reshape(shape), dst=image)
+            cv2.subtract(image, self._noise_neg[offset:offset + size].reshape(shape), dst=image)
+        return Frame(image, tip, root, False)

@@ -1,0 +1,331 @@
+"""Simulated pneumatic bending actuator: regulator, tube, dead zone, bending dynamics.
+
+Signal chain (all SI: Pa, rad, s), advanced with a fixed internal step dt:
+
+    command u --clamp--> tube delay T_d --> regulator lag tau --> p (chamber)
+    p --dead zone + eq. (10) (true parameters)--> theta_static(p)
+    theta_static --2nd order (omega_n, zeta)--> theta
+
+* The electro-pneumatic regulator is a first-order lag, tau dp/dt = u(t - T_d) - p,
+  discretised exactly for a piecewise-constant input (zero-order hold):
+  p[k+1] = p[k] + (u[k - N_d] - p[k]) (1 - exp(-dt/tau)), N_d = round(T_d/dt).
+  A pure delay commutes with a linear lag, so putting the tube's delay in front
+  of the regulator gives the same chamber pressure as putting it behind.
+* The setpoint is clamped to [regulator_min_pa, min(regulator_max_pa,
+  safety_cap_pa)] (the regulator's range and the 60 kPa safety regulator of
+  the paper's Fig. 10). Non-finite commands are ignored: the setpoint stays.
+* Static bending: eq. (10) of the paper with p_eff = max(0, p - p_dead), using
+  the plant's own "true" ActuatorParameters. Above p_dead + p_crit eq. (10)
+  has no real solution; the actuator stays at theta_crit = n C2/(2 C1) and the
+  simulator warns once.
+* Bending dynamics: theta'' = omega_n^2 (theta_static - theta) - 2 zeta omega_n theta',
+  discretised exactly (matrix exponential, zero-order hold on theta_static).
+
+There is no rclpy here; the ROS node in plant_node.py holds one PlantSimulator.
+"""
+
+import math
+import warnings
+from dataclasses import dataclass, field, replace
+from typing import Callable, NamedTuple, Optional
+
+import numpy as np
+import scipy.linalg
+
+from actuator_model import (TABLE1, ActuatorParameters, coefficients, critical_angle_rad,
+                            critical_pressure_pa)
+
+
+class PlantSaturationWarning(RuntimeWarning):
+    """The chamber pressure went above p_dead + p_crit: the angle is held at theta_crit."""
+
+
+@dataclass(frozen=True)
+class PlantParameters:
+    """Parameters of the simulated plant (SI units). See docs/plant_sim.md for the defaults.
+
+    actuator: the TRUE actuator (may differ from the controller's nominal model).
+    regulator_time_constant_s: first-order lag tau of the electro-pneumatic regulator.
+    tube_delay_s: transport delay between command and regulator output change.
+    regulator_min_pa / regulator_max_pa: output range of the regulator.
+    safety_cap_pa: the safety regulator's cap (60 kPa in the paper).
+    natural_frequency_rad_s, damping_ratio: second-order bending dynamics.
+    internal_step_s: fixed integration step (<= 1 ms).
+    noise_std_rad: standard deviation of measure_angle_rad() noise.
+    seed: seed of the noise generator (same seed, same run).
+    initial_pressure_pa: chamber pressure (and setpoint) after reset(); the
+        angle starts at rest at theta_static of that pressure.
+    """
+
+    actuator: ActuatorParameters = field(default_factory=lambda: TABLE1)
+    regulator_time_constant_s: float = 0.05
+    tube_delay_s: float = 0.02
+    regulator_min_pa: float = 0.0
+    regulator_max_pa: float = 100e3
+    safety_cap_pa: float = 60e3
+    natural_frequency_rad_s: float = 30.0
+    damping_ratio: float = 0.7
+    internal_step_s: float = 1e-3
+    noise_std_rad: float = 0.0
+    seed: int = 0
+    initial_pressure_pa: float = 0.0
+
+    def __post_init__(self):
+        if not isinstance(self.actuator, ActuatorParameters):
+            raise ValueError(f'actuator must be ActuatorParameters, got {self.actuator!r}')
+        for name in ('regulator_time_constant_s', 'tube_delay_s', 'regulator_min_pa',
+                     'regulator_max_pa', 'safety_cap_pa', 'natural_frequency_rad_s',
+                     'damping_ratio', 'internal_step_s', 'noise_std_rad',
+                     'initial_pressure_pa'):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise ValueError(f'{name} must be a number, got {value!r}')
+            if not math.isfinite(value):
+                raise ValueError(f'{name} must be finite, got {value!r}')
+        _check(self.regulator_time_constant_s > 0, 'regulator_time_constant_s must be > 0',
+               self.regulator_time_constant_s)
+        _check(self.tube_delay_s >= 0, 'tube_delay_s must be >= 0', self.tube_delay_s)
+        _check(self.regulator_min_pa >= 0, 'regulator_min_pa must be >= 0',
+               self.regulator_min_pa)
+        _check(self.regulator_max_pa > self.regulator_min_pa,
+               f'regulator_max_pa must be > regulator_min_pa ({self.regulator_min_pa!r})',
+               self.regulator_max_pa)
+        _check(self.safety_cap_pa > self.regulator_min_pa,
+               f'safety_cap_pa must be > regulator_min_pa ({self.regulator_min_pa!r})',
+               self.safety_cap_pa)
+        _check(self.natural_frequency_rad_s > 0, 'natural_frequency_rad_s must be > 0',
+               self.natural_frequency_rad_s)
+        _check(self.damping_ratio > 0, 'damping_ratio must be > 0', self.damping_ratio)
+        _check(0 < self.internal_step_s <= 1e-3, 'internal_step_s must be in (0, 1e-3] s',
+               self.internal_step_s)
+        _check(self.noise_std_rad >= 0, 'noise_std_rad must be >= 0', self.noise_std_rad)
+        _check(self.regulator_min_pa <= self.initial_pressure_pa <= self.max_setpoint_pa,
+               f'initial_pressure_pa must be in [{self.regulator_min_pa:g}, '
+               f'{self.max_setpoint_pa:g}] Pa', self.initial_pressure_pa)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise ValueError(f'seed must be an integer, got {self.seed!r}')
+
+    @property
+    def max_setpoint_pa(self) -> float:
+        """Largest pressure the chain can deliver: min(regulator max, safety cap)."""
+        return min(self.regulator_max_pa, self.safety_cap_pa)
+
+    @property
+    def delay_steps(self) -> int:
+        """Tube delay in internal steps (the delay is rounded to a multiple of the step)."""
+        return int(round(self.tube_delay_s / self.internal_step_s))
+
+    def replace(self, **changes) -> 'PlantParameters':
+        """A copy with some fields changed (validated)."""
+        return replace(self, **changes)
+
+
+def _check(condition, message, value):
+    if not condition:
+        raise ValueError(f'{message}, got {value!r}')
+
+
+class CommandStatus(NamedTuple):
+    """What set_command did: the setpoint now in force and whether it was changed."""
+
+    setpoint_pa: float
+    clamped: bool
+    ignored: bool
+
+
+class PlantSimulator:
+    """The plant of PlantParameters, advanced in fixed internal steps.
+
+    `on_warning(message)` is called once when the pressure first exceeds the
+    model's range (default: warnings.warn with PlantSaturationWarning).
+    """
+
+    def __init__(self, params: PlantParameters,
+                 on_warning: Optional[Callable[[str], None]] = None):
+        self._on_warning = on_warning or _default_warning
+        self._configure(params)
+        self.reset()
+
+    def retune(self, params: PlantParameters) -> None:
+        """Switch to new parameters keeping the state (time, pressure, angle, setpoint).
+
+        The internal step cannot change (time is counted in steps); the tube's
+        delay line is refilled with the current setpoint; the setpoint is
+        clamped to the new range.
+        """
+        if params.internal_step_s != self._params.internal_step_s:
+            raise ValueError('internal_step_s cannot change on a running simulator, got '
+                             f'{params.internal_step_s!r} (was {self._params.internal_step_s!r})')
+        self._configure(params)
+        low, high = params.regulator_min_pa, params.max_setpoint_pa
+        self._setpoint = min(max(self._setpoint, low), high)
+        self._delay = [self._setpoint] * max(params.delay_steps, 1)
+        self._delay_index = 0
+
+    def _configure(self, params: PlantParameters) -> None:
+        self._params = params
+        act = params.actuator
+        c1, c2, c3 = coefficients(act)
+        self._n = float(act.n_bellows)
+        self._c1, self._c2, self._c3 = c1, c2, c3
+        self._p_dead = float(act.dead_zone_pa)
+        self._p_crit = critical_pressure_pa(act)
+        self._theta_crit = critical_angle_rad(act)
+        dt = params.internal_step_s
+        self._dt = dt
+        self._lag = -math.expm1(-dt / params.regulator_time_constant_s)
+        wn, zeta = params.natural_frequency_rad_s, params.damping_ratio
+        a = np.array([[0.0, 1.0], [-wn * wn, -2.0 * zeta * wn]])
+        b = np.array([[0.0], [wn * wn]])
+        big = np.zeros((3, 3))
+        big[:2, :2], big[:2, 2:] = a * dt, b * dt
+        phi = scipy.linalg.expm(big)
+        # Plain floats: the inner loop runs ~1e5 steps/s in pure Python.
+        self._a11, self._a12 = float(phi[0, 0]), float(phi[0, 1])
+        self._a21, self._a22 = float(phi[1, 0]), float(phi[1, 1])
+        self._b1, self._b2 = float(phi[0, 2]), float(phi[1, 2])
+
+    @property
+    def params(self) -> PlantParameters:
+        return self._params
+
+    def reset(self) -> None:
+        """Back to t = 0, at rest at initial_pressure_pa, noise generator re-seeded."""
+        p0 = float(self._params.initial_pressure_pa)
+        self._step_count = 0
+        self._setpoint = p0
+        self._pressure = p0
+        self._delay = [p0] * max(self._params.delay_steps, 1)
+        self._delay_index = 0
+        self._theta = self.static_angle_rad(p0)
+        self._omega = 0.0
+        self._saturated = False
+        self._warned = False
+        self._rng = np.random.default_rng(self._params.seed)
+
+    def static_angle_rad(self, pressure_pa: float) -> float:
+        """theta_static(p) [rad]: eq. (10) with the dead zone, held at theta_crit above p_crit.
+
+        Written as 2 n C3 p_eff / (C2 + sqrt(C2^2 - 4 C1 C3 p_eff)), the same as
+        n (C2 - sqrt(...)) / (2 C1) without cancellation at small pressure.
+        """
+        p_eff = pressure_pa - self._p_dead
+        if p_eff <= 0.0:
+            return 0.0
+        if p_eff >= self._p_crit:
+            return self._theta_crit
+        root = math.sqrt(self._c2 * self._c2 - 4.0 * self._c1 * self._c3 * p_eff)
+        return 2.0 * self._n * self._c3 * p_eff / (self._c2 + root)
+
+    def set_command(self, pressure_pa) -> CommandStatus:
+        """Set the regulator's setpoint [Pa]; clamps to the safe range, ignores NaN/inf."""
+        try:
+            value = float(pressure_pa)
+        except (TypeError, ValueError):
+            return CommandStatus(self._setpoint, False, True)
+        if not math.isfinite(value):
+            return CommandStatus(self._setpoint, False, True)
+        low, high = self._params.regulator_min_pa, self._params.max_setpoint_pa
+        clamped = min(max(value, low), high)
+        self._setpoint = clamped
+        return CommandStatus(clamped, clamped != value, False)
+
+    def advance(self, duration_s: float) -> int:
+        """Advance by round(duration_s / internal_step_s) internal steps; returns the count.
+
+        Time is kept as an integer step count, so advancing in pieces gives
+        the same state as one call.
+        """
+        if not math.isfinite(duration_s) or duration_s < 0:
+            raise ValueError(f'duration_s must be finite and >= 0, got {duration_s!r}')
+        target = int(round((self.time_s + duration_s) / self._dt))
+        steps = target - self._step_count
+        if steps > 0:
+            self._run_steps(steps)
+        return max(steps, 0)
+
+    def _run_steps(self, steps: int) -> None:
+        delay, index, size = self._delay, self._delay_index, len(self._delay)
+        use_delay = self._params.delay_steps > 0
+        lag, u_now = self._lag, self._setpoint
+        p, theta, omega = self._pressure, self._theta, self._omega
+        a11, a12, a21, a22, b1, b2 = (self._a11, self._a12, self._a21, self._a22,
+                                      self._b1, self._b2)
+        p_dead, p_crit, theta_crit = self._p_dead, self._p_crit, self._theta_crit
+        k4 = 4.0 * self._c1 * self._c3
+        k2 = 2.0 * self._n * self._c3
+        c2, c22 = self._c2, self._c2 * self._c2
+        saturated = False
+        for _ in range(steps):
+            if use_delay:
+                u = delay[index]
+                delay[index] = u_now
+                index += 1
+                if index == size:
+                    index = 0
+            else:
+                u = u_now
+            p_eff = p - p_dead
+            if p_eff <= 0.0:
+                target = 0.0
+            elif p_eff >= p_crit:
+                target = theta_crit
+                saturated = True
+            else:
+                target = k2 * p_eff / (c2 + math.sqrt(c22 - k4 * p_eff))
+            theta, omega = (a11 * theta + a12 * omega + b1 * target,
+                            a21 * theta + a22 * omega + b2 * target)
+            p += (u - p) * lag
+        self._delay_index = index
+        self._pressure, self._theta, self._omega = p, theta, omega
+        self._step_count += steps
+        self._saturated = saturated
+        if saturated and not self._warned:
+            self._warned = True
+            self._on_warning(
+                f'chamber pressure above p_dead + p_crit = {p_dead + p_crit:.6g} Pa: eq. (10) '
+                f'has no real solution there; the actuator is held at theta_crit = '
+                f'{theta_crit:.6g} rad (warned once)')
+
+    @property
+    def time_s(self) -> float:
+        return self._step_count * self._dt
+
+    @property
+    def angle_rad(self) -> float:
+        """True bending angle [rad]."""
+        return self._theta
+
+    @property
+    def angular_velocity_rad_s(self) -> float:
+        return self._omega
+
+    @property
+    def pressure_pa(self) -> float:
+        """Chamber pressure [Pa]: the regulator's output (after the tube delay)."""
+        return self._pressure
+
+    @property
+    def command_pa(self) -> float:
+        """Setpoint in force [Pa] (after clamping)."""
+        return self._setpoint
+
+    @property
+    def saturated(self) -> bool:
+        """True if the pressure was above p_dead + p_crit during the last advance()."""
+        return self._saturated
+
+    @property
+    def saturation_warned(self) -> bool:
+        return self._warned
+
+    def measure_angle_rad(self) -> float:
+        """angle_rad plus Gaussian noise (noise_std_rad) from the seeded generator."""
+        std = self._params.noise_std_rad
+        if std <= 0.0:
+            return self._theta
+        return self._theta + std * float(self._rng.standard_normal())
+
+
+def _default_warning(message: str) -> None:
+    warnings.warn(message, PlantSaturationWarning, stacklevel=4)

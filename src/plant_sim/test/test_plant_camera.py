@@ -1,0 +1,143 @@
+"""CameraRenderer: marker centroids on the analytic arc, geometry convention, defects, seeds."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from actuator_model import TABLE1
+from plant_sim.camera import CameraParameters, CameraRenderer, arc_points_px
+
+LENGTH_M = TABLE1.length_m
+ANGLES = [-5.7, -4.0, -2.5, -1.0, -0.2, 0.0, 0.3, 1.0, 2.0, 3.0, 4.5, 5.7]
+
+
+def colour_centroid(image, channel, threshold=60):
+    """Centroid (x, y) of pixels where `channel` exceeds both others by `threshold`."""
+    img = image.astype(int)
+    others = [c for c in range(3) if c != channel]
+    mask = img[:, :, channel] - np.maximum(img[:, :, others[0]], img[:, :, others[1]]) > threshold
+    ys, xs = np.nonzero(mask)
+    assert xs.size > 50, 'marker not found'
+    return xs.mean(), ys.mean()
+
+
+@pytest.fixture(scope='module')
+def renderer():
+    return CameraRenderer(CameraParameters(), LENGTH_M)
+
+
+@pytest.mark.parametrize('angle', ANGLES)
+def test_plant_camera_marker_centroids_match_analytic_arc(renderer, angle):
+    frame = renderer.render(angle)
+    assert frame.image.shape == (480, 640, 3) and frame.image.dtype == np.uint8
+    assert not frame.dropped
+    expected_tip = arc_points_px(angle, renderer.length_px, (320.0, 370.0), -math.pi / 2)[-1]
+    assert_allclose(frame.tip_px, expected_tip, atol=1e-9)
+    assert_allclose(colour_centroid(frame.image, 0), frame.tip_px, atol=0.5)
+    assert_allclose(colour_centroid(frame.image, 2), frame.root_px, atol=0.5)
+
+
+@pytest.mark.parametrize('angle', [-3.0, 1.5, 5.0])
+def test_plant_camera_bgr8_swaps_channels_and_blur_keeps_centroid(angle):
+    params = CameraParameters(encoding='bgr8', blur_sigma_px=1.0)
+    frame = CameraRenderer(params, LENGTH_M).render(angle)
+    assert_allclose(colour_centroid(frame.image, 2, threshold=40), frame.tip_px, atol=0.5)
+    assert_allclose(colour_centroid(frame.image, 0, threshold=40), frame.root_px, atol=0.5)
+
+
+def test_plant_camera_geometry_convention_chord_is_half_the_angle():
+    rng = np.random.default_rng(0)
+    for beta in (-math.pi / 2, 0.3, 2.0):
+        for angle in rng.uniform(-6.2, 6.2, 20):
+            points = arc_points_px(angle, 250.0, (300.0, 200.0), beta, count=200)
+            a = np.array([math.cos(beta), math.sin(beta)])
+            b = np.array([-math.sin(beta), math.cos(beta)])
+            chord = points[-1] - points[0]
+            assert_allclose(2 * math.atan2(chord @ b, chord @ a), angle, atol=1e-9)
+            # constant curvature: the polyline length is L
+            length = np.sum(np.hypot(*np.diff(points, axis=0).T))
+            assert_allclose(length, 250.0, rtol=1e-4)
+    # default axis points up, positive angles bend right
+    tip = arc_points_px(0.5, 250.0, (320.0, 370.0), -math.pi / 2)[-1]
+    assert tip[0] > 320.0 and tip[1] < 370.0
+    assert_allclose(arc_points_px(0.0, 250.0, (320.0, 370.0), -math.pi / 2)[-1], (320, 120))
+
+
+@pytest.mark.parametrize('angle', [-5.7, -math.pi, 4.5, 5.7])
+def test_plant_camera_large_bends_stay_in_the_image_and_markers_apart(renderer, angle):
+    frame = renderer.render(angle)
+    r = renderer.params.marker_radius_px
+    for x, y in (frame.tip_px, frame.root_px):
+        assert r <= x <= 640 - r and r <= y <= 480 - r
+    assert math.dist(frame.tip_px, frame.root_px) > 2 * r + 2
+    points = arc_points_px(angle, renderer.length_px, (320.0, 370.0), -math.pi / 2)
+    assert points[:, 0].min() > 0 and points[:, 1].max() < 480
+
+
+def test_plant_camera_body_and_background_are_neither_red_nor_blue(renderer):
+    image = renderer.render(0.0).image.astype(int)
+    for channel in (0, 2):
+        others = [c for c in range(3) if c != channel]
+        mask = image[:, :, channel] - np.maximum(image[:, :, others[0]],
+                                                 image[:, :, others[1]]) > 60
+        ys, xs = np.nonzero(mask)
+        # only pixels within the marker discs
+        centre = (320, 120) if channel == 0 else (320, 370)
+        assert np.all(np.hypot(xs - centre[0], ys - centre[1]) < 7.5)
+
+
+def test_plant_camera_same_seed_same_noisy_frames_and_reset_repeats():
+    params = CameraParameters(noise_std=5.0, drop_probability=0.3, seed=7)
+    a, b = CameraRenderer(params, LENGTH_M), CameraRenderer(params, LENGTH_M)
+    frames_a = [a.render(0.1 * k) for k in range(10)]
+    frames_b = [b.render(0.1 * k) for k in range(10)]
+    assert [f.dropped for f in frames_a] == [f.dropped for f in frames_b]
+    for fa, fb in zip(frames_a, frames_b):
+        if not fa.dropped:
+            assert np.array_equal(fa.image, fb.image)
+    a.reset()
+    assert [a.render(0.1 * k).dropped for k in range(10)] == [f.dropped for f in frames_a]
+    other = CameraRenderer(params.replace(seed=8, drop_probability=0.0), LENGTH_M).render(0.0)
+    first = next(f for f in frames_a if not f.dropped)
+    assert not np.array_equal(other.image, first.image)
+
+
+def test_plant_camera_noise_has_the_requested_spread():
+    clean = CameraRenderer(CameraParameters(), LENGTH_M).render(0.0).image.astype(float)
+    noisy = CameraRenderer(CameraParameters(noise_std=4.0), LENGTH_M).render(0.0).image
+    diff = noisy.astype(float) - clean
+    assert_allclose(diff[:100].std(), 4.0, rtol=0.05)
+    assert abs(diff[:100].mean()) < 0.2
+
+
+def test_plant_camera_dropped_frames_have_no_image_and_true_markers():
+    renderer = CameraRenderer(CameraParameters(drop_probability=1.0), LENGTH_M)
+    frame = renderer.render(1.0)
+    assert frame.dropped and frame.image is None
+    assert_allclose(frame.tip_px, CameraRenderer(CameraParameters(), LENGTH_M).render(1.0).tip_px)
+    half = CameraRenderer(CameraParameters(drop_probability=0.5, seed=1), LENGTH_M)
+    drops = sum(half.render(0.0).dropped for _ in range(400))
+    assert 150 < drops < 250
+
+
+def test_plant_camera_illumination_gradient_brightens_one_side():
+    image = CameraRenderer(CameraParameters(illumination_gradient=0.4), LENGTH_M).render(0.0).image
+    left, right = image[:, :20].mean(), image[:, -20:].mean()
+    nominal = np.mean(CameraParameters().background_rgb)
+    assert_allclose(left / nominal, 0.81, atol=0.02)
+    assert_allclose(right / nominal, 1.19, atol=0.02)
+
+
+@pytest.mark.parametrize('field, value', [('width_px', 4), ('noise_std', -1.0),
+                                          ('encoding', 'mono8'), ('drop_probability', 1.5),
+                                          ('base_px', (1.0, math.nan)), ('tip_rgb', (300, 0, 0))])
+def test_plant_camera_bad_parameters_raise_naming_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        CameraParameters(**{field: value})
+
+
+def test_plant_camera_rejects_non_finite_angle(renderer):
+    with pytest.raises(ValueError, match='angle_rad'):
+        renderer.render(math.nan)
