@@ -7,6 +7,7 @@
   <maintainer email="actuator-team@example.org">Actuator control team</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>actuator_ros_utils</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
@@ -14,6 +15,8 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
+  <!-- rosbags (pip, see requirements.txt) reads and writes bags for estimate_bag. -->
+  <test_depend>actuator_model</test_depend>
   <test_depend>plant_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'estimator = angle_estimator.estimator_node:main',
             'calibrate = angle_estimator.calibrate:main',
+            'estimate_bag = angle_estimator.estimate_bag:main',
         ],
     },
 )

@@ -1,0 +1,171 @@
+"""`ros2 run angle_estimator estimator`: camera/image_raw -> actuator/angle [rad].
+
+Glue only: parameters -> EstimatorParameters -> AngleEstimator; each image
+message -> zero-copy colour view -> estimate -> Float64. A frame that cannot
+be measured (unsupported encoding, inconsistent sizes, empty, a marker
+missing or too small) publishes no angle; the node logs a throttled warning
+with the reason and publishes the running count of rejected frames on
+`angle_estimator/rejected_frames` (std_msgs/UInt64).
+"""
+
+import math
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float64, UInt64
+
+from actuator_ros_utils.param_spec import ParamSpec
+from actuator_ros_utils.parameters import (declare_parameters, exit_if_help,
+                                           make_set_parameters_callback)
+from actuator_ros_utils.qos import COMMAND_QOS, SENSOR_DATA_QOS
+
+from .estimator import AngleEstimator, EstimationError, EstimatorParameters
+from .image_conversion import ImageFormatError, message_view
+from .param_file import NODE_NAME
+
+_D = EstimatorParameters()
+
+
+def _hsv_specs(colour, what):
+    return [
+        ParamSpec(f'{colour}_hue_min', getattr(_D, f'{colour}_hue_min'),
+                  f'{what} marker: lowest OpenCV hue' + (' (wraps through 0 when > max)'
+                                                         if colour == 'red' else ''),
+                  unit='0..179', min_value=0, max_value=179),
+        ParamSpec(f'{colour}_hue_max', getattr(_D, f'{colour}_hue_max'),
+                  f'{what} marker: highest OpenCV hue', unit='0..179', min_value=0,
+                  max_value=179),
+        ParamSpec(f'{colour}_sat_min', getattr(_D, f'{colour}_sat_min'),
+                  f'{what} marker: lowest saturation', unit='0..255', min_value=0,
+                  max_value=255),
+        ParamSpec(f'{colour}_val_min', getattr(_D, f'{colour}_val_min'),
+                  f'{what} marker: lowest value (brightness)', unit='0..255', min_value=0,
+                  max_value=255),
+    ]
+
+
+ESTIMATOR_SPECS = [
+    ParamSpec('method', _D.method, 'marker detection: hsv (robust) or paper (§3.1 as printed)',
+              choices=('hsv', 'paper')),
+    ParamSpec('base_axis_rad', _D.base_axis_rad,
+              'direction of the straight actuator in the image (x right, y down)', unit='rad',
+              min_value=-2 * math.pi, max_value=2 * math.pi),
+    ParamSpec('straight_length_px', _D.straight_length_px,
+              'straight length L0 root->tip marker (0 = unknown, no plausibility check)',
+              unit='px', min_value=0.0, max_value=1e5),
+    ParamSpec('max_chord_ratio', _D.max_chord_ratio,
+              'reject a frame whose marker distance exceeds this times L0', unit='1',
+              min_value=1.0, max_value=10.0),
+    *_hsv_specs('red', 'red tip'),
+    *_hsv_specs('blue', 'blue root'),
+    ParamSpec('min_blob_area_px', _D.min_blob_area_px, 'smallest accepted marker blob',
+              unit='px', min_value=1, max_value=10**6),
+    ParamSpec('morph_kernel_px', _D.morph_kernel_px,
+              'opening/closing kernel of the marker masks (0 or 1 = none)', unit='px',
+              min_value=0, max_value=31),
+    ParamSpec('intensity_weighted', _D.intensity_weighted,
+              'hsv: centroid weighted by colour excess (else plain blob centroid)'),
+    ParamSpec('weight_floor', _D.weight_floor,
+              'hsv: colour excess below which a pixel has no weight', unit='levels',
+              min_value=0, max_value=254),
+    ParamSpec('coarse_step', _D.coarse_step, 'hsv: decimation of the whole-image search',
+              unit='px', min_value=1, max_value=16),
+    ParamSpec('window_margin_px', _D.window_margin_px,
+              'hsv: margin of the full-resolution windows around the markers', unit='px',
+              min_value=1, max_value=200),
+    ParamSpec('track', _D.track, 'hsv: search near the previous frame\'s markers first'),
+    ParamSpec('paper_threshold', _D.paper_threshold,
+              'paper: a pixel is red (blue) when R (B) exceeds grey by more than this',
+              unit='levels', min_value=0, max_value=254),
+]
+NODE_SPECS = [
+    ParamSpec('warn_period_s', 2.0, 'shortest interval between rejected-frame warnings',
+              unit='s', min_value=0.0, max_value=3600.0),
+]
+SPECS = ESTIMATOR_SPECS + NODE_SPECS
+_ESTIMATOR_NAMES = {spec.name for spec in ESTIMATOR_SPECS}
+SUMMARY = ('Bending angle of the actuator from camera/image_raw (red tip, blue root marker) '
+           '-> actuator/angle [rad]; rejected frames counted on angle_estimator/rejected_frames.')
+
+
+class EstimatorNode(Node):
+    """The estimator node; holds an AngleEstimator (composition) and counts frames."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        values = declare_parameters(self, SPECS)
+        self._warn_period_s = values['warn_period_s']
+        self._estimator = AngleEstimator(EstimatorParameters(
+            **{k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}))
+        self.measured_frames = 0
+        self.rejected_frames = 0
+        self.last_rejection = ''
+        self._angle_pub = self.create_publisher(Float64, 'actuator/angle', COMMAND_QOS)
+        self._rejected_pub = self.create_publisher(
+            UInt64, 'angle_estimator/rejected_frames', COMMAND_QOS)
+        self.create_subscription(Image, 'camera/image_raw', self._on_image, SENSOR_DATA_QOS)
+        self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
+
+    @property
+    def params(self) -> EstimatorParameters:
+        return self._estimator.params
+
+    def _apply(self, updates):
+        """Accept a parameter update only if the whole new set is consistent."""
+        changes = {k: v for k, v in updates.items() if k in _ESTIMATOR_NAMES}
+        if changes:
+            new = self._estimator.params.replace(**changes)  # ValueError -> rejected, reason
+            self._estimator = AngleEstimator(new)
+        if 'warn_period_s' in updates:
+            self._warn_period_s = updates['warn_period_s']
+        return None
+
+    def _on_image(self, msg: Image) -> None:
+        try:
+            angle_rad = self._estimator.estimate_view(message_view(msg)).angle_rad
+        except (ImageFormatError, EstimationError) as exc:
+            self._reject(str(exc))
+            return
+        except Exception as exc:  # noqa: BLE001 -- a callback must never raise
+            self._reject(f'unexpected {type(exc).__name__}: {exc}')
+            return
+        self.measured_frames += 1
+        self._angle_pub.publish(Float64(data=angle_rad))
+
+    def _reject(self, reason: str) -> None:
+        self.rejected_frames += 1
+        self.last_rejection = reason
+        self._rejected_pub.publish(UInt64(data=self.rejected_frames))
+        self.get_logger().warning(
+            f'frame rejected ({self.rejected_frames} so far): {reason}',
+            throttle_duration_sec=self._warn_period_s)
+
+
+def main(args=None):
+    exit_if_help(args, 'estimator', SUMMARY, SPECS)
+    rclpy.init(args=args)
+    try:
+        node = EstimatorNode()
+    except ValueError as exc:
+        print(f'estimator: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:  # noqa: BLE001
+        # SIGTERM shuts the context down; a wait set built at that instant fails
+        # with RCLError instead of ExternalShutdownException. Only then is it benign.
+        if rclpy.ok():
+            raise
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

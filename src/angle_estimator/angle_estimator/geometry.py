@@ -1,0 +1,132 @@
+"""Bending angle and radius of curvature from the two marker centres (eqs. 22-23).
+
+Image frame: x right, y down, pixels. The straight actuator leaves the root
+(blue marker) along the base axis a = (cos beta, sin beta); the lateral
+direction is b = (-sin beta, cos beta). A constant-curvature arc of length
+L0 and angle theta ends at
+    tip = root + a * sin(theta) / kappa + b * (1 - cos(theta)) / kappa,
+kappa = theta / L0, so the chord root -> tip makes the angle theta / 2 with
+the axis. The paper's (x, y) of Figure 11 are the tip's position measured
+from the straight tip position: x = chord.b (lateral), y = L0 - chord.a
+(towards the root). See docs/estimator.md for the derivation.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+#: default base axis: the actuator points UP in the image
+DEFAULT_BASE_AXIS_RAD = -math.pi / 2
+
+
+class ChordComponents(NamedTuple):
+    """Chord root -> tip in the actuator frame [px]: along the axis and lateral."""
+
+    along_px: float
+    lateral_px: float
+
+
+def axis_vectors(base_axis_rad: float):
+    """Unit vectors (a, b) of the base axis and the lateral direction (image frame)."""
+    a = np.array([math.cos(base_axis_rad), math.sin(base_axis_rad)])
+    b = np.array([-math.sin(base_axis_rad), math.cos(base_axis_rad)])
+    return a, b
+
+
+def chord_components(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """(chord.a, chord.b) [px] of the chord root -> tip; vectorised over leading axes."""
+    root = np.asarray(root_px, dtype=float)
+    tip = np.asarray(tip_px, dtype=float)
+    d = tip - root
+    c, s = math.cos(base_axis_rad), math.sin(base_axis_rad)
+    along = d[..., 0] * c + d[..., 1] * s
+    lateral = -d[..., 0] * s + d[..., 1] * c
+    return ChordComponents(along, lateral)
+
+
+def bending_angle_rad(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """Bending angle theta [rad] from the root and tip centres [px], eq. (23).
+
+    theta = 2 * atan2(chord.b, chord.a): the paper's
+    2 * acos((L0 - y) / sqrt(x^2 + (L0 - y)^2)) with a signed lateral offset,
+    so it is valid for either bending direction, in (-2 pi, 2 pi], and needs
+    no L0. Positive theta bends towards +b. Vectorised.
+    """
+    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
+    return 2.0 * np.arctan2(lateral, along)
+
+
+def radius_of_curvature_px(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """Signed radius of curvature R [px] of the arc through root and tip, eq. (22) corrected.
+
+    R = |chord|^2 / (2 chord.b), which is the paper's
+    (x^2 + (L0 - y)^2) / (2 x) with x = chord.b, L0 - y = chord.a; positive
+    when bending towards +b, infinite (inf with the sign of +0) when straight.
+    Vectorised.
+    """
+    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        radius = (along ** 2 + lateral ** 2) / (2.0 * lateral)
+    return radius
+
+
+def paper_xy_px(root_px, tip_px, straight_length_px: float,
+                base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """The paper's (x, y) of Figure 11 [px]: x = chord.b, y = L0 - chord.a."""
+    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
+    return lateral, straight_length_px - along
+
+
+def paper_radius_px(x_px, y_px, straight_length_px: float):
+    """Eq. (22) with the misprint corrected: R = (x^2 + y^2 - 2 L0 y + L0^2) / (2 x) [px]."""
+    x = np.asarray(x_px, dtype=float)
+    y = np.asarray(y_px, dtype=float)
+    length = straight_length_px
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return (x ** 2 + y ** 2 - 2.0 * length * y + length ** 2) / (2.0 * x)
+
+
+def paper_angle_rad(x_px, y_px, straight_length_px: float):
+    """Eq. (23) as printed: theta = 2 acos((L0 - y) / sqrt(x^2 + (L0 - y)^2)), unsigned [rad]."""
+    x = np.asarray(x_px, dtype=float)
+    along = straight_length_px - np.asarray(y_px, dtype=float)
+    return 2.0 * np.arccos(along / np.hypot(x, along))
+
+
+def arc_tip_px(root_px, angle_rad, length_px: float,
+               base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """Tip position [px] of a constant-curvature arc of length L0 bent by theta (forward model).
+
+    tip = root + a sin(theta) / kappa + b (1 - cos(theta)) / kappa, kappa = theta / L0;
+    the straight line at theta = 0. Vectorised over angle_rad.
+    """
+    theta = np.asarray(angle_rad, dtype=float)
+    a, b = axis_vectors(base_axis_rad)
+    small = np.abs(theta) < 1e-9
+    safe = np.where(small, 1.0, theta)
+    along = np.where(small, length_px, length_px * np.sin(safe) / safe)
+    lateral = np.where(small, length_px * theta / 2.0, length_px * (1.0 - np.cos(safe)) / safe)
+    root = np.asarray(root_px, dtype=float)
+    return root + along[..., None] * a + lateral[..., None] * b
+
+
+def chord_length_ratio(angle_rad):
+    """|chord| / L0 of an arc bent by theta: 2 sin(theta / 2) / theta (1 at theta = 0)."""
+    theta = np.asarray(angle_rad, dtype=float)
+    half = theta / 2.0
+    return np.sinc(half / math.pi)
+
+
+def calibrate_from_markers(root_px, tip_px):
+    """(base_axis_rad, straight_length_px) from the marker centres of a zero-pressure image.
+
+    At theta = 0 the chord lies along the base axis with length L0.
+    Raises ValueError when the two centres coincide.
+    """
+    d = np.asarray(tip_px, dtype=float) - np.asarray(root_px, dtype=float)
+    length = float(math.hypot(d[0], d[1]))
+    if not length > 0.0:
+        raise ValueError(f'root {tuple(root_px)} and tip {tuple(tip_px)} coincide: '
+                         'cannot find the base axis')
+    return float(math.atan2(d[1], d[0])), length

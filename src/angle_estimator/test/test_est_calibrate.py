@@ -1,0 +1,88 @@
+import math
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+import yaml
+
+from actuator_model import TABLE1
+from angle_estimator.calibrate import calibrate, main
+from angle_estimator.estimator import AngleEstimator, EstimationError, EstimatorParameters
+from angle_estimator.param_file import load_parameters, parameters_from_yaml, parameters_to_yaml
+from plant_sim.camera import CameraParameters, CameraRenderer
+
+LOOKS = dict(noise_std=5.0, blur_sigma_px=1.0, illumination_gradient=0.5)
+
+
+@pytest.mark.parametrize('beta', [-math.pi / 2, 0.3, 2.5])
+def test_calibration_on_a_zero_pressure_render_finds_axis_and_length(beta):
+    camera = CameraParameters(base_px=(320.0, 240.0), base_axis_rad=beta,
+                              scale_px_per_m=200.0 / TABLE1.length_m, **LOOKS)
+    renderer = CameraRenderer(camera, TABLE1.length_m)
+    params = calibrate(renderer.render(0.0).image)
+    assert math.cos(params.base_axis_rad - beta) == pytest.approx(1.0, abs=1e-5)
+    assert params.straight_length_px == pytest.approx(renderer.length_px, abs=0.3)
+    # The calibrated estimator measures bent frames of the same camera.
+    estimator = AngleEstimator(params)
+    assert estimator.estimate(renderer.render(2.0).image).angle_rad == pytest.approx(2.0,
+                                                                                    abs=0.02)
+
+
+def test_calibration_without_markers_fails_with_the_reason():
+    with pytest.raises(EstimationError, match='marker'):
+        calibrate(np.full((100, 100, 3), 90, np.uint8))
+
+
+def test_parameter_yaml_round_trip_and_unknown_keys():
+    params = EstimatorParameters(base_axis_rad=0.25, straight_length_px=200.0, method='paper')
+    text = parameters_to_yaml(params, comment='hello\nworld')
+    assert text.startswith('# hello\n# world\n')
+    assert yaml.safe_load(text)['estimator']['ros__parameters']['straight_length_px'] == 200.0
+    assert parameters_from_yaml(text) == params
+    with pytest.raises(ValueError, match='unknown estimator parameters: bogus'):
+        parameters_from_yaml('estimator:\n  ros__parameters:\n    bogus: 1\n')
+    with pytest.raises(ValueError, match='no .estimator: ros__parameters:. section'):
+        parameters_from_yaml('other: {}\n')
+    # Integers written for float parameters are accepted, as ROS does from YAML.
+    assert parameters_from_yaml('/**:\n  ros__parameters:\n    straight_length_px: 7\n') \
+        .straight_length_px == 7.0
+
+
+def test_shipped_config_holds_the_defaults():
+    import pathlib
+    config = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'estimator.yaml'
+    text = config.read_text()
+    data = yaml.safe_load(text)['estimator']['ros__parameters']
+    data.pop('warn_period_s')
+    assert parameters_from_yaml(yaml.safe_dump({'estimator': {'ros__parameters': data}})) \
+        == EstimatorParameters()
+
+
+def test_cli_reads_a_png_and_writes_a_params_file(tmp_path, capsys):
+    camera = CameraParameters(base_axis_rad=-1.2, encoding='bgr8', **LOOKS)
+    renderer = CameraRenderer(camera, TABLE1.length_m)
+    png = tmp_path / 'zero.png'
+    assert cv2.imwrite(str(png), renderer.render(0.0).image)  # bgr8 is what imwrite expects
+    out = tmp_path / 'estimator.yaml'
+    assert main([str(png), '-o', str(out)]) == 0
+    params = load_parameters(out)
+    assert params.base_axis_rad == pytest.approx(-1.2, abs=1e-3)
+    assert params.straight_length_px == pytest.approx(renderer.length_px, abs=0.3)
+    assert 'straight_length_px' in capsys.readouterr().out
+
+
+def test_cli_reports_unreadable_and_markerless_images(tmp_path, capsys):
+    assert main([str(tmp_path / 'missing.png')]) == 1
+    assert 'cannot read an image' in capsys.readouterr().err
+    grey = tmp_path / 'grey.png'
+    cv2.imwrite(str(grey), np.full((50, 50, 3), 128, np.uint8))
+    assert main([str(grey)]) == 1
+    assert 'calibration failed' in capsys.readouterr().err
+
+
+def test_cli_runs_as_a_program_with_help():
+    result = subprocess.run([sys.executable, '-m', 'angle_estimator.calibrate', '--help'],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0 and 'zero pressure' in result.stdout

@@ -1,0 +1,141 @@
+import math
+
+import numpy as np
+import pytest
+
+from angle_estimator import geometry
+from angle_estimator.estimator import AngleEstimator, EstimationError, EstimatorParameters
+
+ROOT = (320.0, 330.0)
+LENGTH = 260.0
+
+
+def _scene(draw, theta, beta=-math.pi / 2, root=ROOT, **kw):
+    tip = geometry.arc_tip_px(root, theta, LENGTH, beta)
+    s = np.linspace(0.0, 1.0, 40)
+    body = [geometry.arc_tip_px(root, theta * f, LENGTH * f, beta) for f in s[1:]]
+    return draw(root, tip, body=[root] + body, **kw), tip
+
+
+@pytest.mark.parametrize('method', ['hsv', 'paper'])
+@pytest.mark.parametrize('theta', [-2.0, 0.0, 0.5, 1.7, 3.0, 4.5])
+def test_both_methods_recover_the_angle_of_a_clean_drawing(draw, method, theta):
+    image, tip = _scene(draw, theta)
+    result = AngleEstimator(EstimatorParameters(method=method)).estimate(image)
+    np.testing.assert_allclose(result.tip_px, tip, atol=0.15)
+    np.testing.assert_allclose(result.root_px, ROOT, atol=0.15)
+    assert result.angle_rad == pytest.approx(theta, abs=0.01)
+
+
+@pytest.mark.parametrize('beta', [0.0, 1.0, math.pi])
+def test_other_base_axes(draw, beta):
+    root = (320.0, 240.0)
+    image, _ = _scene(draw, 1.2, beta=beta, root=root)
+    est = AngleEstimator(EstimatorParameters(base_axis_rad=beta))
+    assert est.estimate(image).angle_rad == pytest.approx(1.2, abs=0.01)
+
+
+@pytest.mark.parametrize('method', ['hsv', 'paper'])
+def test_bgr_order_gives_the_same_result(draw, method):
+    image, _ = _scene(draw, 2.2)
+    params = EstimatorParameters(method=method)
+    rgb = AngleEstimator(params).estimate(image)
+    bgr = AngleEstimator(params).estimate(np.ascontiguousarray(image[:, :, ::-1]), order='bgr')
+    assert bgr.angle_rad == pytest.approx(rgb.angle_rad, abs=1e-9)
+
+
+@pytest.mark.parametrize('red', [(230, 20, 60), (230, 50, 20)])  # hue ~175 and ~4: both sides of 0
+def test_red_range_wraps_through_hue_zero(draw, red):
+    image, tip = _scene(draw, 1.0, red=red)
+    result = AngleEstimator().estimate(image)
+    np.testing.assert_allclose(result.tip_px, tip, atol=0.15)
+
+
+def test_hsv_ignores_speckle_noise_that_moves_the_paper_centroid(draw):
+    image, tip = _scene(draw, 2.5, specks=300)
+    hsv = AngleEstimator().estimate(image)
+    paper = AngleEstimator(EstimatorParameters(method='paper')).estimate(image)
+    assert hsv.angle_rad == pytest.approx(2.5, abs=0.01)
+    # Every stray red pixel counts in the paper's centroid.
+    assert np.hypot(*(np.asarray(paper.tip_px) - tip)) > 5.0
+
+
+def test_tracking_follows_a_sequence_and_recovers_after_a_jump(draw):
+    tracked = AngleEstimator()
+    fresh = EstimatorParameters(track=False)
+    for theta in [0.5, 0.55, 0.6, 4.0, 4.05, -1.0, 2.0]:
+        image, _ = _scene(draw, theta)
+        result = tracked.estimate(image)
+        assert result.angle_rad == pytest.approx(theta, abs=0.01)
+        assert result.angle_rad == pytest.approx(AngleEstimator(fresh).estimate(image).angle_rad,
+                                                 abs=1e-3)
+
+
+def test_full_resolution_search_without_decimation(draw):
+    image, _ = _scene(draw, 3.3)
+    est = AngleEstimator(EstimatorParameters(coarse_step=1, track=False, intensity_weighted=False))
+    assert est.estimate(image).angle_rad == pytest.approx(3.3, abs=0.01)
+
+
+@pytest.mark.parametrize('method', ['hsv', 'paper'])
+def test_missing_tip_marker_is_reported_by_name(draw, method):
+    image, _ = _scene(draw, 1.0, red=(190, 190, 190))
+    with pytest.raises(EstimationError, match='red'):
+        AngleEstimator(EstimatorParameters(method=method)).estimate(image)
+
+
+def test_missing_root_marker_is_reported_by_name(draw):
+    image, _ = _scene(draw, 1.0, blue=(190, 190, 190))
+    with pytest.raises(EstimationError, match='blue root marker not found'):
+        AngleEstimator().estimate(image)
+
+
+def test_too_small_marker_is_refused_with_its_area(draw):
+    image, _ = _scene(draw, 1.0, radius_px=2.0)
+    with pytest.raises(EstimationError, match='too small: largest blob .* < min_blob_area_px 20'):
+        AngleEstimator(EstimatorParameters(morph_kernel_px=0)).estimate(image)
+
+
+def test_error_after_tracking_resets_and_the_next_good_frame_is_measured(draw):
+    est = AngleEstimator()
+    good, _ = _scene(draw, 1.0)
+    est.estimate(good)
+    bad, _ = _scene(draw, 1.0, red=(190, 190, 190))
+    with pytest.raises(EstimationError):
+        est.estimate(bad)
+    other, _ = _scene(draw, -2.0)
+    assert est.estimate(other).angle_rad == pytest.approx(-2.0, abs=0.01)
+
+
+def test_markers_too_far_apart_for_l0_are_refused(draw):
+    image, _ = _scene(draw, 0.0)
+    est = AngleEstimator(EstimatorParameters(straight_length_px=100.0))
+    with pytest.raises(EstimationError, match='max_chord_ratio'):
+        est.estimate(image)
+    ok = AngleEstimator(EstimatorParameters(straight_length_px=LENGTH)).estimate(image)
+    assert ok.angle_rad == pytest.approx(0.0, abs=0.01)
+
+
+@pytest.mark.parametrize('image', [np.zeros((10, 10), np.uint8), np.zeros((10, 10, 3), float),
+                                   np.zeros((0, 10, 3), np.uint8)])
+def test_non_colour_arrays_are_refused(image):
+    with pytest.raises(EstimationError):
+        AngleEstimator().estimate(image)
+
+
+@pytest.mark.parametrize('changes, match', [
+    ({'method': 'magic'}, 'method must be one of hsv, paper'),
+    ({'red_hue_min': 180}, 'red_hue_min must be in \\[0, 179\\]'),
+    ({'blue_sat_min': 256}, 'blue_sat_min'),
+    ({'blue_hue_min': 140}, 'only the red range may wrap'),
+    ({'min_blob_area_px': 0}, 'min_blob_area_px'),
+    ({'coarse_step': 0}, 'coarse_step'),
+    ({'straight_length_px': -1.0}, 'straight_length_px'),
+    ({'base_axis_rad': float('nan')}, 'base_axis_rad must be finite'),
+    ({'min_blob_area_px': '20'}, 'min_blob_area_px must be of type int'),
+    ({'track': 1}, 'track must be of type bool'),
+    ({'weight_floor': 4.5}, 'weight_floor must be of type int'),
+])
+def test_bad_parameters_are_refused_by_name(changes, match):
+    with pytest.raises(ValueError, match=match):
+        EstimatorParameters().replace(**changes)

@@ -1,0 +1,80 @@
+import math
+
+import numpy as np
+import pytest
+
+from angle_estimator import geometry
+
+ANGLES = np.array([-5.5, -3.0, -1.0, -0.2, 0.0, 0.3, 1.0, 2.5, math.pi, 4.0, 5.5, 6.2])
+AXES = [-math.pi / 2, 0.0, 0.7, math.pi]
+
+
+@pytest.mark.parametrize('beta', AXES)
+def test_angle_of_an_ideal_arc_is_recovered_both_signs_up_to_2pi(beta):
+    root = (300.0, 400.0)
+    tips = geometry.arc_tip_px(root, ANGLES, 250.0, beta)
+    np.testing.assert_allclose(geometry.bending_angle_rad(root, tips, beta), ANGLES,
+                               atol=1e-9)
+
+
+@pytest.mark.parametrize('beta', AXES)
+def test_radius_times_angle_is_the_arc_length(beta):
+    root = (300.0, 400.0)
+    bent = ANGLES[ANGLES != 0]
+    tips = geometry.arc_tip_px(root, bent, 250.0, beta)
+    radius = geometry.radius_of_curvature_px(root, tips, beta)
+    np.testing.assert_allclose(radius * bent, 250.0, rtol=1e-9)
+    assert np.all(np.sign(radius) == np.sign(bent))
+
+
+def test_straight_actuator_has_infinite_radius_and_zero_angle():
+    root = (10.0, 100.0)
+    tip = geometry.arc_tip_px(root, 0.0, 80.0)
+    np.testing.assert_allclose(tip, (10.0, 20.0), atol=1e-12)  # default axis: up
+    assert geometry.bending_angle_rad(root, tip) == pytest.approx(0.0, abs=1e-12)
+    assert abs(geometry.radius_of_curvature_px(root, tip)) > 1e12  # cos(-pi/2) is not 0 in floats
+    assert math.isinf(geometry.radius_of_curvature_px(root, (90.0, 100.0), 0.0))
+
+
+def test_default_axis_positive_angle_bends_right():
+    tip = geometry.arc_tip_px((0.0, 0.0), 1.0, 100.0)
+    assert tip[0] > 0 and tip[1] < 0
+
+
+@pytest.mark.parametrize('theta', [0.2, 1.0, 3.0, 5.5])
+def test_paper_equations_agree_with_chord_form_for_positive_bends(theta):
+    # Eq. (22) corrected and eq. (23) in the paper's (x, y): the same numbers.
+    root, length = (50.0, 300.0), 200.0
+    tip = geometry.arc_tip_px(root, theta, length)
+    x, y = geometry.paper_xy_px(root, tip, length)
+    assert geometry.paper_angle_rad(x, y, length) == pytest.approx(theta, abs=1e-9)
+    assert geometry.paper_radius_px(x, y, length) == pytest.approx(length / theta, rel=1e-9)
+    assert geometry.radius_of_curvature_px(root, tip) == pytest.approx(length / theta, rel=1e-9)
+
+
+def test_printed_eq22_without_the_y_is_wrong():
+    # The printed "-2 L0" (no y) does not give L0 / theta; the corrected one does.
+    root, length, theta = (0.0, 0.0), 200.0, 1.5
+    x, y = geometry.paper_xy_px(root, geometry.arc_tip_px(root, theta, length), length)
+    printed = (x ** 2 + y ** 2 - 2 * length + length ** 2) / (2 * x)
+    assert abs(printed - length / theta) > 1.0
+
+
+def test_chord_length_ratio_matches_the_arc():
+    tips = geometry.arc_tip_px((0.0, 0.0), ANGLES, 100.0)
+    np.testing.assert_allclose(np.hypot(tips[:, 0], tips[:, 1]) / 100.0,
+                               geometry.chord_length_ratio(ANGLES), atol=1e-12)
+
+
+@pytest.mark.parametrize('beta', AXES)
+def test_calibration_from_a_straight_actuator(beta):
+    root = (123.0, 321.0)
+    tip = geometry.arc_tip_px(root, 0.0, 150.0, beta)
+    axis, length = geometry.calibrate_from_markers(root, tip)
+    assert math.cos(axis - beta) == pytest.approx(1.0, abs=1e-12)
+    assert length == pytest.approx(150.0, rel=1e-12)
+
+
+def test_calibration_refuses_coincident_markers():
+    with pytest.raises(ValueError, match='coincide'):
+        geometry.calibrate_from_markers((1.0, 2.0), (1.0, 2.0))
