@@ -12,8 +12,12 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>actuator_ros_utils</exec_depend>
+  <!-- robust_stability panel (b) and operator_controller.report run plant_sim headless -->
+  <exec_depend>plant_sim</exec_depend>
 
-  <test_depend>plant_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'controller = operator_controller.controller_node:main',
+            'robust_stability = operator_controller.robust_stability:main',
         ],
     },
 )

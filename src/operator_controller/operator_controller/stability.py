@@ -1,0 +1,129 @@
+"""Linearised, sampled closed loop of either controller with a lagging plant (no rclpy).
+
+The static per-sample analysis of the inner loop (section 5 of
+docs/controller.md) assumes the plant settles within one camera period.
+The plant of plant_sim does not: the command passes a tube delay T_d, a
+first-order regulator lag tau and second-order bending dynamics (omega_n,
+zeta) before it shows in the angle. This module linearises everything
+around an operating angle theta0 and builds the exact sampled loop:
+
+* plant, per internal step h: delay line of N_d = round(T_d/h) samples,
+  p+ = p + (u_d - p)(1 - exp(-h/tau)), theta_s = s_true p (s_true = d theta/dp
+  of the TRUE actuator at theta0), bending state (theta, omega) advanced by
+  the exact zero-order-hold discretisation; lifted to the camera period T
+  with the command held constant over the period;
+* controller, linearised at theta0 with the NOMINAL model.
+
+`spectral_radius` < 1 means the loop is locally asymptotically stable at
+theta0. It uses only numpy/scipy and the parameters it is given (the same
+defaults as plant_sim.PlantParameters), not plant_sim's code.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from actuator_model import ActuatorParameters, angle_slope_rad_per_pa, pressure_from_angle
+
+from .controller import ControllerParameters
+from .operators import Operators
+
+
+@dataclass(frozen=True)
+class LagModel:
+    """Linear pressure-to-angle dynamics of the plant (defaults as plant_sim's)."""
+
+    regulator_time_constant_s: float = 0.05
+    tube_delay_s: float = 0.02
+    natural_frequency_rad_s: float = 30.0
+    damping_ratio: float = 0.7
+    internal_step_s: float = 1e-3
+
+
+def lifted_plant(lag: LagModel, slope_rad_per_pa: float, period_s: float):
+    """(Phi, Gamma, C) of x_{k+1} = Phi x_k + Gamma u_k, y_k = C x_k, sampled every period_s.
+
+    u [Pa] held over the period; y [rad]; linear around an operating point
+    where the static gain d theta / d p is slope_rad_per_pa.
+    """
+    h = lag.internal_step_s
+    nd = int(round(lag.tube_delay_s / h))
+    size = nd + 3  # delay line, p, theta, omega
+    a = np.zeros((size, size))
+    b = np.zeros(size)
+    # Delay line: element 0 is the oldest; u enters at the end.
+    for i in range(nd - 1):
+        a[i, i + 1] = 1.0
+    if nd:
+        b[nd - 1] = 1.0
+    ip, it, iw = nd, nd + 1, nd + 2
+    lag_gain = -math.expm1(-h / lag.regulator_time_constant_s)
+    wn, zeta = lag.natural_frequency_rad_s, lag.damping_ratio
+    big = np.zeros((3, 3))
+    big[:2, :2] = np.array([[0.0, 1.0], [-wn * wn, -2.0 * zeta * wn]]) * h
+    big[1, 2] = wn * wn * h
+    phi = scipy.linalg.expm(big)
+    # Bending advanced with theta_s of the pressure BEFORE its update (as plant_sim does).
+    a[it, it], a[it, iw], a[iw, it], a[iw, iw] = phi[0, 0], phi[0, 1], phi[1, 0], phi[1, 1]
+    a[it, ip], a[iw, ip] = phi[0, 2] * slope_rad_per_pa, phi[1, 2] * slope_rad_per_pa
+    a[ip, ip] = 1.0 - lag_gain
+    if nd:
+        a[ip, 0] = lag_gain
+    else:
+        b[ip] = lag_gain
+    steps = int(round(period_s / h))
+    big_phi = np.linalg.matrix_power(a, steps)
+    gamma = np.zeros(size)
+    power = np.eye(size)
+    for _ in range(steps):
+        gamma += power @ b
+        power = a @ power
+    c = np.zeros(size)
+    c[it] = 1.0
+    return big_phi, gamma, c
+
+
+def closed_loop_matrix(params: ControllerParameters, angle_rad: float,
+                       true_actuator: ActuatorParameters, lag: LagModel = LagModel()):
+    """State matrix of the linearised sampled loop at the operating angle [rad].
+
+    State [plant state at t_k; integral x_{k-1}]. Controller linearised:
+    operator mode  du = (p'(theta0) + 2 C1/K) dy - (2 C1/K) dv,
+    pi mode        du = dv;  v = kp e + x, x_k = x_{k-1} + ki T e_k, e = -dy.
+    """
+    period = params.period_s
+    slope_true = float(angle_slope_rad_per_pa(
+        pressure_from_angle(angle_rad, true_actuator), true_actuator))
+    phi, gamma, c = lifted_plant(lag, slope_true, period)
+    if params.mode == 'operator':
+        k = params.k_m2_per_pa
+        if k is None:  # scheduled on the reference, which is the operating point here
+            ops = Operators(params.actuator, -1.0)
+            k = params.k_ratio / ops.d_prime(ops.n_inv(angle_rad))
+        ops = Operators(params.actuator, k)
+        g = 2.0 * ops.c1_m2 / k
+        p_slope = 1.0 / float(angle_slope_rad_per_pa(
+            pressure_from_angle(angle_rad, params.actuator), params.actuator))
+        kp, ki_t = params.kp, params.ki_per_s * period
+        du_dy, du_dv = p_slope + g, -g
+    else:
+        kp, ki_t = params.pi_kp_pa_per_rad, params.pi_ki_pa_per_rad_s * period
+        du_dy, du_dv = 0.0, 1.0
+    # u_k = du_dy y_k + du_dv (-(kp + ki T) y_k + x_{k-1})
+    c1 = du_dy - du_dv * (kp + ki_t)
+    n = phi.shape[0]
+    m = np.zeros((n + 1, n + 1))
+    m[:n, :n] = phi + np.outer(gamma, c) * c1
+    m[:n, n] = gamma * du_dv
+    m[n, :n] = -ki_t * c
+    m[n, n] = 1.0
+    return m
+
+
+def spectral_radius(params: ControllerParameters, angle_rad: float,
+                    true_actuator: ActuatorParameters, lag: LagModel = LagModel()) -> float:
+    """Largest |eigenvalue| of closed_loop_matrix: < 1 means locally stable at angle_rad."""
+    return float(np.max(np.abs(np.linalg.eigvals(
+        closed_loop_matrix(params, angle_rad, true_actuator, lag)))))

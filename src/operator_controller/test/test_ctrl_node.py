@@ -1,0 +1,144 @@
+"""The controller node over real rclpy: bounded commands, NaN, references, parameters, watchdog."""
+
+import math
+
+import pytest
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64
+
+from actuator_ros_utils.qos import COMMAND_QOS
+from operator_controller.controller_node import ControllerNode
+
+
+@pytest.fixture
+def rig(ros_context):
+    import rclpy
+    context, executor, spin_until = ros_context
+
+    def make(**overrides):
+        node = ControllerNode(context=context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in overrides.items()])
+        peer = rclpy.create_node('ctrl_test_peer', context=context)
+        commands = []
+        peer.create_subscription(Float64, 'actuator/pressure_cmd',
+                                 lambda msg: commands.append(msg.data), COMMAND_QOS)
+        angle = peer.create_publisher(Float64, 'actuator/angle', COMMAND_QOS)
+        ref = peer.create_publisher(Float64, 'actuator/angle_ref', COMMAND_QOS)
+        executor.add_node(node)
+        executor.add_node(peer)
+        spin_until(lambda: angle.get_subscription_count() and peer.count_publishers(
+            'actuator/pressure_cmd'), 10.0)
+        return node, commands, angle, ref, spin_until
+
+    return make
+
+
+@pytest.mark.node
+def test_angle_in_bounded_pressure_out_and_nan_ignored(rig):
+    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=30.0)
+    p_max = node.controller.params.max_pressure_pa
+    for value in (0.0, 0.5, 1.5):
+        count = len(commands)
+        angle.publish(Float64(data=value))
+        assert spin_until(lambda: len(commands) > count, 5.0)
+    assert all(0.0 <= c <= p_max for c in commands) and commands[-1] > 0.0
+    count = len(commands)
+    angle.publish(Float64(data=math.nan))
+    angle.publish(Float64(data=math.inf))
+    assert spin_until(lambda: node.nan_count == 2, 5.0)
+    angle.publish(Float64(data=1.6))
+    assert spin_until(lambda: len(commands) == count + 1, 5.0)  # NaN/inf published nothing
+
+
+@pytest.mark.node
+def test_reference_topic_out_of_range_is_rejected(rig):
+    node, commands, angle, ref, spin_until = rig(reference=1.0, watchdog_timeout_s=30.0)
+    ref.publish(Float64(data=7.0))
+    ref.publish(Float64(data=-0.5))
+    assert spin_until(lambda: node.rejected_references == 2, 5.0)
+    assert node.reference_rad == 1.0
+    ref.publish(Float64(data=2.5))
+    assert spin_until(lambda: node.reference_rad == 2.5, 5.0)
+
+
+@pytest.mark.node
+def test_invalid_parameter_updates_are_rejected_and_change_nothing(rig):
+    node, *_ = rig(watchdog_timeout_s=30.0)
+    before = node.controller
+    for name, value, reason in [('K', 0.5, 'diverges'), ('reference', 6.0, 'outside'),
+                                ('kp', -1.0, 'out of range'), ('mode', 'pid', 'one of'),
+                                ('p_max_pa', 59e3, 'above'), ('k_ratio', 0.5, '> 0.5')]:
+        result = node.set_parameters([Parameter(name, value=value)])[0]
+        assert not result.successful and reason in result.reason, (name, result.reason)
+        assert node.controller is before
+    ok = node.set_parameters([Parameter('mode', value='pi'), Parameter('pi_kp', value=500.0)])
+    assert all(r.successful for r in ok)
+    assert node.controller.params.mode == 'pi'
+    assert node.controller.params.pi_kp_pa_per_rad == 500.0
+
+
+@pytest.mark.node
+def test_override_outside_range_refuses_to_start(ros_context):
+    from rclpy.exceptions import ParameterException
+    context, _, _ = ros_context
+    with pytest.raises((ValueError, ParameterException), match='watchdog_timeout_s'):
+        ControllerNode(context=context,
+                       parameter_overrides=[Parameter('watchdog_timeout_s', value=-1.0)])
+    with pytest.raises(ValueError, match='K = 0.001'):
+        ControllerNode(context=context, parameter_overrides=[Parameter('K', value=1e-3)])
+
+
+@pytest.mark.node
+def test_watchdog_goes_safe_and_resumes_without_a_jump(rig):
+    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=0.3)
+    for _ in range(5):
+        count = len(commands)
+        angle.publish(Float64(data=0.5))
+        assert spin_until(lambda: len(commands) > count, 5.0)
+    wound_up = commands[-1]
+    assert wound_up > 5000.0
+    assert spin_until(lambda: node.watchdog_trips == 1, 5.0)
+    assert spin_until(lambda: commands[-1] == 0.0, 5.0)
+    count = len(commands)
+    angle.publish(Float64(data=0.0))
+    assert spin_until(lambda: len(commands) > count, 5.0)
+    ctrl = node.controller
+    du_dv = 2.0 * ctrl.operators.c1_m2 / abs(ctrl.k_m2_per_pa)
+    one_increment = ctrl.tracker.increment(3.0) * du_dv
+    # From 0 Pa by at most one integrator increment, not back to the wound-up command.
+    assert 0.0 <= commands[-1] <= one_increment + 1e-6 < wound_up
+
+
+@pytest.mark.parametrize('name, mode', [('operator.yaml', 'operator'), ('baseline_pi.yaml', 'pi'),
+                                        ('operator_paper_sim.yaml', 'operator')])
+def test_shipped_yaml_files_build_valid_parameters(name, mode):
+    import pathlib
+
+    import yaml
+
+    from actuator_model import TABLE1
+    from operator_controller.controller_node import SPECS, build_parameters
+    path = pathlib.Path(__file__).resolve().parent.parent / 'config' / name
+    values = {spec.name: spec.default for spec in SPECS}
+    overrides = yaml.safe_load(path.read_text())['controller']['ros__parameters']
+    assert set(overrides) <= set(values), set(overrides) - set(values)
+    values.update({k: float(v) if isinstance(values[k], float) else v
+                   for k, v in overrides.items()})
+    params = build_parameters(values, TABLE1)
+    assert params.mode == mode and params.actuator.dead_zone_pa == 2000.0
+
+
+@pytest.mark.node
+def test_actuator_yaml_sets_the_nominal_model(ros_context, tmp_path):
+    from actuator_model import TABLE1
+    context, _, _ = ros_context
+    path = tmp_path / 'actuator.yaml'
+    TABLE1.replace(youngs_modulus_pa=1.2e6, dead_zone_pa=500.0).to_yaml(path)
+    node = ControllerNode(context=context, parameter_overrides=[
+        Parameter('actuator_yaml', value=str(path)), Parameter('dead_zone_pa', value=1500.0)])
+    try:
+        nominal = node.controller.params.actuator
+        assert nominal.youngs_modulus_pa == 1.2e6  # from the file (parameter at its default)
+        assert nominal.dead_zone_pa == 1500.0      # set explicitly: overrides the file
+    finally:
+        node.destroy_node()
