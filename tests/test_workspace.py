@@ -8,7 +8,6 @@ import os
 import pathlib
 import re
 import subprocess
-import sys
 
 import pytest
 from catkin_pkg.package import parse_package
@@ -173,3 +172,10 @@ def test_ros2_run_script_execs_like_ros2_run():
                              capture_output=True, text=True, timeout=60)
     assert missing.returncode == 1 and 'no executable' in missing.stderr
 
+
+
+def test_code_has_no_undefined_names_or_unused_imports():
+    result = subprocess.run(['ruff', 'check', '--select', 'F,E9', '--no-cache', 'src', 'tests',
+                             'benchmarks', 'conftest.py'], cwd=WORKSPACE, capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stdout[-4000:]

@@ -11,15 +11,14 @@ with the reason and publishes the running count of rejected frames on
 import math
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64, UInt64
 
 from actuator_ros_utils.param_spec import ParamSpec
-from actuator_ros_utils.parameters import (declare_parameters, exit_if_help,
-                                           make_set_parameters_callback)
+from actuator_ros_utils.parameters import (declare_parameters,
+                                          make_set_parameters_callback)
+from actuator_ros_utils.node_main import run_node
 from actuator_ros_utils.qos import COMMAND_QOS, SENSOR_DATA_QOS
 
 from .estimator import AngleEstimator, EstimationError, EstimatorParameters
@@ -145,27 +144,8 @@ class EstimatorNode(Node):
 
 
 def main(args=None):
-    exit_if_help(args, 'estimator', SUMMARY, SPECS)
-    rclpy.init(args=args)
-    try:
-        node = EstimatorNode()
-    except ValueError as exc:
-        print(f'estimator: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: BLE001
-        # SIGTERM shuts the context down; a wait set built at that instant fails
-        # with RCLError instead of ExternalShutdownException. Only then is it benign.
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(EstimatorNode, 'ros2 run angle_estimator estimator', SUMMARY, SPECS, args)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

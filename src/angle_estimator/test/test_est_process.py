@@ -4,8 +4,14 @@ import pathlib
 import subprocess
 
 import pytest
+import rclpy
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float64
 
 from actuator_model import TABLE1
+from actuator_ros_utils.executables import resolve_executable
+from actuator_ros_utils.processes import stop_process
+from actuator_ros_utils.qos import COMMAND_QOS, SENSOR_DATA_QOS
 from plant_sim.camera import CameraParameters, CameraRenderer
 
 pytestmark = pytest.mark.process
@@ -13,18 +19,7 @@ pytestmark = pytest.mark.process
 CONFIG = pathlib.Path(__file__).resolve().parents[1] / 'config' / 'estimator.yaml'
 
 
-def _stop(process):
-    if process.poll() is None:
-        process.terminate()
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(timeout=10)
-
-
 def test_help_answers_without_starting_ros():
-    from actuator_ros_utils.executables import resolve_executable
     result = subprocess.run([resolve_executable('angle_estimator', 'estimator'), '--help'],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 0
@@ -32,7 +27,6 @@ def test_help_answers_without_starting_ros():
 
 
 def test_bad_parameter_file_value_stops_the_node_with_the_reason(tmp_path):
-    from actuator_ros_utils.executables import resolve_executable
     bad = tmp_path / 'bad.yaml'
     bad.write_text('estimator:\n  ros__parameters:\n    blue_hue_min: 140\n')
     result = subprocess.run([resolve_executable('angle_estimator', 'estimator'), '--ros-args',
@@ -42,13 +36,6 @@ def test_bad_parameter_file_value_stops_the_node_with_the_reason(tmp_path):
 
 
 def test_estimator_process_turns_frames_into_angles(ros_context, tmp_path):
-    import rclpy
-    from sensor_msgs.msg import Image
-    from std_msgs.msg import Float64
-
-    from actuator_ros_utils.executables import resolve_executable
-    from actuator_ros_utils.qos import COMMAND_QOS, SENSOR_DATA_QOS
-
     context, executor, spin_until = ros_context
     helper = rclpy.create_node('est_process_helper', context=context)
     executor.add_node(helper)
@@ -78,7 +65,7 @@ def test_estimator_process_turns_frames_into_angles(ros_context, tmp_path):
                 return spin_until(lambda: angles and abs(angles[-1] - angle) < 0.02, 0.3)
             assert spin_until(measured, 30.0), f'no angle near {angle} rad, got {angles[-3:]}'
     finally:
-        _stop(process)
+        stop_process(process)
         log.seek(0)
         output = log.read()
         log.close()

@@ -9,16 +9,14 @@ node only glues it to ROS (parameters, bad input, watchdog).
 import math
 import sys
 
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
 from actuator_model import TABLE1, ActuatorParameters
 from actuator_ros_utils.param_spec import ParamSpec
-from actuator_ros_utils.parameters import (declare_parameters, exit_if_help,
-                                           make_set_parameters_callback)
+from actuator_ros_utils.parameters import (declare_parameters,
+                                          make_set_parameters_callback)
+from actuator_ros_utils.node_main import run_node
 from actuator_ros_utils.qos import COMMAND_QOS
 
 from .controller import MODES, SAFETY_CAP_PA, ControllerParameters, make_controller
@@ -185,29 +183,7 @@ class ControllerNode(Node):
 
 
 def main(args=None):
-    argv = sys.argv if args is None else args
-    exit_if_help(argv, 'ros2 run operator_controller controller', SUMMARY, SPECS)
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, OSError, ParameterException) as exc:
-        print(f'controller: {exc}', file=sys.stderr)
-        return 1
-    except Exception:
-        # SIGTERM can shut the context down while the executor builds its wait
-        # set; rclpy then raises RCLError instead of ExternalShutdownException.
-        if node is not None and not rclpy.ok():
-            return 0
-        raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(ControllerNode, 'ros2 run operator_controller controller', SUMMARY, SPECS, args)
 
 
 if __name__ == '__main__':

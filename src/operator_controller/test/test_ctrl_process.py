@@ -7,13 +7,14 @@ import subprocess
 import pytest
 from std_msgs.msg import Float64
 
+from actuator_ros_utils.executables import resolve_executable
+from actuator_ros_utils.processes import stop_process
 from actuator_ros_utils.qos import COMMAND_QOS
 
 CONFIG = pathlib.Path(__file__).resolve().parent.parent / 'config'
 
 
 def _exe(name):
-    from actuator_ros_utils.executables import resolve_executable
     return resolve_executable('operator_controller', name)
 
 
@@ -32,7 +33,7 @@ def test_bad_yaml_value_exits_with_a_reason(tmp_path):
     bad.write_text('controller:\n  ros__parameters:\n    K: 0.5\n')
     done = subprocess.run([_exe('controller'), '--ros-args', '--params-file', str(bad)],
                           capture_output=True, text=True, timeout=60)
-    assert done.returncode == 1 and 'diverges' in done.stderr
+    assert done.returncode == 2 and "diverges" in done.stderr
 
 
 @pytest.mark.process
@@ -59,10 +60,5 @@ def test_node_process_answers_angles_with_bounded_commands(ros_context, config):
         assert spin_until(publish_and_wait, 20.0)
         assert all(0.0 <= c <= 60e3 for c in commands) and max(commands) > 1000.0
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
+        stop_process(proc)
     assert proc.returncode in (0, -15), proc.stdout.read() if proc.stdout else ''

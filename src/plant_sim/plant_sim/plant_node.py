@@ -10,18 +10,16 @@ plant_sim.camera; this node only glues them to ROS.
 import math
 import sys
 
-import rclpy
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
 
 from actuator_model import TABLE1, ActuatorParameters
-from actuator_ros_utils.parameters import (declare_parameters, exit_if_help,
-                                           make_set_parameters_callback)
+from actuator_ros_utils.parameters import (declare_parameters,
+                                          make_set_parameters_callback)
 from actuator_ros_utils.param_spec import ParamSpec
+from actuator_ros_utils.node_main import run_node
 from actuator_ros_utils.qos import COMMAND_QOS, SENSOR_DATA_QOS
 
 from .camera import DEFAULT_SCALE_PX_PER_M, CameraParameters, CameraRenderer
@@ -207,29 +205,7 @@ class PlantNode(Node):
 
 
 def main(args=None):
-    argv = sys.argv if args is None else args
-    exit_if_help(argv, 'ros2 run plant_sim plant', SUMMARY, SPECS)
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlantNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, OSError, ParameterException) as exc:
-        print(f'plant: {exc}', file=sys.stderr)
-        return 1
-    except Exception:
-        # SIGTERM can shut the context down while the executor builds its wait
-        # set; rclpy then raises RCLError instead of ExternalShutdownException.
-        if node is not None and not rclpy.ok():
-            return 0
-        raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PlantNode, 'ros2 run plant_sim plant', SUMMARY, SPECS, args)
 
 
 if __name__ == '__main__':

@@ -7,33 +7,11 @@ import pytest
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
 
+from actuator_ros_utils.executables import resolve_executable
+from actuator_ros_utils.processes import stop_process
 from actuator_ros_utils.qos import COMMAND_QOS, SENSOR_DATA_QOS
 
 pytestmark = pytest.mark.process
-
-
-def resolve_executable(package, executable):
-    """`<prefix>/lib/<package>/<executable>` from the ament index, as `ros2 run` finds it.
-
-    actuator_bringup.executables.resolve_executable does the same, but
-    actuator_bringup exec-depends on plant_sim, so a test_depend on it here
-    would make a dependency cycle for colcon.
-    """
-    import os
-
-    from ament_index_python.packages import get_package_prefix
-    path = os.path.join(get_package_prefix(package), 'lib', package, executable)
-    assert os.access(path, os.X_OK), f'{path} is not an executable; run scripts/setup.sh'
-    return path
-
-
-def stop(process):
-    process.terminate()
-    try:
-        process.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait(timeout=10)
 
 
 def test_plant_process_help_exits_zero_without_ros():
@@ -73,7 +51,7 @@ def test_plant_process_publishes_images_and_responds(ros_context):
                           or command.publish(Float64(data=9000.0)), 20.0)
         assert process.poll() is None
     finally:
-        stop(process)
+        stop_process(process)
     output = process.stdout.read().decode(errors='replace')
     assert 'Traceback' not in output, output
     assert process.returncode == 0, output
