@@ -30,6 +30,9 @@ if [ "$(cat install/.source.sha256 2>/dev/null || true)" != "$src_hash" ] || [ !
   echo "setup: colcon build"
   # shellcheck disable=SC1091
   source .venv/bin/activate
+  # A source file deleted since the last build leaves a dangling link that
+  # colcon's symlink install trips over.
+  [ -d build ] && find build install -xtype l -delete 2>/dev/null || true
   colcon build --symlink-install 2>&1 | tail -n 5
   [ -f install/setup.bash ] || { echo "setup: colcon build wrote no install/setup.bash" >&2; exit 1; }
   echo "$src_hash" > install/.source.sha256

@@ -3,11 +3,12 @@
 <package format="3">
   <name>actuator_bringup</name>
   <version>0.1.0</version>
-  <description>Experiments end to end: scenarios, Fast DDS profile, bag recording and replay, metrics and plots.</description>
+  <description>Experiments end to end: scenarios, Fast DDS profile, bags, metrics and plots.</description>
   <maintainer email="actuator-team@example.org">Actuator control team</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>actuator_model</exec_depend>
+  <exec_depend>actuator_ros_utils</exec_depend>
   <exec_depend>operator_controller</exec_depend>
   <exec_depend>plant_sim</exec_depend>
   <exec_depend>angle_estimator</exec_depend>
@@ -16,9 +17,12 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- pip, no rosdep key: rosbags (bag writing/reading), mcap (repair of truncated files),
+       mcap-ros2-support (tests only). -->
 
   <test_depend>python3-pytest</test_depend>
 

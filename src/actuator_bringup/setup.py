@@ -18,11 +18,16 @@ setup(
     zip_safe=True,
     maintainer='Actuator control team',
     maintainer_email='actuator-team@example.org',
-    description='Experiments end to end: scenarios, Fast DDS profile, bag recording and replay, metrics and plots.',
+    description='Experiments end to end: scenarios, Fast DDS profile, bags, metrics and plots.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'experiment = actuator_bringup.experiment:main',
+            'record = actuator_bringup.record:main',
+            'play = actuator_bringup.play:main',
+            'info = actuator_bringup.info:main',
+            'repair = actuator_bringup.repair:main',
+            'export = actuator_bringup.export:main',
         ],
     },
 )

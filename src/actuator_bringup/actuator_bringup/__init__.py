@@ -1,1 +1,1 @@
-"""Experiments end to end: scenarios, Fast DDS profile, bag recording and replay, metrics and plots."""
+"""Experiments end to end: scenarios, Fast DDS profile, bags, metrics and plots."""

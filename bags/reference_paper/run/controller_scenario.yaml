@@ -1,0 +1,4 @@
+# scenario paper: controller overrides
+/**:
+  ros__parameters:
+    mode: operator

@@ -1,0 +1,3 @@
+# scenario paper: estimator overrides
+/**:
+  ros__parameters: {}

@@ -1,0 +1,314 @@
+"""actuator_bringup: image transport, bag recording, end-to-end camera -> command latency.
+
+1. Transport: 640x480 rgb8 Images between two processes (publisher 30 Hz,
+   subscriber stamps arrival), one-way latency (arrival - header stamp, same
+   host clock) and loss, reliable and sensor-data QoS, with the shipped
+   Fast DDS profile (16 MB shared-memory segment) vs Fast DDS defaults.
+2. Recording: a publisher process sends 640x480 rgb8 Images at 30 Hz for
+   60 s with the plant's QoS (sensor data); the `record` executable records
+   them; drops = published (counted by the publisher) - recorded (in the bag).
+3. End-to-end latency: plant (camera at 10 Hz or 100 Hz), estimator and
+   controller as processes; a probe node subscribes camera/image_raw and
+   actuator/pressure_cmd and attributes each command to the newest frame it
+   received before that command; latency = command arrival - that frame's
+   header stamp (the plant stamps a frame with its capture time). This is
+   exact while the estimator keeps up with the camera (commands/frames = 1);
+   if it drops frames the newest frame may not be the one it processed and
+   the figure is a lower bound, so the ratio is reported too.
+
+Also runnable alone: `python benchmarks/bench_bringup.py transport|record|latency`.
+"""
+
+import json
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = pathlib.Path(__file__).resolve()
+PROFILE = HERE.parents[1] / 'src' / 'actuator_bringup' / 'config' / 'fastdds_shm.xml'
+WIDTH, HEIGHT = 640, 480
+
+
+def _env(profile=True, domain=None):
+    env = dict(os.environ)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    # 0..101 keeps Fast DDS ports out of Linux's ephemeral range
+    env['ROS_DOMAIN_ID'] = str(domain if domain is not None else 1 + (os.getpid() + 50) % 100)
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    if profile:
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(PROFILE)
+    else:
+        env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
+    return env
+
+
+def _qos(name):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+    if name == 'sensor':
+        return qos_profile_sensor_data
+    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+# -- child process roles ---------------------------------------------------------------
+def _role_image_pub(qos_name, count, rate_hz, wait_s):
+    """Publish `count` images at rate_hz once a subscriber is there; print the count."""
+    import rclpy
+    from sensor_msgs.msg import Image
+    rclpy.init()
+    node = rclpy.create_node('bench_image_pub')
+    pub = node.create_publisher(Image, 'bench/image', _qos(qos_name))
+    deadline = time.monotonic() + wait_s
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.5)                      # let the subscriber's reader match completely
+    msg = Image(height=HEIGHT, width=WIDTH, encoding='rgb8', step=WIDTH * 3,
+                data=bytes(WIDTH * HEIGHT * 3))
+    start = time.monotonic()
+    sent = 0
+    try:
+        for i in range(count):
+            delay = start + i / rate_hz - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            msg.header.stamp = node.get_clock().now().to_msg()
+            msg.header.frame_id = str(i)
+            pub.publish(msg)
+            sent += 1
+    except KeyboardInterrupt:
+        pass
+    print(json.dumps({'published': sent}), flush=True)
+    time.sleep(1.0)
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def _role_image_sub(qos_name, count, timeout_s):
+    """Receive images; print the latencies [ms] (arrival - header stamp)."""
+    import rclpy
+    from sensor_msgs.msg import Image
+    rclpy.init()
+    node = rclpy.create_node('bench_image_sub')
+    latencies = []
+
+    def on_image(msg):
+        now = node.get_clock().now().nanoseconds
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        latencies.append((now - stamp) * 1e-6)
+    node.create_subscription(Image, 'bench/image', on_image, _qos(qos_name))
+    deadline = time.monotonic() + timeout_s
+    while len(latencies) < count and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(json.dumps({'latencies_ms': latencies}), flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def _child(role, *args, env):
+    return subprocess.Popen([sys.executable, str(HERE), '--role', role, *map(str, args)],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _json_out(proc, timeout_s):
+    try:
+        out, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+    lines = [line for line in out.splitlines() if line.startswith('{')]
+    if not lines:
+        raise RuntimeError(f'no result from child: {err[-500:]}')
+    return json.loads(lines[-1])
+
+
+# -- 1. transport ------------------------------------------------------------------------
+def measure_transport(profile, qos_name, count=150, rate_hz=30.0):
+    env = _env(profile)
+    sub = _child('image_sub', qos_name, count, count / rate_hz + 15, env=env)
+    pub = _child('image_pub', qos_name, count, rate_hz, 15, env=env)
+    sent = _json_out(pub, count / rate_hz + 30)['published']
+    lat = np.asarray(_json_out(sub, 30)['latencies_ms'])
+    median = float(np.median(lat)) if lat.size else float('nan')
+    return median, 1.0 - lat.size / max(sent, 1)
+
+
+def bench_transport(report):
+    results = {}
+    for qos_name in ('reliable', 'sensor'):
+        for profile in (True, False):
+            results[(qos_name, profile)] = measure_transport(profile, qos_name)
+    for qos_name, label in (('reliable', 'reliable'), ('sensor', 'sensor-data (best effort)')):
+        (lat, loss), (lat0, loss0) = results[(qos_name, True)], results[(qos_name, False)]
+        report.add('bringup: image transport', f'640x480 rgb8 one-way latency, {label}', lat,
+                   'ms', baseline='Fast DDS defaults', baseline_value=lat0,
+                   target='< 5 ms' if qos_name == 'reliable' else '',
+                   met=lat < 5.0 if qos_name == 'reliable' else None,
+                   note='' if qos_name != 'reliable' else
+                   'shipped profile config/fastdds_shm.xml (16 MB SHM segment + UDPv4) vs no '
+                   'profile; 150 frames at 30 Hz between two processes; latency = arrival - '
+                   'header stamp of the frames that arrived.')
+        report.add('bringup: image transport', f'640x480 rgb8 frames lost, {label}',
+                   100.0 * loss, '%', baseline='Fast DDS defaults',
+                   baseline_value=100.0 * loss0, target='0 %', met=loss == 0.0)
+
+
+# -- 2. recording ---------------------------------------------------------------------------
+def bench_recording(report, duration_s=60.0, rate_hz=30.0):
+    from actuator_bringup.bag_reader import bag_summary
+    from actuator_bringup.executables import resolve_executable
+    env = _env(True)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix='bench_record_'))
+    bag = tmp / 'images'
+    count = int(duration_s * rate_hz)
+    recorder = subprocess.Popen([resolve_executable('actuator_bringup', 'record'),
+                                 'bench/image', '-o', str(bag), '--max-duration-s', '10'],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
+    try:
+        pub = _child('image_pub', 'sensor', count, rate_hz, 30, env=env)
+        published = _json_out(pub, duration_s + 60)['published']
+        time.sleep(0.5)                  # frames still in flight reach the recorder
+        recorder.send_signal(signal.SIGINT)
+        recorder.communicate(timeout=60)
+        summary = bag_summary(bag)
+        recorded = sum(t.count for t in summary.topics)
+        size_mb = summary.size_bytes / 1e6
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+            recorder.communicate()
+        shutil.rmtree(tmp, ignore_errors=True)
+    drops = published - recorded
+    report.add('bringup: recording', f'640x480 rgb8 images dropped, {rate_hz:g} Hz for '
+               f'{duration_s:g} s', drops, 'frames', target='0', met=drops == 0,
+               note=f'published {published} (publisher count, sensor-data QoS as the plant), '
+                    f'recorded {recorded} by `record` (mcap, 10 s splits, {size_mb:.0f} MB, '
+                    f'{size_mb / duration_s:.1f} MB/s).')
+
+
+# -- 3. end-to-end latency ----------------------------------------------------------------
+def _role_latency_probe(duration_s, reference_rad):
+    import rclpy
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, \
+        qos_profile_sensor_data
+    from sensor_msgs.msg import Image
+    from std_msgs.msg import Float64
+    rclpy.init()
+    node = rclpy.create_node('bench_latency_probe')
+    frames = []                          # header stamps [ns] in arrival order
+    latencies = []
+    commands = [0]
+
+    def on_image(msg):
+        frames.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+
+    def on_command(_msg):
+        now = node.get_clock().now().nanoseconds
+        commands[0] += 1
+        if frames:
+            latencies.append((now - frames[-1]) * 1e-6)
+    node.create_subscription(Image, 'camera/image_raw', on_image, qos_profile_sensor_data)
+    node.create_subscription(Float64, 'actuator/pressure_cmd', on_command,
+                             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    ref = node.create_publisher(Float64, 'actuator/angle_ref',
+                                QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                           durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    ref.publish(Float64(data=reference_rad))
+    deadline = time.monotonic() + 30
+    while not latencies and time.monotonic() < deadline:   # wait for the loop to run
+        rclpy.spin_once(node, timeout_sec=0.05)
+    latencies.clear()
+    frames_at_start, commands[0] = len(frames), 0
+    end = time.monotonic() + duration_s
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(json.dumps({'latencies_ms': latencies, 'frames': len(frames) - frames_at_start,
+                      'commands': commands[0]}), flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def measure_latency(camera_rate_hz, duration_s=10.0):
+    from actuator_bringup.executables import resolve_executable
+    from actuator_bringup.processes import ManagedProcess, stop_all
+    from actuator_bringup.scenario import package_config
+    env = _env(True)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix='bench_latency_'))
+    plant_overrides = tmp / 'plant.yaml'
+    plant_overrides.write_text(f'/**:\n  ros__parameters:\n    camera_rate_hz: '
+                               f'{camera_rate_hz}\n')
+    controller_overrides = tmp / 'controller.yaml'
+    controller_overrides.write_text(f'/**:\n  ros__parameters:\n    sample_period_s: '
+                                    f'{1.0 / camera_rate_hz}\n')
+    procs = []
+    try:
+        procs.append(ManagedProcess('plant', [
+            resolve_executable('plant_sim', 'plant'), '--ros-args', '--params-file',
+            package_config('plant_sim', 'plant.yaml'), '--params-file', plant_overrides],
+            env, tmp / 'plant.log'))
+        procs.append(ManagedProcess('estimator', [
+            resolve_executable('angle_estimator', 'estimator')], env, tmp / 'estimator.log'))
+        procs.append(ManagedProcess('controller', [
+            resolve_executable('operator_controller', 'controller'), '--ros-args',
+            '--params-file', package_config('operator_controller', 'operator.yaml'),
+            '--params-file', controller_overrides], env, tmp / 'controller.log'))
+        probe = _child('latency_probe', duration_s, 3.0, env=env)
+        result = _json_out(probe, duration_s + 60)
+    finally:
+        stop_all(procs)
+        shutil.rmtree(tmp, ignore_errors=True)
+    lat = np.asarray(result['latencies_ms'])
+    return lat, result['frames'], result['commands']
+
+
+def bench_latency(report):
+    for rate in (10.0, 100.0):
+        lat, frames, commands = measure_latency(rate)
+        ratio = commands / max(frames, 1)
+        note = (f'camera {rate:g} Hz: {frames} frames and {commands} commands seen by the '
+                f'probe in 10 s (commands/frames {ratio:.2f}); command attributed to the '
+                'newest frame before it')
+        if ratio < 0.95:
+            note += ('; the estimator did not keep up, so the newest frame is not always the '
+                     'one it processed: the latency is a lower bound')
+        if rate == 10.0:
+            note += ('; higher than at 100 Hz, probably because every process idles 100 ms '
+                     'between frames and wakes up cold')
+        report.add('bringup: camera frame -> pressure command', f'median latency, {rate:g} Hz '
+                   'camera', float(np.median(lat)), 'ms', note=note + '.')
+        report.add('bringup: camera frame -> pressure command', f'p99 latency, {rate:g} Hz '
+                   'camera', float(np.percentile(lat, 99)), 'ms')
+
+
+def run(report):
+    bench_transport(report)
+    bench_recording(report)
+    bench_latency(report)
+
+
+if __name__ == '__main__':
+    if len(sys.argv) > 2 and sys.argv[1] == '--role':
+        role, args = sys.argv[2], sys.argv[3:]
+        if role == 'image_pub':
+            _role_image_pub(args[0], int(args[1]), float(args[2]), float(args[3]))
+        elif role == 'image_sub':
+            _role_image_sub(args[0], int(args[1]), float(args[2]))
+        elif role == 'latency_probe':
+            _role_latency_probe(float(args[0]), float(args[1]))
+        sys.exit(0)
+    sys.path.insert(0, str(HERE.parent))
+    from benchlib import Report
+    which = sys.argv[1:] or ['transport', 'record', 'latency']
+    rep = Report()
+    for name in which:
+        {'transport': bench_transport, 'record': bench_recording,
+         'latency': bench_latency}[name](rep)
+    for row in rep.rows:
+        if row.note:
+            print(f'  note ({row.metric}): {row.note}')

@@ -1,0 +1,260 @@
+"""From a recorded experiment bag to a CSV, step metrics and plots (no rclpy).
+
+Signals are the Float64 topics of the contract (relative names, recorded as
+`/<name>` in the root namespace): `actuator/angle` (estimate),
+`plant/angle_true`, `actuator/angle_ref`, `actuator/pressure_cmd`,
+`plant/pressure`. Time is the bag's receive time, shifted so that t = 0 is
+the step: the first reference message if the bag has one, else the first
+pressure command, else the first message.
+
+Metrics are plant_sim.metrics.step_metrics on the TRUE angle at its camera
+samples (the ground truth the simulator publishes; the estimate is used if
+the bag has no ground truth), with the reference held at its last value
+before each sample, and the peak of the COMMANDED pressure (what the
+controller asks the regulator for, the input pressure of the paper's
+Fig. 13). Plots follow Figs. 12-14: angle with reference, pressure, and
+(when the controller package provides it) the Lipschitz-norm estimate.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from actuator_bringup.bag_format import BagError
+from actuator_bringup.bag_reader import decoded_messages, open_reader
+
+ANGLE_TRUE = 'plant/angle_true'
+ANGLE_EST = 'actuator/angle'
+ANGLE_REF = 'actuator/angle_ref'
+PRESSURE_CMD = 'actuator/pressure_cmd'
+PRESSURE = 'plant/pressure'
+FLOAT64 = 'std_msgs/msg/Float64'
+
+
+@dataclass
+class RunSignals:
+    """Float64 signals of one run: topic (no leading '/') -> (time_s, values)."""
+
+    name: str
+    t0_ns: int
+    series: dict
+
+    def get(self, topic: str):
+        return self.series.get(topic, (np.empty(0), np.empty(0)))
+
+    def has(self, topic: str) -> bool:
+        return topic in self.series and self.series[topic][0].size > 0
+
+
+def load_signals(bag_dir, name: str | None = None) -> RunSignals:
+    """Read every Float64 topic of a bag into arrays; time 0 at the step (see module doc)."""
+    bag_dir = Path(bag_dir)
+    reader = open_reader(bag_dir)
+    try:
+        float_topics = [c.topic for c in reader.connections if c.msgtype == FLOAT64]
+    finally:
+        reader.close()
+    raw = {t.lstrip('/'): ([], []) for t in float_topics}
+    for topic, stamp, msg in decoded_messages(bag_dir, topics=set(float_topics)):
+        stamps, values = raw[topic.lstrip('/')]
+        stamps.append(stamp)
+        values.append(float(msg.data))
+    if not any(s for s, _ in raw.values()):
+        raise BagError(f'{bag_dir} has no Float64 messages to analyse')
+    firsts = {t: s[0] for t, (s, _) in raw.items() if s}
+    t0 = firsts.get(ANGLE_REF, firsts.get(PRESSURE_CMD, min(firsts.values())))
+    series = {t: ((np.asarray(s, dtype=np.int64) - t0) * 1e-9, np.asarray(v, dtype=float))
+              for t, (s, v) in raw.items()}
+    return RunSignals(name or bag_dir.name, int(t0), series)
+
+
+def held(signals: RunSignals, topic: str, at_s, before=math.nan):
+    """Zero-order hold of `topic` at times at_s: its last value at or before each time."""
+    t, v = signals.get(topic)
+    at_s = np.asarray(at_s, dtype=float)
+    if t.size == 0:
+        return np.full(at_s.shape, math.nan)
+    idx = np.searchsorted(t, at_s, side='right') - 1
+    out = np.where(idx >= 0, v[np.clip(idx, 0, None)], before)
+    return out.astype(float)
+
+
+def export_csv(signals: RunSignals, path) -> Path:
+    """One row per Float64 message: time_s, then every topic held at that time.
+
+    Topics that have not published yet at a row are empty cells. Columns are
+    sorted by topic name.
+    """
+    path = Path(path)
+    topics = sorted(signals.series)
+    times = np.unique(np.concatenate([signals.series[t][0] for t in topics]))
+    columns = [held(signals, t, times) for t in topics]
+    with path.open('w', newline='') as stream:
+        writer = csv.writer(stream)
+        writer.writerow(['time_s'] + topics)
+        for i, time_s in enumerate(times):
+            writer.writerow([f'{time_s:.9f}'] + [
+                '' if math.isnan(c[i]) else repr(float(c[i])) for c in columns])
+    return path
+
+
+def run_metrics(signals: RunSignals, reference_rad: float | None = None):
+    """plant_sim.metrics.StepMetrics of the run (see the module doc for what is used)."""
+    from plant_sim.metrics import step_metrics
+    angle_topic = ANGLE_TRUE if signals.has(ANGLE_TRUE) else ANGLE_EST
+    if not signals.has(angle_topic):
+        raise BagError(f'run {signals.name} has neither {ANGLE_TRUE} nor {ANGLE_EST}')
+    t, y = signals.get(angle_topic)
+    keep = t >= 0.0
+    t, y = t[keep], y[keep]
+    if signals.has(ANGLE_REF):
+        r_last = float(signals.get(ANGLE_REF)[1][-1])
+        ref = held(signals, ANGLE_REF, t, before=r_last)
+    elif reference_rad is not None:
+        ref = np.full(t.shape, float(reference_rad))
+    else:
+        raise BagError(f'run {signals.name}: no {ANGLE_REF} in the bag and no reference given')
+    pressure = None
+    p_topic = PRESSURE_CMD if signals.has(PRESSURE_CMD) else PRESSURE
+    if signals.has(p_topic):
+        pressure = held(signals, p_topic, t, before=0.0)
+        # a command issued between two camera samples still counts for the peak
+        pressure = np.maximum(pressure, _peak_between(signals, p_topic, t))
+    t, unique = np.unique(t, return_index=True)
+    return step_metrics(t, y[unique], ref[unique],
+                        None if pressure is None else pressure[unique])
+
+
+def _peak_between(signals, topic, t):
+    """Largest value of `topic` in (t[i-1], t[i]] for each sample (0 where none)."""
+    tp, vp = signals.get(topic)
+    out = np.zeros(t.shape)
+    bounds = np.searchsorted(tp, t, side='right')
+    start = 0
+    for i, stop in enumerate(bounds):
+        if stop > start:
+            out[i] = float(np.max(vp[start:stop]))
+            start = stop
+    return out
+
+
+def metrics_dict(metrics) -> dict:
+    """StepMetrics -> JSON-safe dict (inf/nan as strings)."""
+    def safe(v):
+        return v if math.isfinite(v) else str(v)
+    return {k: safe(float(v)) for k, v in asdict(metrics).items()}
+
+
+def write_metrics(metrics_by_run: dict, path) -> Path:
+    path = Path(path)
+    path.write_text(json.dumps({n: metrics_dict(m) for n, m in metrics_by_run.items()},
+                               indent=2) + '\n')
+    return path
+
+
+def lipschitz_series(signals: RunSignals, controller_values: dict):
+    """(time_s, running estimate) of ||A(N + dN) - A N||_Lip (eq. 15) from the records, or None.
+
+    Uses operator_controller.robust.lipschitz_from_signals on the regulator
+    pressure (plant/pressure, held at each angle sample) and the estimated
+    angle, with the controller's nominal model and K (`K` parameter, or
+    scheduled on the reference as K = k_ratio / D'(N^-1(r)) when K = 0, as the
+    controller node does). None for the baseline PI (A has no meaning there),
+    or if the controller package does not provide the function.
+    """
+    values = dict(controller_values or {})
+    if values.get('mode', 'operator') != 'operator':
+        return None
+    try:
+        from actuator_model import TABLE1, ActuatorParameters
+        from operator_controller.operators import Operators
+        from operator_controller.robust import lipschitz_from_signals
+    except ImportError:
+        return None
+    angle_topic = ANGLE_EST if signals.has(ANGLE_EST) else ANGLE_TRUE
+    if not (signals.has(angle_topic) and signals.has(PRESSURE)):
+        return None
+    actuator = (ActuatorParameters.from_yaml(values['actuator_yaml'])
+                if values.get('actuator_yaml') else TABLE1)
+    actuator = actuator.replace(**{k: float(values[k]) for k in
+                                   ('youngs_modulus_pa', 'dead_zone_pa') if k in values})
+    k = float(values.get('K', 0.0) or 0.0)
+    if k == 0.0:
+        reference = float(signals.get(ANGLE_REF)[1][-1]) if signals.has(ANGLE_REF) \
+            else float(values.get('reference', 0.0))
+        probe = Operators(actuator, -1.0)               # D' and N^-1 do not depend on K
+        k = float(values.get('k_ratio', 0.6)) / probe.d_prime(probe.n_inv(reference))
+    t, y = signals.get(angle_topic)
+    keep = t >= 0.0
+    t, y = t[keep], y[keep]
+    u = held(signals, PRESSURE, t, before=0.0)
+    ok = np.isfinite(u) & np.isfinite(y)
+    if np.count_nonzero(ok) < 2:
+        return None
+    try:
+        estimate = lipschitz_from_signals(u[ok], y[ok], Operators(actuator, k))
+    except ValueError:
+        return None
+    return t[ok], np.asarray(estimate.running_norm, dtype=float)
+
+
+def plot_runs(runs: list, path, title: str = '', lipschitz: dict | None = None) -> Path:
+    """Figs. 12-14 style: angle + reference, pressure, (Lipschitz estimate); runs overlaid."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    lipschitz = {k: v for k, v in (lipschitz or {}).items() if v is not None}
+    rows = 3 if lipschitz else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.6 * rows + 0.6), sharex=True)
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    ax_angle, ax_p = axes[0], axes[1]
+    for i, run in enumerate(runs):
+        c = colours[i % len(colours)]
+        if run.has(ANGLE_TRUE):
+            ax_angle.plot(*run.get(ANGLE_TRUE), color=c, label=f'{run.name}: true angle')
+        if run.has(ANGLE_EST):
+            ax_angle.plot(*run.get(ANGLE_EST), color=c, ls=':', marker='.', ms=3,
+                          label=f'{run.name}: estimated (camera)')
+        if run.has(PRESSURE_CMD):
+            t, p = run.get(PRESSURE_CMD)
+            ax_p.step(t, p / 1e3, where='post', color=c, label=f'{run.name}: command')
+        if run.has(PRESSURE):
+            t, p = run.get(PRESSURE)
+            ax_p.plot(t, p / 1e3, color=c, ls='--', alpha=0.7, label=f'{run.name}: regulator')
+        if run.name in lipschitz:
+            axes[2].plot(*lipschitz[run.name], color=c, label=run.name)
+    ref_run = next((r for r in runs if r.has(ANGLE_REF)), None)
+    if ref_run is not None:
+        t, r = ref_run.get(ANGLE_REF)
+        t_end = max(float(run_end(x)) for x in runs)
+        ax_angle.step(np.append(t, t_end), np.append(r, r[-1]), where='post', color='k',
+                      lw=1, label='reference')
+    ax_angle.set_ylabel('angle [rad]')
+    ax_p.set_ylabel('pressure [kPa]')
+    if lipschitz:
+        axes[2].axhline(1.0, color='k', lw=0.8, ls='--')
+        axes[2].set_ylabel('Lipschitz estimate')
+    axes[-1].set_xlabel('time since step [s]')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc='best')
+    t_end = max(run_end(run) for run in runs)
+    axes[-1].set_xlim(-0.5, t_end)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_end(run: RunSignals) -> float:
+    return max((float(t[-1]) for t, _ in run.series.values() if t.size), default=0.0)

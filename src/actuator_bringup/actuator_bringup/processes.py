@@ -1,0 +1,103 @@
+"""Start and stop the experiment's node processes (no rclpy).
+
+Each node runs as its own process (what `ros2 run` starts), in its own
+session so a signal reaches only it (a Ctrl-C in the terminal goes to the
+runner, which then stops the children in order), with stdout/stderr in a log
+file; on Linux a child also gets SIGTERM if the runner dies.
+Stopping escalates: SIGINT (the node shuts down cleanly), then SIGTERM,
+then SIGKILL, each with a timeout, so a hung process can never hang the
+runner.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child (Linux): get SIGTERM when the runner dies, even by SIGKILL."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM))
+    except (OSError, AttributeError):
+        pass
+
+
+class ManagedProcess:
+    """One child process with a name, a log file and an escalating stop()."""
+
+    def __init__(self, name: str, argv: list, env: dict, log_path: Path):
+        self.name = name
+        self.argv = [str(a) for a in argv]
+        self.log_path = Path(log_path)
+        self._log = self.log_path.open('wb')
+        self.proc = subprocess.Popen(
+            self.argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
+            start_new_session=True,
+            preexec_fn=_die_with_parent if sys.platform.startswith('linux') else None)
+        self.stopped_by = None
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def running(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, sigint_timeout_s: float = 5.0, sigterm_timeout_s: float = 3.0,
+             sigkill_timeout_s: float = 3.0):
+        """SIGINT, wait; SIGTERM, wait; SIGKILL. Returns the exit code (None if unknown)."""
+        for sig, timeout_s in ((signal.SIGINT, sigint_timeout_s),
+                               (signal.SIGTERM, sigterm_timeout_s),
+                               (signal.SIGKILL, sigkill_timeout_s)):
+            if self.proc.poll() is not None:
+                break
+            try:
+                self.proc.send_signal(sig)
+            except ProcessLookupError:
+                break
+            self.stopped_by = sig.name
+            try:
+                self.proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                continue
+            break
+        self._log.close()
+        return self.proc.poll()
+
+    def log_tail(self, lines: int = 15) -> str:
+        try:
+            text = self.log_path.read_text(errors='replace').splitlines()
+        except OSError:
+            return ''
+        return '\n'.join(text[-lines:])
+
+
+def stop_all(processes: list, **timeouts) -> dict:
+    """Stop processes in the order given; name -> (exit code, last signal sent)."""
+    results = {}
+    for proc in processes:
+        code = proc.stop(**timeouts)
+        results[proc.name] = (code, proc.stopped_by)
+    return results
+
+
+def wait_for_output(proc: ManagedProcess, text: str, timeout_s: float) -> bool:
+    """True once `text` appears in the process's log (False on timeout or exit)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            if text in proc.log_path.read_text(errors='replace'):
+                return True
+        except OSError:
+            pass
+        if not proc.running():
+            return False
+        time.sleep(0.05)
+    return False

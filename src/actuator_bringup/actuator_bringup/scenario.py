@@ -1,0 +1,163 @@
+"""Experiment scenarios: config/scenario_<name>.yaml -> what each process gets (no rclpy).
+
+A scenario names the plant's TRUE parameters (plant_sim node parameters on
+top of plant_sim's config/plant.yaml), the estimator's parameters (on top of
+its own defaults), which controller parameter file of operator_controller's
+config/ to load plus overrides (e.g. `mode: pi`), the reference step, the
+duration, what to record, and optionally a scenario to compare with. See
+docs/experiments.md for the format.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+PACKAGE = 'actuator_bringup'
+_NAME = re.compile(r'^[A-Za-z0-9_]+$')
+
+
+class ScenarioError(ValueError):
+    """A scenario file is missing, malformed or names something that does not exist."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    duration_s: float
+    reference_rad: float
+    plant: dict = field(default_factory=dict)
+    estimator: dict = field(default_factory=dict)
+    controller_config: str = ''
+    controller: dict = field(default_factory=dict)
+    record_images: bool = True
+    image_decimation: int = 1
+    compare_with: str = ''
+    path: str = ''
+
+    def replace(self, **changes) -> 'Scenario':
+        from dataclasses import replace
+        return replace(self, **changes)
+
+
+def config_dir() -> Path:
+    """The installed config/ of this package (falls back to the source tree)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory(PACKAGE)) / 'config'
+    except (ImportError, LookupError):
+        return Path(__file__).resolve().parent.parent / 'config'
+
+
+def available_scenarios(directory: Path | None = None) -> list:
+    directory = directory or config_dir()
+    return sorted(p.stem[len('scenario_'):] for p in directory.glob('scenario_*.yaml'))
+
+
+def scenario_path(name_or_path: str, directory: Path | None = None) -> Path:
+    candidate = Path(name_or_path)
+    if candidate.suffix in ('.yaml', '.yml') and candidate.is_file():
+        return candidate
+    directory = directory or config_dir()
+    path = directory / f'scenario_{name_or_path}.yaml'
+    if not path.is_file():
+        raise ScenarioError(f"no scenario '{name_or_path}' ({path}); available: "
+                            f'{", ".join(available_scenarios(directory)) or "none"}')
+    return path
+
+
+def _number(data, key, where, minimum=None):
+    value = data.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f'{where}: {key} must be a number, got {value!r}')
+    if minimum is not None and value <= minimum:
+        raise ScenarioError(f'{where}: {key} must be > {minimum}, got {value!r}')
+    return float(value)
+
+
+def _mapping(data, key, where):
+    value = data.get(key) or {}
+    if not isinstance(value, dict):
+        raise ScenarioError(f'{where}: {key} must be a mapping, got {value!r}')
+    return dict(value)
+
+
+def load_scenario(name_or_path: str, directory: Path | None = None) -> Scenario:
+    """Parse and check a scenario file; ScenarioError says what is wrong."""
+    path = scenario_path(name_or_path, directory)
+    try:
+        data = yaml.safe_load(path.read_text('utf8'))
+    except (OSError, yaml.YAMLError) as exc:
+        raise ScenarioError(f'cannot read {path}: {exc}') from exc
+    if not isinstance(data, dict) or not isinstance(data.get('scenario'), dict):
+        raise ScenarioError(f"{path}: top-level key 'scenario:' missing")
+    s = data['scenario']
+    where = str(path)
+    name = str(s.get('name', path.stem[len('scenario_'):]))
+    if not _NAME.match(name):
+        raise ScenarioError(f'{where}: name must be letters, digits, _; got {name!r}')
+    controller = _mapping(s, 'controller', where)
+    config = controller.pop('config', '')
+    overrides = controller.pop('parameters', {}) or {}
+    if controller:
+        raise ScenarioError(f'{where}: unknown controller keys {sorted(controller)}')
+    record = _mapping(s, 'record', where)
+    decimation = record.get('image_decimation', 1)
+    if not isinstance(decimation, int) or decimation < 1:
+        raise ScenarioError(f'{where}: record.image_decimation must be an integer >= 1')
+    return Scenario(
+        name=name, description=str(s.get('description', '')).strip(),
+        duration_s=_number(s, 'duration_s', where, minimum=0.0),
+        reference_rad=_number(s, 'reference_rad', where),
+        plant=_mapping(s, 'plant', where), estimator=_mapping(s, 'estimator', where),
+        controller_config=str(config), controller=dict(overrides),
+        record_images=bool(record.get('images', True)), image_decimation=decimation,
+        compare_with=str(s.get('compare_with', '') or ''), path=str(path))
+
+
+def parameter_file_text(node_name: str, values: dict, comment: str = '') -> str:
+    """A ROS 2 parameter file for one node (`<node>: ros__parameters: ...`)."""
+    text = yaml.safe_dump({node_name: {'ros__parameters': dict(values)}}, sort_keys=False)
+    header = ''.join(f'# {line}\n' for line in comment.splitlines()) if comment else ''
+    return header + text
+
+
+def package_config(package: str, filename: str) -> Path:
+    """An installed config file of another package; ScenarioError listing what exists."""
+    from ament_index_python.packages import (PackageNotFoundError,
+                                             get_package_share_directory)
+    try:
+        directory = Path(get_package_share_directory(package)) / 'config'
+    except PackageNotFoundError as exc:
+        raise ScenarioError(f"package '{package}' is not installed: {exc}") from exc
+    path = directory / filename
+    if not path.is_file():
+        found = sorted(p.name for p in directory.glob('*.yaml')) if directory.is_dir() else []
+        raise ScenarioError(f"{package} has no config/{filename}; it has: "
+                            f'{", ".join(found) or "none"}')
+    return path
+
+
+def parameters_in_file(path: Path, node_name: str) -> dict:
+    """ros__parameters of `node_name` (or of '/**') in a ROS 2 parameter file."""
+    data = yaml.safe_load(Path(path).read_text('utf8')) or {}
+    merged = {}
+    for key in ('/**', node_name, '/' + node_name):
+        section = data.get(key)
+        if isinstance(section, dict):
+            merged.update(section.get('ros__parameters') or {})
+    return merged
+
+
+def controller_values(scenario: Scenario) -> dict:
+    """The controller's parameters in this scenario: its config file, then the overrides."""
+    values = {}
+    if scenario.controller_config:
+        values.update(parameters_in_file(
+            package_config('operator_controller', scenario.controller_config), 'controller'))
+    values.update(scenario.controller)
+    return values

@@ -1,0 +1,62 @@
+"""The experiment on a real Jazzy install: `ros2 launch actuator_bringup experiment.launch.py`.
+
+Starts the same executables with the same parameter files as
+`ros2 run actuator_bringup experiment` (plant_sim/config/plant.yaml,
+angle_estimator/config/estimator.yaml, the scenario's operator_controller
+config file, then the scenario's overrides), with the shipped Fast DDS
+profile, and records into a bag unless record:=false. The reference is the
+controller's `reference` parameter (the scenario's reference_rad), so the
+step starts as soon as the controller sees its first angle.
+
+Arguments: scenario:=paper|paper_sim|paper_experiment|baseline_pi (or a YAML
+path), record:=true|false, bag:=<directory to create>.
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetEnvironmentVariable
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch_ros.actions import Node
+from launch_ros.substitutions import FindPackageShare
+
+TOPICS = ['camera/image_raw', 'actuator/angle', 'actuator/pressure_cmd', 'actuator/angle_ref',
+          'plant/angle_true', 'plant/pressure']
+
+
+def _share_config(package, filename):
+    return PathJoinSubstitution([FindPackageShare(package), 'config', filename])
+
+
+def _nodes(context):
+    from actuator_bringup.scenario import load_scenario
+    scenario = load_scenario(LaunchConfiguration('scenario').perform(context))
+    controller_params = [dict(scenario.controller, reference=scenario.reference_rad)]
+    if scenario.controller_config:
+        controller_params.insert(0, _share_config('operator_controller',
+                                                  scenario.controller_config))
+    return [
+        Node(package='plant_sim', executable='plant', name='plant', output='screen',
+             parameters=[_share_config('plant_sim', 'plant.yaml'), scenario.plant]),
+        Node(package='angle_estimator', executable='estimator', name='estimator',
+             output='screen',
+             parameters=[_share_config('angle_estimator', 'estimator.yaml'),
+                         scenario.estimator]),
+        Node(package='operator_controller', executable='controller', name='controller',
+             output='screen', parameters=controller_params),
+    ]
+
+
+def generate_launch_description():
+    return LaunchDescription([
+        DeclareLaunchArgument('scenario', default_value='paper',
+                              description='scenario name (config/scenario_<name>.yaml) or path'),
+        DeclareLaunchArgument('record', default_value='true', description='record a bag'),
+        DeclareLaunchArgument('bag', default_value='experiment_bag',
+                              description='bag directory to create (never overwritten)'),
+        SetEnvironmentVariable('FASTRTPS_DEFAULT_PROFILES_FILE',
+                               _share_config('actuator_bringup', 'fastdds_shm.xml')),
+        OpaqueFunction(function=_nodes),
+        Node(package='actuator_bringup', executable='record', name='recorder', output='screen',
+             arguments=TOPICS + ['-o', LaunchConfiguration('bag')],
+             condition=IfCondition(LaunchConfiguration('record'))),
+    ])

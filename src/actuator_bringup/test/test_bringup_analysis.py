@@ -1,0 +1,111 @@
+"""Analysis of an experiment bag: CSV export, metrics, plots (pure, synthetic bags)."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+from rosbags.typesys import Stores, get_typestore
+
+from actuator_bringup import analysis
+from actuator_bringup.bag_format import BagError, TopicInfo, qos_from_values
+from actuator_bringup.bag_writer import SplitBagWriter
+from actuator_bringup.export import main as export_main
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+FLOAT64 = 'std_msgs/msg/Float64'
+T0_NS = 1_700_000_000_000_000_000
+STEP_NS = T0_NS + 300_000_000          # the reference is first published 0.3 s in
+
+
+def first_order(t, tau=0.4, r=3.0, delay=0.2):
+    return np.where(t > delay, r * (1 - np.exp(-(t - delay) / tau)), 0.0)
+
+
+def experiment_bag(path, r=3.0, tau=0.4):
+    writer = SplitBagWriter(path, 'mcap')
+    writer.open()
+    for topic in ('/plant/angle_true', '/actuator/angle', '/actuator/angle_ref',
+                  '/actuator/pressure_cmd', '/plant/pressure'):
+        writer.add_topic(TopicInfo(topic, FLOAT64, (qos_from_values(1, 10, 1, 2),)))
+
+    def put(topic, stamp_ns, value):
+        writer.write(topic, int(stamp_ns),
+                     STORE.serialize_cdr(STORE.types[FLOAT64](data=float(value)), FLOAT64))
+    truth = []
+    for k in range(60):                                     # camera at 10 Hz, 6 s
+        stamp = T0_NS + k * 100_000_000
+        t = (stamp - STEP_NS) * 1e-9
+        y = float(first_order(np.array([t]), tau, r)[0])
+        truth.append((t, y))
+        put('/plant/angle_true', stamp, y)
+        put('/actuator/angle', stamp + 5_000_000, y + 0.001)
+        if stamp >= STEP_NS:
+            if (stamp - STEP_NS) % 500_000_000 == 0:
+                put('/actuator/angle_ref', stamp - 1, r)
+            put('/actuator/pressure_cmd', stamp + 7_000_000, 11e3 + 1e3 * math.exp(-t))
+        put('/plant/pressure', stamp + 1, 5e3)
+    writer.close()
+    return np.array(truth)
+
+
+def test_metrics_are_step_metrics_of_the_true_angle_from_the_step(tmp_path):
+    from plant_sim.metrics import step_metrics
+    truth = experiment_bag(tmp_path / 'run')
+    signals = analysis.load_signals(tmp_path / 'run')
+    assert signals.t0_ns == STEP_NS - 1                       # first reference message
+    got = analysis.run_metrics(signals)
+    t, y = truth[:, 0] + 1e-9, truth[:, 1]                   # times relative to t0
+    keep = t >= 0
+    p = 11e3 + 1e3 * np.exp(-np.maximum(t[keep], 0))
+    want = step_metrics(t[keep], y[keep], 3.0, p)
+    for name in ('dead_time_s', 'rise_time_s', 'settling_time_s', 'overshoot_fraction',
+                 'steady_state_error_rad', 'iae_rad_s'):
+        np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=1e-6,
+                                   atol=1e-6, err_msg=name)
+    assert got.peak_pressure_pa == pytest.approx(12e3, rel=1e-3)   # the first command
+    assert 0.1 < got.rise_time_s < 1.5 and got.overshoot_fraction == 0.0
+
+
+def test_csv_has_a_row_per_message_and_held_values(tmp_path):
+    experiment_bag(tmp_path / 'run')
+    signals = analysis.load_signals(tmp_path / 'run')
+    path = analysis.export_csv(signals, tmp_path / 'run.csv')
+    with path.open() as stream:
+        rows = list(csv.DictReader(stream))
+    total = sum(v.size for _, v in signals.series.values())
+    assert len(rows) == len(np.unique(np.concatenate([t for t, _ in signals.series.values()])))
+    assert len(rows) <= total
+    assert list(rows[0]) == ['time_s', 'actuator/angle', 'actuator/angle_ref',
+                             'actuator/pressure_cmd', 'plant/angle_true', 'plant/pressure']
+    assert rows[0]['actuator/angle_ref'] == ''                 # not yet published
+    last = rows[-1]
+    assert float(last['actuator/angle_ref']) == 3.0
+    np.testing.assert_allclose(float(last['plant/angle_true']), signals.get(
+        'plant/angle_true')[1][-1], rtol=0)
+    times = [float(r['time_s']) for r in rows]
+    assert times == sorted(times) and times[0] < 0 < times[-1]
+
+
+def test_export_command_writes_csv_metrics_and_a_comparison_plot(tmp_path, capsys):
+    experiment_bag(tmp_path / 'a')
+    experiment_bag(tmp_path / 'b', tau=0.8)
+    code = export_main([str(tmp_path / 'a'), '--out', str(tmp_path / 'a.csv'), '--metrics',
+                        str(tmp_path / 'm.json'), '--plot', str(tmp_path / 'a.png'),
+                        '--compare', str(tmp_path / 'b')])
+    assert code == 0
+    metrics = json.loads((tmp_path / 'm.json').read_text())
+    assert set(metrics) == {'a', 'b'}
+    assert metrics['b']['rise_time_s'] > metrics['a']['rise_time_s']
+    assert (tmp_path / 'a.png').stat().st_size > 10_000
+    out = capsys.readouterr().out
+    assert '| a |' in out and '| b |' in out
+
+
+def test_bag_without_float_topics_is_a_clear_error(tmp_path):
+    writer = SplitBagWriter(tmp_path / 'empty', 'mcap')
+    writer.open()
+    writer.close()
+    with pytest.raises(BagError, match='no Float64'):
+        analysis.load_signals(tmp_path / 'empty')

@@ -1,0 +1,75 @@
+"""The launch file (launch/launch_ros are not installable here): everything it names exists.
+
+Parsed with `ast`: every Node(package=..., executable=...) must resolve the
+way `ros2 run` resolves it, every config file it names must be installed in
+the package it is taken from, and every scenario it can load must name an
+installed controller config.
+"""
+
+import ast
+import pathlib
+
+import pytest
+
+from actuator_bringup.executables import resolve_executable
+from actuator_bringup.scenario import available_scenarios, load_scenario, package_config
+
+LAUNCH = pathlib.Path(__file__).resolve().parents[1] / 'launch' / 'experiment.launch.py'
+
+
+def calls(tree, name):
+    return [n for n in ast.walk(tree) if isinstance(n, ast.Call)
+            and getattr(n.func, 'id', getattr(n.func, 'attr', None)) == name]
+
+
+@pytest.fixture(scope='module')
+def tree():
+    return ast.parse(LAUNCH.read_text(), filename=str(LAUNCH))
+
+
+def test_launch_file_defines_generate_launch_description(tree):
+    names = [n.name for n in tree.body if isinstance(n, ast.FunctionDef)]
+    assert 'generate_launch_description' in names
+
+
+def test_every_node_executable_exists(tree):
+    nodes = calls(tree, 'Node')
+    found = set()
+    for node in nodes:
+        kw = {k.arg: k.value for k in node.keywords}
+        package, executable = ast.literal_eval(kw['package']), ast.literal_eval(kw['executable'])
+        assert resolve_executable(package, executable)
+        found.add((package, executable))
+    assert found == {('plant_sim', 'plant'), ('angle_estimator', 'estimator'),
+                     ('operator_controller', 'controller'), ('actuator_bringup', 'record')}
+
+
+def test_every_config_file_named_is_installed(tree):
+    named = []
+    for call in calls(tree, '_share_config'):
+        args = [a for a in call.args]
+        if all(isinstance(a, ast.Constant) for a in args):
+            named.append((args[0].value, args[1].value))
+    assert ('plant_sim', 'plant.yaml') in named
+    assert ('angle_estimator', 'estimator.yaml') in named
+    assert ('actuator_bringup', 'fastdds_shm.xml') in named
+    for package, filename in named:
+        assert package_config(package, filename).is_file()
+
+
+@pytest.mark.parametrize('name', available_scenarios())
+def test_every_scenario_names_an_installed_controller_config(name):
+    scenario = load_scenario(name)
+    assert scenario.controller_config
+    assert package_config('operator_controller', scenario.controller_config).is_file()
+    if scenario.compare_with:
+        load_scenario(scenario.compare_with)
+
+
+def test_default_scenario_argument_exists(tree):
+    for call in calls(tree, 'DeclareLaunchArgument'):
+        if ast.literal_eval(call.args[0]) == 'scenario':
+            default = ast.literal_eval({k.arg: k.value for k in call.keywords}['default_value'])
+            assert default in available_scenarios()
+            return
+    pytest.fail('no scenario launch argument')

@@ -1,0 +1,50 @@
+"""Offline regression on the committed reference recording bags/reference_paper/."""
+
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+from actuator_bringup import analysis
+from actuator_bringup.bag_format import read_metadata
+from actuator_bringup.bag_reader import bag_summary
+
+BAG = pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'reference_paper'
+pytestmark = pytest.mark.skipif(not (BAG / 'metadata.yaml').is_file(),
+                                reason='reference bag not present')
+
+
+def test_reference_bag_is_small_and_complete():
+    summary = bag_summary(BAG)
+    assert summary.storage == 'mcap' and summary.version == 9
+    assert sum(p.stat().st_size for p in BAG.rglob('*') if p.is_file()) < 5e6
+    counts = {t.name: t.count for t in summary.topics}
+    assert counts['/camera/image_raw'] >= 1
+    assert min(counts[t] for t in ('/actuator/angle', '/actuator/pressure_cmd',
+                                   '/plant/angle_true', '/plant/pressure')) >= 55
+    meta = read_metadata(BAG)
+    assert sum(f['message_count'] for f in meta['files']) == meta['message_count']
+
+
+def test_reference_bag_reads_the_same_with_the_mcap_library():
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    angles = []
+    with open(BAG / read_metadata(BAG)['relative_file_paths'][0], 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _s, _channel, _m, msg in reader.iter_decoded_messages(topics=['/plant/angle_true'],
+                                                                 log_time_order=True):
+            angles.append(msg.data)
+    signals = analysis.load_signals(BAG)
+    np.testing.assert_array_equal(angles, signals.get('plant/angle_true')[1])
+
+
+def test_metrics_recomputed_from_the_bag_equal_the_recorded_ones():
+    recorded = json.loads((BAG / 'metrics.json').read_text())['paper']
+    metrics = analysis.metrics_dict(analysis.run_metrics(analysis.load_signals(BAG)))
+    for name, value in recorded.items():
+        assert metrics[name] == pytest.approx(value, rel=1e-9, abs=1e-12), name
+    # and the run did what the main job must show: it tracks 3.0 rad
+    assert recorded['steady_state_error_rad'] < 0.03
+    assert recorded['overshoot_fraction'] < 0.05

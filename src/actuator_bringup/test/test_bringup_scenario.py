@@ -1,0 +1,63 @@
+"""Scenario files and the process stopper (pure)."""
+
+import sys
+import textwrap
+
+import pytest
+
+from actuator_bringup.processes import ManagedProcess, wait_for_output
+from actuator_bringup.scenario import (ScenarioError, available_scenarios, controller_values,
+                                       load_scenario, parameter_file_text, parameters_in_file)
+
+
+def test_shipped_scenarios_load_with_the_paper_reference():
+    names = available_scenarios()
+    assert {'paper', 'paper_sim', 'paper_experiment', 'baseline_pi'} <= set(names)
+    for name in names:
+        s = load_scenario(name)
+        assert s.reference_rad == 3.0 and 0 < s.duration_s <= 10
+        assert s.plant['youngs_modulus_pa'] > 0
+    assert load_scenario('paper').compare_with == 'baseline_pi'
+    assert controller_values(load_scenario('baseline_pi'))['mode'] == 'pi'
+    paper_exp = controller_values(load_scenario('paper_experiment'))
+    assert (paper_exp['kp'], paper_exp['ki']) == (10.0, 0.25)   # the paper's Section 4.2
+
+
+@pytest.mark.parametrize('body, message', [
+    ('other: 1', "'scenario:' missing"),
+    ('scenario: {duration_s: 1, reference_rad: x}', 'reference_rad must be a number'),
+    ('scenario: {duration_s: -1, reference_rad: 1}', 'duration_s must be > 0'),
+    ('scenario: {name: "a b", duration_s: 1, reference_rad: 1}', 'name must be'),
+    ('scenario: {duration_s: 1, reference_rad: 1, controller: {gains: 1}}', 'unknown controller'),
+    ('scenario: {duration_s: 1, reference_rad: 1, plant: 3}', 'plant must be a mapping'),
+])
+def test_malformed_scenarios_say_what_is_wrong(tmp_path, body, message):
+    path = tmp_path / 'scenario_bad.yaml'
+    path.write_text(body)
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(str(path))
+
+
+def test_parameter_files_round_trip(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text(parameter_file_text('/**', {'kp': 0.5, 'mode': 'pi'}, 'generated'))
+    assert parameters_in_file(path, 'controller') == {'kp': 0.5, 'mode': 'pi'}
+    path.write_text(textwrap.dedent("""\
+        controller:
+          ros__parameters: {kp: 1.0, ki: 2.0}
+        /**:
+          ros__parameters: {kp: 3.0}
+        """))
+    assert parameters_in_file(path, 'controller') == {'kp': 1.0, 'ki': 2.0}
+
+
+@pytest.mark.parametrize('ignore, stopped_by', [
+    ([], 'SIGINT'), (['SIGINT'], 'SIGTERM'), (['SIGINT', 'SIGTERM'], 'SIGKILL')])
+def test_stop_escalates_sigint_sigterm_sigkill(tmp_path, ignore, stopped_by):
+    code = ('import signal, time\n'
+            + ''.join(f'signal.signal(signal.{s}, signal.SIG_IGN)\n' for s in ignore)
+            + 'print("ready", flush=True)\ntime.sleep(60)\n')
+    proc = ManagedProcess('sleeper', [sys.executable, '-c', code], None, tmp_path / 'log')
+    assert wait_for_output(proc, 'ready', 20.0)
+    exit_code = proc.stop(sigint_timeout_s=1.0, sigterm_timeout_s=1.0, sigkill_timeout_s=5.0)
+    assert proc.stopped_by == stopped_by and exit_code is not None and not proc.running()
