@@ -165,18 +165,15 @@ def lipschitz_series(signals: RunSignals, controller_values: dict):
     pressure (plant/pressure, held at each angle sample) and the estimated
     angle, with the controller's nominal model and K (`K` parameter, or
     scheduled on the reference as K = k_ratio / D'(N^-1(r)) when K = 0, as the
-    controller node does). None for the baseline PI (A has no meaning there),
-    or if the controller package does not provide the function.
+    controller node does). None for the baseline PI (A has no meaning there).
     """
     values = dict(controller_values or {})
     if values.get('mode', 'operator') != 'operator':
         return None
-    try:
-        from actuator_model import TABLE1, ActuatorParameters
-        from operator_controller.operators import Operators
-        from operator_controller.robust import lipschitz_from_signals
-    except ImportError:
-        return None
+    from actuator_model import TABLE1, ActuatorParameters
+    from operator_controller.controller import ControllerParameters
+    from operator_controller.operators import Operators, deadbeat_k_m2_per_pa
+    from operator_controller.robust import lipschitz_from_signals
     angle_topic = ANGLE_EST if signals.has(ANGLE_EST) else ANGLE_TRUE
     if not (signals.has(angle_topic) and signals.has(PRESSURE)):
         return None
@@ -188,8 +185,8 @@ def lipschitz_series(signals: RunSignals, controller_values: dict):
     if k == 0.0:
         reference = float(signals.get(ANGLE_REF)[1][-1]) if signals.has(ANGLE_REF) \
             else float(values.get('reference', 0.0))
-        probe = Operators(actuator, -1.0)               # D' and N^-1 do not depend on K
-        k = float(values.get('k_ratio', 0.6)) / probe.d_prime(probe.n_inv(reference))
+        k_ratio = float(values.get('k_ratio', ControllerParameters.k_ratio))
+        k = k_ratio * deadbeat_k_m2_per_pa(actuator, reference)
     t, y = signals.get(angle_topic)
     keep = t >= 0.0
     t, y = t[keep], y[keep]

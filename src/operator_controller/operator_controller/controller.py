@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 
 from actuator_model import TABLE1, ActuatorParameters, critical_angle_rad, critical_pressure_pa
 
-from .operators import Operators
+from .operators import Operators, deadbeat_k_m2_per_pa
 from .tracking import PITracker
 
 #: The safety regulator of the paper (Fig. 10): never command more.
@@ -210,8 +210,7 @@ class OperatorController(_ClampedController):
 
     @staticmethod
     def _scheduled_k(reference_rad: float, params: ControllerParameters) -> float:
-        ops = Operators(params.actuator, -1.0)
-        return params.k_ratio / ops.d_prime(ops.n_inv(reference_rad))
+        return params.k_ratio * deadbeat_k_m2_per_pa(params.actuator, reference_rad)
 
     def _set_k(self, k: float) -> None:
         self.operators = ops = Operators(self.params.actuator, k)

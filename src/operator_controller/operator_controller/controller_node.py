@@ -163,7 +163,13 @@ class ControllerNode(Node):
             self._tripped = False
             self.get_logger().info('angle samples are back: control resumed')
         self._last_angle = y
-        self._publish(self._controller.update(y, self._reference))
+        try:
+            command_pa = self._controller.update(y, self._reference)
+        except (ArithmeticError, ValueError) as exc:
+            self.get_logger().error(f'controller step failed, command held: {exc}',
+                                    throttle_duration_sec=THROTTLE_S)
+            return
+        self._publish(command_pa)
 
     def _check_watchdog(self):
         age_s = (self.get_clock().now() - self._last_sample).nanoseconds * 1e-9
@@ -178,8 +184,14 @@ class ControllerNode(Node):
         self._publish(SAFE_PRESSURE_PA)
 
     def _publish(self, pressure_pa: float):
-        self._last_command = float(pressure_pa)
-        self._pub.publish(Float64(data=self._last_command))
+        # Last line of defence: whatever the controller computed, the command
+        # on the wire is finite and inside [0, the configured upper limit].
+        pressure_pa = float(pressure_pa)
+        if not math.isfinite(pressure_pa):
+            pressure_pa = SAFE_PRESSURE_PA
+        pressure_pa = min(max(pressure_pa, 0.0), self._params.max_pressure_pa)
+        self._last_command = pressure_pa
+        self._pub.publish(Float64(data=pressure_pa))
 
 
 def main(args=None):

@@ -142,3 +142,33 @@ def test_actuator_yaml_sets_the_nominal_model(ros_context, tmp_path):
         assert nominal.dead_zone_pa == 1500.0      # set explicitly: overrides the file
     finally:
         node.destroy_node()
+
+
+class _BrokenController:
+    """Stands in for a controller with a bug: absurd, non-finite or failing outputs."""
+
+    def __init__(self, outputs):
+        self.outputs = list(outputs)
+
+    def update(self, angle_rad, reference_rad):
+        value = self.outputs.pop(0)
+        if isinstance(value, Exception):
+            raise value
+        return value
+
+    def reset(self):
+        pass
+
+    def track(self, *args):
+        pass
+
+
+@pytest.mark.node
+def test_published_command_stays_in_range_whatever_the_controller_computes(rig):
+    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=30.0)
+    p_max = node.controller.params.max_pressure_pa
+    node._controller = _BrokenController([1e9, -5e3, math.nan, ZeroDivisionError('x'), 1000.0])
+    for _ in range(5):
+        angle.publish(Float64(data=1.0))
+    assert spin_until(lambda: len(commands) == 4, 5.0), commands
+    assert commands == [p_max, 0.0, 0.0, 1000.0]  # the failing step published nothing
