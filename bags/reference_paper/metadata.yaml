@@ -40,8 +40,7 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/Float64
-      type_description_hash: 
-        RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
+      type_description_hash: RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
   - message_count: 12
     topic_metadata:
       name: /actuator/angle_ref
@@ -63,8 +62,7 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/Float64
-      type_description_hash: 
-        RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
+      type_description_hash: RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
   - message_count: 4
     topic_metadata:
       name: /camera/image_raw
@@ -86,8 +84,7 @@ rosbag2_bagfile_information:
         reliability: best_effort
       serialization_format: cdr
       type: sensor_msgs/msg/Image
-      type_description_hash: 
-        RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
+      type_description_hash: RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47
   - message_count: 93
     topic_metadata:
       name: /plant/angle_true
@@ -109,8 +106,7 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/Float64
-      type_description_hash: 
-        RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
+      type_description_hash: RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
   - message_count: 93
     topic_metadata:
       name: /plant/pressure
@@ -132,8 +128,7 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/Float64
-      type_description_hash: 
-        RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
+      type_description_hash: RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
   - message_count: 65
     topic_metadata:
       name: /actuator/pressure_cmd
@@ -155,6 +150,5 @@ rosbag2_bagfile_information:
         reliability: reliable
       serialization_format: cdr
       type: std_msgs/msg/Float64
-      type_description_hash: 
-        RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
+      type_description_hash: RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a
   version: 9

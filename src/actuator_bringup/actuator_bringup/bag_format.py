@@ -171,6 +171,7 @@ def write_metadata(bag_dir: Path, info: dict) -> Path:
     """Write `metadata.yaml` atomically (temporary file, then rename)."""
     yaml = YAML(typ='safe')
     yaml.default_flow_style = False
+    yaml.width = 4096  # one line per scalar (the RIHS01 hashes), as rosbag2 writes
     text = StringIO()
     yaml.dump({'rosbag2_bagfile_information': info}, text)
     path = Path(bag_dir) / 'metadata.yaml'

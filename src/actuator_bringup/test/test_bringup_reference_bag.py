@@ -11,8 +11,6 @@ from actuator_bringup.bag_format import read_metadata
 from actuator_bringup.bag_reader import bag_summary
 
 BAG = pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'reference_paper'
-pytestmark = pytest.mark.skipif(not (BAG / 'metadata.yaml').is_file(),
-                                reason='reference bag not present')
 
 
 def test_reference_bag_is_small_and_complete():
@@ -48,3 +46,10 @@ def test_metrics_recomputed_from_the_bag_equal_the_recorded_ones():
     # and the run did what the main job must show: it tracks 3.0 rad
     assert recorded['steady_state_error_rad'] < 0.03
     assert recorded['overshoot_fraction'] < 0.05
+
+
+def test_metadata_keeps_each_hash_on_its_key_line():
+    """rosbag2 writes `type_description_hash: RIHS01_...` on one line; so do we."""
+    lines = (BAG / 'metadata.yaml').read_text().splitlines()
+    hashes = [line for line in lines if 'type_description_hash' in line]
+    assert hashes and all('RIHS01_' in line for line in hashes)
