@@ -11,6 +11,7 @@ setup(
         ('share/' + PACKAGE, ['package.xml']),
     ],
     install_requires=['setuptools'],
+    extras_require={'test': ['pytest']},
     zip_safe=True,
     maintainer='Actuator control team',
     maintainer_email='actuator-team@example.org',

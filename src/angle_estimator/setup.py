@@ -15,6 +15,7 @@ setup(
         ('share/' + PACKAGE + '/launch', glob('launch/*.py')),
     ],
     install_requires=['setuptools'],
+    extras_require={'test': ['pytest']},
     zip_safe=True,
     maintainer='Actuator control team',
     maintainer_email='actuator-team@example.org',
