@@ -32,14 +32,10 @@ def start_recorder(*args):
 
 
 def stop(proc, sig=signal.SIGINT, timeout_s=20.0):
+    """Send `sig`, then collect the output as finish() does."""
     if proc.poll() is None:
         proc.send_signal(sig)
-    try:
-        out, err = proc.communicate(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, err = proc.communicate()
-    return proc.returncode, out, err
+    return finish(proc, timeout_s)
 
 
 def finish(proc, timeout_s=30.0):

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 from actuator_model import TABLE1, ActuatorParameters, critical_angle_rad, critical_pressure_pa
 
 from .operators import Operators, deadbeat_k_m2_per_pa
-from .tracking import PITracker
+from .tracking import PITracker, require_finite
 
 #: The safety regulator of the paper (Fig. 10): never command more.
 SAFETY_CAP_PA = 60e3
@@ -137,13 +137,6 @@ def check_reference(params: ControllerParameters, reference_rad: float) -> float
     return r
 
 
-def _check_angle(angle_rad) -> float:
-    y = float(angle_rad)
-    if not math.isfinite(y):
-        raise ValueError(f'angle must be finite, got {angle_rad!r} rad')
-    return y
-
-
 class _ClampedController:
     """Shared clamp + anti-windup around a PITracker (subclasses give the command law)."""
 
@@ -169,7 +162,7 @@ class _ClampedController:
 
     def update(self, angle_rad: float, reference_rad: float) -> float:
         """One sample: measured angle [rad], reference [rad] -> clamped pressure command [Pa]."""
-        y = _check_angle(angle_rad)
+        y = require_finite('angle', angle_rad, 'rad')
         r = check_reference(self.params, reference_rad)
         e = r - y
         tracker, low, high = self.tracker, self.p_min_pa, self.p_max_pa
@@ -252,7 +245,7 @@ class OperatorController(_ClampedController):
 
     def track(self, command_pa: float, angle_rad: float, reference_rad: float) -> None:
         """Bumpless transfer: set the integral so that the output is command_pa now."""
-        y_raw = _check_angle(angle_rad)
+        y_raw = require_finite('angle', angle_rad, 'rad')
         r = check_reference(self.params, reference_rad)
         self._schedule(r)
         ops = self.operators
@@ -276,7 +269,8 @@ class BaselinePI(_ClampedController):
 
     def track(self, command_pa: float, angle_rad: float, reference_rad: float) -> None:
         """Bumpless transfer: set the integral so that the output is command_pa now."""
-        e = check_reference(self.params, reference_rad) - _check_angle(angle_rad)
+        y = require_finite('angle', angle_rad, 'rad')
+        e = check_reference(self.params, reference_rad) - y
         self.tracker.track(float(command_pa), e)
         self.last_command_pa = float(command_pa)
 

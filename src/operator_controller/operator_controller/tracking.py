@@ -17,10 +17,11 @@ integral so that the output equals a given value (bumpless transfer).
 import math
 
 
-def _finite(name, value):
+def require_finite(name, value, unit=''):
+    """float(value), or ValueError naming `name` (and its unit) if it is NaN or inf."""
     value = float(value)
     if not math.isfinite(value):
-        raise ValueError(f'{name} must be finite, got {value!r}')
+        raise ValueError(f'{name} must be finite, got {value!r} {unit}'.rstrip())
     return value
 
 
@@ -28,9 +29,9 @@ class PITracker:
     """PI with integral state; gains in the units of its caller (see module doc)."""
 
     def __init__(self, kp: float, ki_per_s: float, period_s: float):
-        self.kp = _finite('kp', kp)
-        self.ki_per_s = _finite('ki', ki_per_s)
-        self.period_s = _finite('period_s', period_s)
+        self.kp = require_finite('kp', kp)
+        self.ki_per_s = require_finite('ki', ki_per_s)
+        self.period_s = require_finite('period_s', period_s)
         if self.period_s <= 0.0:
             raise ValueError(f'period_s must be > 0, got {period_s!r} s')
         self._integral = 0.0
@@ -41,7 +42,7 @@ class PITracker:
         return self._integral
 
     def reset(self, integral: float = 0.0) -> None:
-        self._integral = _finite('integral', integral)
+        self._integral = require_finite('integral', integral)
 
     def increment(self, error: float) -> float:
         """ki T e: what step(error) would add to the integral."""
@@ -63,4 +64,4 @@ class PITracker:
 
     def track(self, output: float, error: float) -> None:
         """Set x so that kp e + x equals `output` (bumpless start from a known output)."""
-        self._integral = _finite('output', output) - self.kp * float(error)
+        self._integral = require_finite('output', output) - self.kp * float(error)
