@@ -82,8 +82,13 @@ def _load():
 
 
 # -- the graph -----------------------------------------------------------------------------
-def graph_commands(rate_hz, tmp):
-    """{role: argv} of the plant, estimator and controller at a camera rate (YAMLs in tmp)."""
+def graph_commands(rate_hz, tmp, composed=False):
+    """{role: argv} of the plant, estimator and controller at a camera rate (YAMLs in tmp).
+
+    composed: estimator and controller as one process (`actuator_bringup
+    estimator_controller`, the angle handed over in the process) with both
+    nodes' files.
+    """
     from actuator_bringup.executables import resolve_executable
     from actuator_bringup.scenario import package_config
     tmp = pathlib.Path(tmp)
@@ -91,7 +96,7 @@ def graph_commands(rate_hz, tmp):
     plant.write_text(f'/**:\n  ros__parameters:\n    camera_rate_hz: {rate_hz}\n')
     controller = tmp / 'controller_rate.yaml'
     controller.write_text(f'/**:\n  ros__parameters:\n    sample_period_s: {1.0 / rate_hz}\n')
-    return {
+    commands = {
         'plant': [resolve_executable('plant_sim', 'plant'), '--ros-args', '--params-file',
                   package_config('plant_sim', 'plant.yaml'), '--params-file', plant],
         'estimator': [resolve_executable('angle_estimator', 'estimator'), '--ros-args',
@@ -100,6 +105,12 @@ def graph_commands(rate_hz, tmp):
                        '--params-file', package_config('operator_controller', 'operator.yaml'),
                        '--params-file', controller],
     }
+    if composed:
+        estimator, controller = commands.pop('estimator'), commands.pop('controller')
+        commands['estimator_controller'] = [
+            resolve_executable('actuator_bringup', 'estimator_controller'),
+            *estimator[1:], *controller[2:]]   # --ros-args once, then every --params-file
+    return commands
 
 
 def _role(name, *args):
@@ -168,8 +179,11 @@ class LoopResult(NamedTuple):
     skipped: int
 
 
-def measure_loop(camera_rate_hz, duration_s=None, env=None, place=None) -> LoopResult:
+def measure_loop(camera_rate_hz, duration_s=None, env=None, place=None,
+                 composed=False) -> LoopResult:
     """Run the graph at a camera rate and measure its frame -> command latency.
+
+    composed: estimator and controller in one process (graph_commands).
 
     place(name, argv) -> argv runs a process elsewhere (bench_cross_host: on a
     simulated host; the probe is 'latency_probe').
@@ -185,7 +199,7 @@ def measure_loop(camera_rate_hz, duration_s=None, env=None, place=None) -> LoopR
         probe = ManagedProcess('latency_probe', place('latency_probe', _role(
             'probe', out, tmp / 'probe.ready', REFERENCE_RAD)), env, tmp / 'probe.log')
         procs.append(probe)
-        for role, argv in graph_commands(camera_rate_hz, tmp).items():
+        for role, argv in graph_commands(camera_rate_hz, tmp, composed).items():
             procs.append(ManagedProcess(role, place(role, argv), env, tmp / f'{role}.log'))
         _wait_for(tmp, 'probe.ready', probe, timeout_s=60.0)   # commands are arriving
         time.sleep(WARMUP_S + duration_s)
@@ -390,9 +404,10 @@ def repetition(rate_hz):
     rep = {'load': _load()}
     for name, kind in HOPS.items():
         rep[name] = _stats(measure_hop(kind, rate_hz))
-    loop = measure_loop(rate_hz)
-    rep['loop'] = _stats(loop.latencies_ms)
-    rep['frames'], rep['commands'], rep['skipped'] = loop.frames, loop.commands, loop.skipped
+    for key in GRAPHS:
+        loop = measure_loop(rate_hz, composed=key == 'composed')
+        rep[key] = _stats(loop.latencies_ms)
+        rep[f'{key} counts'] = loop.frames, loop.commands, loop.skipped
     return rep
 
 
@@ -400,34 +415,46 @@ def _met(value, limit):
     return None if limit is None else value <= limit
 
 
-def add_rows(report, rate_hz, reps):
-    reps = sorted(reps, key=lambda r: r['loop'][0])
+#: key of a repetition's loop figures -> (row prefix after the rate, Float64 hops in the
+#: floor, what the note says the graph is)
+GRAPHS = {
+    'loop': ('', 2, 'plant, estimator and controller as three processes'),
+    'composed': (', estimator + controller in one process', 1,
+                 'the plant and actuator_bringup estimator_controller'),
+}
+
+
+def add_rows(report, rate_hz, reps, key='loop'):
+    """The rows of one graph (GRAPHS[key]) at a rate, from the median repetition."""
+    label, float_hops, what = GRAPHS[key]
+    name = f'{rate_hz:g} Hz{label}'
+    reps = sorted(reps, key=lambda r: r[key][0])
     mid = reps[len(reps) // 2]
-    median, p99 = mid['loop']
-    image_s, image_m, floatf = (mid[name] for name in HOPS)
+    median, p99 = mid[key]
+    frames, commands, skipped = mid[f'{key} counts']
+    image_s, image_m, floatf = (mid[hop] for hop in HOPS)
     ratio_limit = TARGET_RATIO if rate_hz in TARGET_MEDIAN_MS else None
+    ratio_target = f'<= {TARGET_RATIO:g} x' if ratio_limit else ''
     all_reps = '; '.join(
-        f'load {r["load"]:.2f}: {r["loop"][0]:.2f}/{r["loop"][1]:.2f} ms, image hop '
+        f'load {r["load"]:.2f}: {r[key][0]:.2f}/{r[key][1]:.2f} ms, image hop '
         f'{r["image hop, serialized"][0]:.2f} (messages {r["image hop, Image messages"][0]:.2f}), '
         f'Float64 {r["Float64 hop"][0]:.2f} ms' for r in reps)
-    report.add(SECTION, f'{rate_hz:g} Hz: median latency vs image hop, serialized', median,
+    report.add(SECTION, f'{name}: median latency vs image hop, serialized', median,
                'ms', baseline='bare image hop (serialized bytes, raw take), median',
-               baseline_value=image_s[0],
-               target=f'<= {TARGET_RATIO:g} x' if ratio_limit else '',
+               baseline_value=image_s[0], target=ratio_target,
                met=_met(median / image_s[0], ratio_limit),
-               note=f'{rate_hz:g} Hz, median of {len(reps)} repetitions (loop median/p99, hop '
-                    f'medians): {all_reps}. Median repetition: {mid["frames"]} frames measured, '
-                    f'{mid["commands"]} commands, {mid["skipped"]} frames without a command.')
-    report.add(SECTION, f'{rate_hz:g} Hz: median latency vs image hop, Image messages', median,
+               note=f'{what}; median of {len(reps)} repetitions (loop median/p99, hop '
+                    f'medians): {all_reps}. Median repetition: {frames} frames measured, '
+                    f'{commands} commands, {skipped} frames without a command.')
+    report.add(SECTION, f'{name}: median latency vs image hop, Image messages', median,
                'ms', baseline='bare image hop (rclpy Image messages), median',
-               baseline_value=image_m[0],
-               target=f'<= {TARGET_RATIO:g} x' if ratio_limit else '',
+               baseline_value=image_m[0], target=ratio_target,
                met=_met(median / image_m[0], ratio_limit))
-    report.add(SECTION, f'{rate_hz:g} Hz: median latency vs Float64 hop', median, 'ms',
+    report.add(SECTION, f'{name}: median latency vs Float64 hop', median, 'ms',
                baseline='bare Float64 hop, median', baseline_value=floatf[0])
-    floor_ms = image_s[0] + 2 * floatf[0]
-    report.add(SECTION, f'{rate_hz:g} Hz: median latency vs the graph\'s floor', median, 'ms',
-               baseline='image hop + 2 x Float64 hop (serialized image, medians)',
+    floor_ms = image_s[0] + float_hops * floatf[0]
+    report.add(SECTION, f'{name}: median latency vs the graph\'s floor', median, 'ms',
+               baseline=f'image hop + {float_hops} x Float64 hop (serialized image, medians)',
                baseline_value=floor_ms,
                note=f'floor {floor_ms:.2f} ms = {floor_ms / image_s[0]:.2f} x the image hop: '
                     f'the {TARGET_RATIO:g} x target lies '
@@ -435,17 +462,75 @@ def add_rows(report, rate_hz, reps):
                     f'the nodes add on top (render, estimate, control law, their wake-ups): '
                     f'{median - floor_ms:.2f} ms.')
     limit = TARGET_MEDIAN_MS.get(rate_hz)
-    report.add(SECTION, f'{rate_hz:g} Hz: median latency (load {mid["load"]:.2f})', median,
+    report.add(SECTION, f'{name}: median latency (load {mid["load"]:.2f})', median,
                'ms', target=f'<= {limit:g} ms at low load' if limit else '',
                met=_met(median, limit))
-    report.add(SECTION, f'{rate_hz:g} Hz: p99 latency vs image hop p99, serialized', p99, 'ms',
+    report.add(SECTION, f'{name}: p99 latency vs image hop p99, serialized', p99, 'ms',
                baseline='bare image hop (serialized) p99', baseline_value=image_s[1],
                target=f'<= {TARGET_P99_MS:g} ms', met=p99 <= TARGET_P99_MS)
-    report.add(SECTION, f'{rate_hz:g} Hz: p99 latency vs Float64 hop p99', p99, 'ms',
+    report.add(SECTION, f'{name}: p99 latency vs Float64 hop p99', p99, 'ms',
                baseline='bare Float64 hop p99', baseline_value=floatf[1])
 
 
+PACING_GAPS_S = (0.0, 0.01, 0.1)
+
+
+def paced_costs(gaps_s=PACING_GAPS_S, count=40):
+    """{gap [s]: (render ms, estimate ms)}: the same per-frame work, back to back or after a
+    pause of `gap` (time.sleep), medians of `count` frames in one process.
+
+    The loop's nodes sleep between frames (100 ms at 10 Hz); this shows what the pause
+    alone costs the work that follows it on this machine (caches, the vCPU), without DDS.
+    """
+    import cv2
+    cv2.setNumThreads(1)   # as in the node processes (run_node)
+    from actuator_model import TABLE1
+    from actuator_ros_utils.image_cdr import ImageCdrWriter
+    from angle_estimator.frame_stream import FrameStream
+    from angle_estimator.param_file import load_parameters
+    from actuator_bringup.scenario import package_config
+    from plant_sim.camera import CameraParameters, CameraRenderer
+    renderer = CameraRenderer(CameraParameters(), TABLE1.length_m)
+    writer = ImageCdrWriter(480, 640, 'rgb8', frame_id='camera_optical_frame')
+    stream = FrameStream(load_parameters(package_config('angle_estimator', 'estimator.yaml')))
+    out = {}
+    for gap in gaps_s:
+        render, estimate = [], []
+        for k in range(count):
+            if gap:
+                time.sleep(gap)
+            start = time.perf_counter()
+            renderer.render_into(REFERENCE_RAD + 0.002 * k, writer.pixels)
+            rendered = time.perf_counter()
+            writer.set_stamp_ns((k + 1) * 10**7)
+            buffer = writer.to_bytes()
+            before = time.perf_counter()
+            stream.process_raw(buffer, before)
+            estimate.append(time.perf_counter() - before)
+            render.append(rendered - start)
+        out[gap] = (float(np.median(render)) * 1e3, float(np.median(estimate)) * 1e3)
+    return out
+
+
+def add_pacing_rows(report, costs):
+    base_render, base_estimate = costs[0.0]
+    for gap, (render, estimate) in costs.items():
+        if not gap:
+            continue
+        report.add(SECTION, f'plant render after a {gap * 1e3:g} ms pause', render, 'ms',
+                   baseline='the same render back to back', baseline_value=base_render,
+                   note='benchmarks/bench_latency.py paced_costs: one process, no DDS; the '
+                        'nodes of the loop meet every frame after such a pause (100 ms at '
+                        '10 Hz, 10 ms at 100 Hz).')
+        report.add(SECTION, f'estimator node path after a {gap * 1e3:g} ms pause', estimate,
+                   'ms', baseline='the same frames back to back', baseline_value=base_estimate)
+
+
 def run(report, rates=RATES_HZ, repetitions=REPETITIONS):
+    costs = paced_costs()
+    print('  paced costs (render, estimate ms): ' + ', '.join(
+        f'{gap * 1e3:g} ms pause {r:.3f}/{e:.3f}' for gap, (r, e) in costs.items()), flush=True)
+    add_pacing_rows(report, costs)
     for rate in rates:
         reps = []
         for _ in range(repetitions):
@@ -454,9 +539,11 @@ def run(report, rates=RATES_HZ, repetitions=REPETITIONS):
             print(f'  {rate:g} Hz, load {r["load"]:.2f}: loop {r["loop"][0]:.2f}/'
                   f'{r["loop"][1]:.2f} ms; hops ' + ', '.join(
                       f'{name} {r[name][0]:.2f}/{r[name][1]:.2f}' for name in HOPS)
-                  + f'; frames {r["frames"]} commands {r["commands"]} skipped {r["skipped"]}',
-                  flush=True)
-        add_rows(report, rate, reps)
+                  + ''.join(f'; {key} {r[key][0]:.2f}/{r[key][1]:.2f} ms, frames/commands/'
+                            f'skipped {"/".join(map(str, r[f"{key} counts"]))}'
+                            for key in GRAPHS), flush=True)
+        for key in GRAPHS:
+            add_rows(report, rate, reps, key)
 
 
 if __name__ == '__main__':

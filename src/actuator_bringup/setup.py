@@ -25,6 +25,7 @@ setup(
     entry_points={
         'console_scripts': [
             'experiment = actuator_bringup.experiment:main',
+            'estimator_controller = actuator_bringup.estimator_controller:main',
             'analyse = actuator_bringup.analyse:main',
             'bench_video = actuator_bringup.bench:main',
             'robust_stability = actuator_bringup.robust_stability:main',

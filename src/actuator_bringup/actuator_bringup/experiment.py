@@ -97,6 +97,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--namespace', default='', metavar='NS',
                         help='namespace of every node, the recorder and the runner '
                              '(default: the root namespace)')
+    parser.add_argument('--composed', action='store_true',
+                        help='estimator and controller in one process (actuator_bringup '
+                             'estimator_controller): the angle reaches the controller without '
+                             'a middleware hop (docs/latency.md)')
     parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     parser.add_argument('--no-images', action='store_true',
                         help='do not record camera/image_raw (much smaller bags)')
@@ -234,10 +238,11 @@ def publish_plan(driver, plan, check=lambda: None, clock=time.monotonic) -> None
 
 def run_scenario(scenario, out_dir: Path, env: dict, storage: str = 'mcap',
                  log=print, name: str | None = None, namespace: str = '',
-                 bench: BenchOptions | None = None, plan=None) -> Path:
+                 bench: BenchOptions | None = None, plan=None, composed: bool = False) -> Path:
     """Run one scenario (on the bench if `bench`); returns its bag directory.
 
     plan: the reference_plan.ReferencePlan to publish (default: the scenario's).
+    composed: estimator and controller in one process (graphs.compose).
     """
     from actuator_bringup.reference_plan import plan_reference
     plan = plan or plan_reference(scenario, bench=bench is not None)
@@ -251,11 +256,11 @@ def run_scenario(scenario, out_dir: Path, env: dict, storage: str = 'mcap',
     procs, driver, graph, failure, keep = {}, None, None, None, run_dir
     try:
         if bench is None:
-            graph = sim_graph(scenario, run_dir, bag_dir, storage, namespace)
+            graph = sim_graph(scenario, run_dir, bag_dir, storage, namespace, composed)
         else:
             graph = bench_graph(scenario, run_dir, bag_dir, with_rehearsal_video(bench, run_dir,
                                                                                  log),
-                                storage, namespace)
+                                storage, namespace, composed)
         # Everything starts at once: readiness below waits for the recorder's
         # subscriptions, and a process that fails to start is reported there.
         procs['recorder'] = ManagedProcess('recorder', graph.recorder, child_env,
@@ -374,7 +379,7 @@ def main(args=None) -> int:
             bag_dir = run_scenario(scenario, out_dir, env, opts.storage,
                                    log=lambda m: print(m, flush=True),
                                    name=opts.name if i == 0 else None, namespace=namespace,
-                                   bench=bench, plan=plan)
+                                   bench=bench, plan=plan, composed=opts.composed)
             done = run_report.analyse_run(scenario, bag_dir, namespace, _mode(bench),
                                           _truth_csv(bench, bag_dir),
                                           log=lambda m: print(m, flush=True), plan=plan,

@@ -82,6 +82,61 @@ class Graph:
     commanded: tuple = ()
 
 
+#: The process of `--composed` runs: estimator and controller in one (its nodes keep their names).
+COMPOSED = 'estimator_controller'
+
+
+def compose(commands: dict) -> dict:
+    """commands with the estimator's and controller's argv merged into one COMPOSED process.
+
+    Each argv is [executable, '--ros-args', ...]; the merged one is
+    actuator_bringup's estimator_controller with the estimator's ROS
+    arguments, then the controller's (its files after the estimator's: the
+    two nodes declare no name in common, so the order only matters within
+    one node's files), without their `-r __node:=` (the executable names its
+    two nodes estimator and controller itself). Insertion order is kept,
+    COMPOSED where the estimator was.
+    """
+    from actuator_bringup.executables import resolve_executable
+    estimator, controller = commands['estimator'], commands['controller']
+    assert estimator[1] == controller[1] == '--ros-args', (estimator, controller)
+    merged = [resolve_executable('actuator_bringup', COMPOSED), '--ros-args',
+              *_without_node_name(estimator[2:]), *_without_node_name(controller[2:])]
+    out = {}
+    for name, argv in commands.items():
+        if name == 'estimator':
+            out[COMPOSED] = merged
+        elif name != 'controller':
+            out[name] = argv
+    return out
+
+
+def _without_node_name(ros_args: list) -> list:
+    """ROS arguments without `-r __node:=NAME`: in one process it would rename every node."""
+    out, i = [], 0
+    while i < len(ros_args):
+        if ros_args[i] in ('-r', '--remap') and i + 1 < len(ros_args) \
+                and ros_args[i + 1].startswith(('__node:=', '__name:=')):
+            i += 2
+            continue
+        out.append(ros_args[i])
+        i += 1
+    return out
+
+
+def composed_stages(stages: tuple) -> tuple:
+    """stop_stages with estimator and controller replaced by the COMPOSED process."""
+    out = []
+    for stage in stages:
+        names = []
+        for name in stage:
+            name = COMPOSED if name in ('estimator', 'controller') else name
+            if name not in names:
+                names.append(name)
+        out.append(tuple(names))
+    return tuple(out)
+
+
 def namespace_args(namespace: str) -> list:
     """ROS arguments that put a node into `namespace` ('' = the root namespace)."""
     return ['-r', f'__ns:={namespace}'] if namespace else []
@@ -111,7 +166,7 @@ def plant_camera_rate_hz(scenario) -> float:
     return float(plant_values(scenario)['camera_rate_hz'])
 
 
-def node_commands(scenario, tmp: Path, namespace: str = '') -> dict:
+def node_commands(scenario, tmp: Path, namespace: str = '', composed: bool = False) -> dict:
     """name -> argv (executable, --ros-args, --params-file ...) of the simulation's nodes.
 
     Each node gets its package's shipped parameter file (plant_sim's
@@ -120,7 +175,8 @@ def node_commands(scenario, tmp: Path, namespace: str = '') -> dict:
     scenario's overrides: later files win, as with `--params-file a
     --params-file b`. The shipped files are keyed `/**`, so they apply in any
     namespace. The controller's sample period is the plant camera's period
-    unless the scenario sets sample_period_s itself.
+    unless the scenario sets sample_period_s itself. composed: estimator and
+    controller as one process (`compose`).
     """
     from actuator_bringup.executables import resolve_executable
     controller = {'sample_period_s': 1.0 / plant_camera_rate_hz(scenario), **scenario.controller}
@@ -138,9 +194,10 @@ def node_commands(scenario, tmp: Path, namespace: str = '') -> dict:
     for node, (package, executable) in executables.items():
         files = [*shipped[node], overrides[node]]
         commands[node] = ([resolve_executable(package, executable), '--ros-args']
-                          + [arg for f in files for arg in ('--params-file', f)]
-                          + namespace_args(namespace))
-    return commands
+                          + [arg for f in files for arg in ('--params-file', f)])
+    if composed:
+        commands = compose(commands)
+    return {node: argv + namespace_args(namespace) for node, argv in commands.items()}
 
 
 def sim_record_command(scenario, bag_dir: Path, storage: str = 'mcap',
@@ -151,18 +208,20 @@ def sim_record_command(scenario, bag_dir: Path, storage: str = 'mcap',
 
 
 def sim_graph(scenario, tmp: Path, bag_dir: Path, storage: str = 'mcap',
-              namespace: str = '') -> Graph:
+              namespace: str = '', composed: bool = False) -> Graph:
     recorded = topics.CONTRACT_TOPICS
+    stages = (('plant', 'estimator', 'controller'),)
     return Graph(
-        mode=SIM, nodes=node_commands(scenario, tmp, namespace),
-        stop_stages=(('plant', 'estimator', 'controller'),),
+        mode=SIM, nodes=node_commands(scenario, tmp, namespace, composed),
+        stop_stages=composed_stages(stages) if composed else stages,
         recorder=sim_record_command(scenario, bag_dir, storage, namespace),
         recorded=recorded, awaited=_awaited(recorded, scenario.record_images),
         received=(topics.ANGLE, topics.PRESSURE_CMD), publishers=dict(SIM_PUBLISHERS),
         watched=('plant',), commanded=('plant',))
 
 
-def bench_commands(scenario, tmp: Path, bench: BenchOptions, namespace: str = '') -> dict:
+def bench_commands(scenario, tmp: Path, bench: BenchOptions, namespace: str = '',
+                   composed: bool = False) -> dict:
     """name -> argv of the bench's nodes: bench_nodes, plus the scenario's overrides.
 
     The controller's reference parameter stays 0: the step is the runner's
@@ -182,20 +241,22 @@ def bench_commands(scenario, tmp: Path, bench: BenchOptions, namespace: str = ''
     for spec in specs:
         files = ([_override_file(tmp, scenario, spec.name, extra[spec.name])]
                  if extra.get(spec.name) else [])
-        commands[spec.name] = (spec.argv(resolve_executable, package_config, files)
-                               + namespace_args(namespace))
-    return commands
+        commands[spec.name] = spec.argv(resolve_executable, package_config, files)
+    if composed:
+        commands = compose(commands)
+    return {node: argv + namespace_args(namespace) for node, argv in commands.items()}
 
 
 def bench_graph(scenario, tmp: Path, bag_dir: Path, bench: BenchOptions,
-                storage: str = 'mcap', namespace: str = '') -> Graph:
+                storage: str = 'mcap', namespace: str = '', composed: bool = False) -> Graph:
     recorded = BENCH_TOPICS
+    # The controller sends 0 Pa when it stops; the regulator, which applies the
+    # pressure, stops after it (and falls to 0 Pa itself), the recorder last.
+    stages = (('camera', 'estimator', 'controller'), ('regulator',))
     return Graph(
         mode=DRY_RUN if bench.dry_run else BENCH,
-        nodes=bench_commands(scenario, tmp, bench, namespace),
-        # The controller sends 0 Pa when it stops; the regulator, which applies the
-        # pressure, stops after it (and falls to 0 Pa itself), the recorder last.
-        stop_stages=(('camera', 'estimator', 'controller'), ('regulator',)),
+        nodes=bench_commands(scenario, tmp, bench, namespace, composed),
+        stop_stages=composed_stages(stages) if composed else stages,
         recorder=record_command(recorded, bag_dir, storage, namespace, scenario.record_images,
                                 scenario.image_decimation),
         recorded=recorded,

@@ -12,7 +12,8 @@ Arguments: scenario:=paper|paper_sim|paper_experiment|baseline_pi (or a YAML
 path of a step scenario; a staircase or a ramp is refused: it needs the
 runner, which publishes the reference over time), namespace:=<ns> (every node and the recorder; the shipped parameter
 files are keyed `/**` and apply in any namespace), record:=true|false,
-bag:=<directory to create>. The domain is the shell's ROS_DOMAIN_ID (the
+bag:=<directory to create>, composed:=true|false (estimator and controller in
+one process: `ros2 run actuator_bringup estimator_controller`). The domain is the shell's ROS_DOMAIN_ID (the
 experiment runner picks a free one by itself).
 """
 
@@ -44,14 +45,20 @@ def _nodes(context):
     if scenario.controller_config:
         controller_params.insert(0, _share_config('operator_controller',
                                                   scenario.controller_config))
+    plant = Node(package='plant_sim', executable='plant', name='plant', namespace=namespace,
+                 output='screen',
+                 parameters=[_share_config('plant_sim', 'plant.yaml'), scenario.plant])
+    estimator_params = [_share_config('angle_estimator', 'estimator.yaml'), scenario.estimator]
+    if LaunchConfiguration('composed').perform(context).lower() in ('true', '1', 'yes'):
+        # One process, both nodes (named estimator and controller by the executable): no
+        # name= here, which would rename both; each node takes its own names from the files.
+        return [plant, Node(package='actuator_bringup', executable='estimator_controller',
+                            namespace=namespace, output='screen',
+                            parameters=[*estimator_params, *controller_params])]
     return [
-        Node(package='plant_sim', executable='plant', name='plant', namespace=namespace,
-             output='screen',
-             parameters=[_share_config('plant_sim', 'plant.yaml'), scenario.plant]),
+        plant,
         Node(package='angle_estimator', executable='estimator', name='estimator',
-             namespace=namespace, output='screen',
-             parameters=[_share_config('angle_estimator', 'estimator.yaml'),
-                         scenario.estimator]),
+             namespace=namespace, output='screen', parameters=estimator_params),
         Node(package='operator_controller', executable='controller', name='controller',
              namespace=namespace, output='screen', parameters=controller_params),
     ]
@@ -64,6 +71,10 @@ def generate_launch_description():
         DeclareLaunchArgument('namespace', default_value='',
                               description='namespace of every node and of the recorder '
                                           '(e.g. arm1); empty: the root namespace'),
+        DeclareLaunchArgument('composed', default_value='false',
+                              description='true: estimator and controller in one process '
+                                          '(actuator_bringup estimator_controller, the angle '
+                                          'handed over without a middleware hop)'),
         DeclareLaunchArgument('record', default_value='true', description='record a bag'),
         DeclareLaunchArgument('bag', default_value='experiment_bag',
                               description='bag directory to create (never overwritten)'),

@@ -253,3 +253,18 @@ def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
         for pid in children:
             if not _gone(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+def test_composed_run_tracks_3_rad_with_estimator_and_controller_in_one_process(tmp_path):
+    """--composed: the same run with actuator_bringup estimator_controller; the runner's
+    checks (one publisher per topic, by node name) pass and the bag has the same topics."""
+    result = run_experiment('--scenario', 'paper', '--no-compare', '--duration', 4,
+                            '--no-images', '--composed', '--out', tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    bag = tmp_path / 'paper'
+    counts = {t.name: t.count for t in bag_summary(bag).topics}
+    assert counts['/actuator/angle'] >= 35 and counts['/actuator/pressure_cmd'] >= 35, counts
+    metrics = json.loads((bag / 'metrics.json').read_text())['paper']
+    assert metrics['steady_state_error_rad'] < 0.03 and metrics['overshoot_fraction'] < 0.05
+    assert (bag / 'run' / 'estimator_controller.log').is_file()
+    assert not (bag / 'run' / 'estimator.log').exists()

@@ -239,3 +239,48 @@ def test_the_plant_must_have_received_commands_before_the_step(tmp_path):
     silent = FakeDriver(received={topics.ANGLE: 3, topics.PRESSURE_CMD: 0})
     assert not_ready(graph, silent) == [f'no message yet on {topics.PRESSURE_CMD}']
     assert len(not_ready(graph, FakeDriver(matched=False, recorded=False))) == 2
+
+
+def _ros_args(argv):
+    argv = [str(a) for a in argv]
+    return argv[argv.index('--ros-args') + 1:]
+
+
+def test_composed_simulation_runs_estimator_and_controller_as_one_process(tmp_path):
+    """--composed: one estimator_controller argv with the estimator's files, then the
+    controller's, the namespace once; stopped together with the plant."""
+    scenario = load_scenario('paper')
+    (tmp_path / 'a').mkdir()
+    (tmp_path / 'c').mkdir()
+    apart = sim_graph(scenario, tmp_path / 'a', tmp_path / 'bag', namespace='/arm1')
+    graph = sim_graph(scenario, tmp_path / 'c', tmp_path / 'bag', namespace='/arm1',
+                      composed=True)
+    assert list(graph.nodes) == ['plant', 'estimator_controller']
+    argv = [str(a) for a in graph.nodes['estimator_controller']]
+    assert argv[0].endswith('estimator_controller') and argv[1] == '--ros-args'
+    expected = [*_ros_args(apart.nodes['estimator'])[:-2],
+                *_ros_args(apart.nodes['controller'])[:-2]]
+    assert [a.replace(str(tmp_path / 'c'), str(tmp_path / 'a')) for a in argv[2:-2]] == expected
+    assert argv[-2:] == ['-r', '__ns:=/arm1'] and argv.count('__ns:=/arm1') == 1
+    assert _ros_args(graph.nodes['plant'])[-2:] == ['-r', '__ns:=/arm1']
+    assert graph.stop_stages == (('plant', 'estimator_controller'),)
+    # The nodes keep their names: the cross-talk check's publishers are the same.
+    assert graph.publishers == apart.publishers
+
+
+def test_composed_bench_graph_drops_the_node_name_remaps(tmp_path):
+    """On the bench each node argv has `-r __node:=NAME`; in one process that would rename
+    both nodes, so the composed argv has none, and the regulator still stops last."""
+    options = BenchOptions(dry_run=False, device='0', port='/dev/ttyUSB1', frame_rate_hz=20.0)
+    graph = bench_graph(load_scenario('baseline_pi'), tmp_path, tmp_path / 'bag', options,
+                        composed=True)
+    assert list(graph.nodes) == ['camera', 'estimator_controller', 'regulator']
+    argv = [str(a) for a in graph.nodes['estimator_controller']]
+    assert not any(a.startswith('__node:=') for a in argv)
+    assert any(a.startswith('__node:=') for a in map(str, graph.nodes['camera']))
+    # The controller's -p overrides and both nodes' files are there.
+    assert overrides(argv) == {'reference': 0.0, 'sample_period_s': 0.05}
+    files = params_files(argv)
+    assert files[0] == str(package_config('angle_estimator', 'estimator.yaml'))
+    assert str(package_config('operator_controller', 'baseline_pi.yaml')) in files
+    assert graph.stop_stages == (('camera', 'estimator_controller'), ('regulator',))

@@ -41,7 +41,8 @@ def test_every_node_executable_exists(tree):
         assert resolve_executable(package, executable)
         found.add((package, executable))
     assert found == {('plant_sim', 'plant'), ('angle_estimator', 'estimator'),
-                     ('operator_controller', 'controller'), ('actuator_bags', 'record')}
+                     ('operator_controller', 'controller'), ('actuator_bags', 'record'),
+                     ('actuator_bringup', 'estimator_controller')}
 
 
 def test_every_config_file_named_is_installed(tree):
@@ -87,3 +88,15 @@ def test_every_node_runs_in_the_namespace_argument(tree):
             assert ast.literal_eval(ns.args[0]) == 'namespace'
         else:
             assert isinstance(ns, ast.Name) and ns.id == 'namespace'
+
+
+def test_composed_argument_starts_one_unnamed_process_for_estimator_and_controller(tree):
+    """composed:=true starts estimator_controller without name=: a launch name would rename
+    both nodes of the process to one name (their parameters and services would collide)."""
+    declared = {ast.literal_eval(c.args[0]) for c in calls(tree, 'DeclareLaunchArgument')}
+    assert 'composed' in declared
+    composed = [node for node in calls(tree, 'Node')
+                if ast.literal_eval({k.arg: k.value for k in node.keywords}['executable'])
+                == 'estimator_controller']
+    assert len(composed) == 1
+    assert 'name' not in {k.arg for k in composed[0].keywords}

@@ -155,7 +155,13 @@ def one_opencv_thread() -> bool:
 
 
 def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
-    """Answer --help, start rclpy, spin `node_factory()`, stop safely; the exit code."""
+    """Answer --help, start rclpy, spin `node_factory()`, stop safely; the exit code.
+
+    The factory returns one node or a list of nodes, which then share the
+    process's executor (one thread); at the stop each one's on_shutdown()
+    runs in the list's order. A factory that fails must destroy the nodes it
+    made before it raises.
+    """
     argv = sys.argv if args is None else args
     exit_if_help(argv, program, summary, specs)
     reason = check_ros_arguments(argv)
@@ -178,16 +184,18 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
         return _refuse(program, rcl_error_text(exc))
     stop = threading.Event()
     previous = _install_stop_handlers(stop)
-    node = executor = None
+    nodes, executor = [], None
     code = EXIT_OK
     try:
         try:
-            node = node_factory()
+            made = node_factory()
         except Exception as exc:  # noqa: BLE001 - any refusal at start-up is one line
             return _refuse(program, _one_line(exc))
+        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
         one_opencv_thread()  # after the factory: the node's modules have imported cv2 by now
         executor = make_executor(choice)
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=STOP_POLL_S)
     except KeyboardInterrupt:
@@ -198,11 +206,12 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
                   file=sys.stderr, flush=True)
             code = EXIT_FAILED
     finally:
-        if _safe_stop(node, program):
+        stopped = [_safe_stop(node, program) for node in nodes]  # in the factory's order
+        if any(stopped):
             time.sleep(STOP_LINGER_S)  # not spinning: no callback may publish after the safe value
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
         for sig, handler in previous.items():

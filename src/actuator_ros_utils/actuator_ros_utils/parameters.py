@@ -59,19 +59,25 @@ def declare_parameters(node, specs, reject_unknown: bool = True) -> dict:
     return values
 
 
-def reject_unknown_overrides(node) -> None:
+def reject_unknown_overrides(node, *others) -> None:
     """ValueError (one line, closest names) if an override names no declared parameter.
 
     rclpy keeps the overrides that apply to this node (params files with its
     name or a wildcard, `-p`) in `Node._parameter_overrides`; there is no
     public accessor in Jazzy. Names rclpy itself declares (use_sim_time,
-    start_type_description_service) count as declared.
+    start_type_description_service) count as declared. With `others` (the
+    other nodes of one process, which all see a `/**` file's keys), a name
+    counts as declared if any of the nodes declares it.
     """
-    overrides = getattr(node, '_parameter_overrides', None) or {}
-    declared = node.list_parameters([], 0).names  # depth 0: every declared name
-    unknown = unknown_names(overrides, declared)
-    if unknown:
-        raise ValueError(unknown_names_text(unknown, node.get_fully_qualified_name()))
+    nodes = (node, *others)
+    declared = set()
+    for each in nodes:
+        declared.update(each.list_parameters([], 0).names)  # depth 0: every declared name
+    for each in nodes:
+        overrides = getattr(each, '_parameter_overrides', None) or {}
+        unknown = unknown_names(overrides, sorted(declared))
+        if unknown:
+            raise ValueError(unknown_names_text(unknown, each.get_fully_qualified_name()))
 
 
 def make_set_parameters_callback(specs, apply):

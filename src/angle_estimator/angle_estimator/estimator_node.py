@@ -26,6 +26,7 @@ in the stamps, gate status). Lost frames also get one warning.
 
 import sys
 import time
+from typing import Callable, Optional
 
 from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage, Image, JointState
@@ -53,12 +54,23 @@ _NS = 1_000_000_000
 
 
 class EstimatorNode(Node):
-    """The estimator node; holds a FrameStream (composition) and publishes what it measures."""
+    """The estimator node; holds a FrameStream (composition) and publishes what it measures.
 
-    def __init__(self, **kwargs):
+    `angle_listener(angle_rad)`, if given, is called with each measured angle
+    before it is published: a node in the same process (the controller of
+    `ros2 run actuator_bringup estimator_controller`) gets it without a
+    middleware hop. `reject_unknown=False` leaves the check for parameter
+    overrides that no node declares to whoever builds several nodes in one
+    process (`reject_unknown_overrides(node, *others)`).
+    """
+
+    def __init__(self, *, angle_listener: Optional[Callable[[float], None]] = None,
+                 reject_unknown: bool = True, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        self._angle_listener = angle_listener
         try:
-            params, self._settings = build_parameters(declare_parameters(self, SPECS))
+            params, self._settings = build_parameters(
+                declare_parameters(self, SPECS, reject_unknown=reject_unknown))
         except Exception:
             self.destroy_node()  # refused: release the node (and its name's /rosout) now
             raise
@@ -134,6 +146,13 @@ class EstimatorNode(Node):
                                     throttle_duration_sec=self._settings.warn_period_s)
 
     def _publish(self, result: Measurement) -> None:
+        if self._angle_listener is not None:
+            try:  # an in-process controller: its command goes out before the angle
+                self._angle_listener(result.angle_rad)
+            except Exception as exc:  # noqa: BLE001 -- the angle is published regardless
+                self.get_logger().error(
+                    f'in-process angle listener failed: {type(exc).__name__}: {exc}',
+                    throttle_duration_sec=self._settings.warn_period_s)
         self._angle_pub.publish(Float64(data=result.angle_rad))  # first: the controller waits
         joint = JointState(name=[self._settings.joint_name], position=[result.angle_rad])
         if result.velocity_rad_s is not None:

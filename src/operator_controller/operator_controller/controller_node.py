@@ -40,11 +40,17 @@ THROTTLE_S = 2.0
 
 
 class ControllerNode(Node):
-    """Holds one controller (make_controller), a Supervisor, SampleTiming and RestLevels."""
+    """Holds one controller (make_controller), a Supervisor, SampleTiming and RestLevels.
 
-    def __init__(self, **kwargs):
+    With `subscribe_angle=False` the node takes its angles only through
+    `angle_sample` (an estimator in the same process calls it; see
+    actuator_bringup.estimator_controller); `reject_unknown=False` as in
+    EstimatorNode.
+    """
+
+    def __init__(self, *, subscribe_angle: bool = True, reject_unknown: bool = True, **kwargs):
         super().__init__('controller', **kwargs)
-        self._values = values = declare_parameters(self, SPECS)
+        self._values = values = declare_parameters(self, SPECS, reject_unknown=reject_unknown)
         self._file_actuator = load_actuator_file(values)  # actuator_yaml is read-only
         self._params = build_parameters(values, self._file_actuator)
         self._controller = make_controller(self._params)
@@ -57,7 +63,8 @@ class ControllerNode(Node):
         self.timing = SampleTiming(self._controller)  # period from the angles' arrival times
         self.rest = RestLevels()
         self._pub = self.create_publisher(Float64, topics.PRESSURE_CMD, STATE_PUB_QOS)
-        self.create_subscription(Float64, topics.ANGLE, self._on_angle, STATE_SUB_QOS)
+        if subscribe_angle:
+            self.create_subscription(Float64, topics.ANGLE, self._on_angle, STATE_SUB_QOS)
         # Two subscriptions: one matches any publisher, one gets a latched reference. A
         # volatile publisher (ros2 topic pub) cannot match the latched one: expected, no warning.
         self.create_subscription(Float64, topics.ANGLE_REF, self._on_reference, REFERENCE_SUB_QOS)
@@ -125,7 +132,11 @@ class ControllerNode(Node):
                                       throttle_duration_sec=THROTTLE_S)
 
     def _on_angle(self, msg: Float64):
-        y, sup = float(msg.data), self.supervisor
+        self.angle_sample(msg.data)
+
+    def angle_sample(self, angle_rad: float) -> None:
+        """One measured angle [rad]: check it, run the control law, publish the command."""
+        y, sup = float(angle_rad), self.supervisor
         verdict = sup.angle(y, self._now_s())
         if verdict in (NONFINITE, IMPLAUSIBLE):
             count = sup.nonfinite if verdict == NONFINITE else sup.implausible
