@@ -161,6 +161,66 @@ def _pixel_view(buffer, offset, height, width, encoding, is_bigendian, step):
                       buffer=buffer, offset=offset, strides=(step, channels * size, size))
 
 
+_FAST_STRUCTS = {order: (struct.Struct(order + 'iII'), struct.Struct(order + '3I'),
+                         struct.Struct(order + 'I'))
+                 for order in _ENCAPSULATIONS.values()}
+_DTYPES = {(size, flag): (np.dtype(np.uint8) if size == 1
+                          else np.dtype('>u2' if flag else '<u2'))
+           for size in (1, 2) for flag in (0, 1)}
+
+
+def _decode_fast(view: memoryview) -> Optional[CdrImage]:
+    """decode_image of a well-formed frame in a few unpacks, or None (then: the careful path).
+
+    The same fields, checks and result as the _Reader path for every buffer it
+    accepts; whatever it does not accept (any check failing, a string that is
+    not UTF-8, an encoding without a pixel format) it leaves to that path,
+    which names the problem. Per frame on a machine whose caches are cold at
+    every frame this is the difference of 0.18 and 0.05 ms (docs/latency.md).
+    """
+    size = len(view)
+    order = _ENCAPSULATIONS.get(bytes(view[:2])) if size >= 16 else None
+    if order is None:
+        return None
+    head, three, one = _FAST_STRUCTS[order]
+    sec, nanosec, frame_len = head.unpack_from(view, 4)
+    pos = 16 + frame_len
+    if frame_len == 0 or pos + 12 > size or view[pos - 1] != 0:
+        return None
+    frame_id = bytes(view[16:pos - 1])
+    pos += (-pos) % 4   # HEADER_SIZE is a multiple of 4: align on the absolute offset
+    if pos + 12 > size:
+        return None
+    height, width, encoding_len = three.unpack_from(view, pos)
+    pos += 12
+    end = pos + encoding_len
+    if encoding_len == 0 or end + 1 > size or view[end - 1] != 0:
+        return None
+    encoding = bytes(view[pos:end - 1])
+    is_bigendian = view[end]
+    pos = end + 1
+    pos += (-pos) % 4
+    if pos + 8 > size:
+        return None
+    step = one.unpack_from(view, pos)[0]
+    data_len = one.unpack_from(view, pos + 4)[0]
+    offset = pos + 8
+    extra = size - offset - data_len
+    try:
+        encoding, frame_id = encoding.decode('utf-8'), frame_id.decode('utf-8')
+    except UnicodeDecodeError:
+        return None
+    fmt = PIXEL_FORMATS.get(encoding)
+    if not 0 <= extra <= 3 or data_len != height * step or fmt is None \
+            or step < width * fmt[0] * fmt[1]:
+        return None
+    channels, size_b = fmt
+    pixels = np.ndarray((height, width, channels), dtype=_DTYPES[size_b, is_bigendian != 0],
+                        buffer=view, offset=offset, strides=(step, channels * size_b, size_b))
+    return CdrImage(Stamp(sec, nanosec), frame_id, height, width, encoding, is_bigendian, step,
+                    view[offset:offset + data_len], pixels)
+
+
 def decode_image(buffer) -> CdrImage:
     """Read a serialized sensor_msgs/Image (bytes, bytearray or memoryview) without copying it.
 
@@ -170,6 +230,12 @@ def decode_image(buffer) -> CdrImage:
     beyond the end padding of at most 3 B that XCDR permits.
     """
     view = memoryview(buffer).cast('B')
+    fast = _decode_fast(view)
+    return fast if fast is not None else _decode_careful(view)
+
+
+def _decode_careful(view: memoryview) -> CdrImage:
+    """decode_image field by field, every check naming the field it failed on."""
     if len(view) < HEADER_SIZE:
         raise ImageCdrError(f'truncated buffer: {len(view)} B, not even the 4 B '
                             'encapsulation header')

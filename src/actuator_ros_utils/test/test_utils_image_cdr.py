@@ -370,3 +370,54 @@ def test_malloc_tuning_keeps_frame_pages_mapped():
     assert faults < 5, f'{faults} page faults per frame with the tuning'
     # Without it glibc hands back and re-faults the pages (418 per frame measured here).
     assert default_faults > 100, f'only {default_faults} page faults per frame by default'
+
+
+# --- the fast path: the careful reader's result, or no answer ----------------------
+
+def _same(fast, careful):
+    assert fast.stamp == careful.stamp and fast.frame_id == careful.frame_id
+    assert fast[2:7] == careful[2:7]   # height, width, encoding, is_bigendian, step
+    assert bytes(fast.data) == bytes(careful.data)
+    assert fast.pixels.dtype == careful.pixels.dtype and fast.pixels.strides == \
+        careful.pixels.strides
+    assert_array_equal(fast.pixels, careful.pixels)
+
+
+@pytest.mark.parametrize('encoding, size, pad', CASES)
+def test_fast_path_reads_every_frame_rclpy_writes_as_the_careful_reader_does(encoding, size,
+                                                                              pad):
+    from actuator_ros_utils.image_cdr import _decode_careful, _decode_fast
+    shape = size + (PIXEL_FORMATS[encoding][0],)
+    msg = image_message(random_pixels(shape, encoding), encoding, pad=pad)
+    for frame_id in ('', 'a', 'abcd', LONG_FRAME_ID):
+        msg.header.frame_id = frame_id
+        view = memoryview(serialize_message(msg)).cast('B')
+        fast = _decode_fast(view)
+        assert fast is not None, (encoding, size, pad, frame_id)   # the fast path is taken
+        _same(fast, _decode_careful(view))
+
+
+def test_fast_path_never_accepts_what_the_careful_reader_refuses():
+    """Seeded corruption of a small frame: the fast path answers only where the careful
+    reader decodes the same fields; every buffer it refuses goes to the careful reader."""
+    from actuator_ros_utils.image_cdr import _decode_careful, _decode_fast
+    rng = np.random.default_rng(11)
+    original = np.frombuffer(small_message(LONG_FRAME_ID[:37]), np.uint8)
+    answered = refused = 0
+    for _ in range(3000):
+        corrupted = original.copy()
+        at = rng.integers(0, corrupted.size, rng.integers(1, 4))
+        corrupted[at] = rng.integers(0, 256, at.size)
+        view = memoryview(corrupted[:rng.integers(corrupted.size - 8,
+                                                  corrupted.size + 1)].tobytes()).cast('B')
+        fast = _decode_fast(view)
+        try:
+            careful = _decode_careful(view)
+        except ImageCdrError:
+            assert fast is None
+            refused += 1
+            continue
+        if fast is not None:
+            _same(fast, careful)
+            answered += 1
+    assert answered > 100 and refused > 100, (answered, refused)

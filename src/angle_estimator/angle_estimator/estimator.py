@@ -157,8 +157,8 @@ class AngleEstimator:
             self._gate.accept(root, tip, angle, stamp_s, body)
         self._update_tracks(root, tip, stamp_s)
         self._measured += 1
-        radius = float(geometry.radius_of_curvature_px(root.centre_px, tip.centre_px,
-                                                       self._params.base_axis_rad))
+        radius = geometry.scalar_radius_of_curvature(root.centre_px, tip.centre_px,
+                                                     self._params.base_axis_rad)
         return Estimate(angle, tuple(map(float, root.centre_px)),
                         tuple(map(float, tip.centre_px)), radius, root.area_px, tip.area_px)
 
@@ -373,8 +373,8 @@ class AngleEstimator:
             return self._full(image, order, i, region)
         if i == 1 and self._gate.calibrated and len(rough) > 1:
             # Refine the candidates nearest the locus first (a cap bounds the cost).
-            rough.sort(key=lambda b: abs(float(geometry.locus_residual_px(
-                root_px, b.centre_px, p.straight_length_px, p.base_axis_rad)[1])))
+            rough.sort(key=lambda b: abs(geometry.scalar_locus_residual(
+                root_px, b.centre_px, p.straight_length_px, p.base_axis_rad)[1]))
         found, seen = [], set()
         for blob in rough[:_MAX_REFINED]:
             for c in self._window(image, order, i, blob.bbox, step + p.window_margin_px)[0]:

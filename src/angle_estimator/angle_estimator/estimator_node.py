@@ -76,6 +76,7 @@ class EstimatorNode(Node):
             raise
         self._stream = FrameStream(params)
         self._angle_pub = self.create_publisher(Float64, topics.ANGLE, STATE_PUB_QOS)
+        self._angle_msg = Float64()
         self._joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, STATE_PUB_QOS)
         self._rejected_pub = self.create_publisher(UInt64, REJECTED_TOPIC, STATE_PUB_QOS)
         if self._settings.image_transport == 'compressed':
@@ -153,7 +154,8 @@ class EstimatorNode(Node):
                 self.get_logger().error(
                     f'in-process angle listener failed: {type(exc).__name__}: {exc}',
                     throttle_duration_sec=self._settings.warn_period_s)
-        self._angle_pub.publish(Float64(data=result.angle_rad))  # first: the controller waits
+        self._angle_msg.data = result.angle_rad   # one message, reused
+        self._angle_pub.publish(self._angle_msg)  # first: the controller waits
         joint = JointState(name=[self._settings.joint_name], position=[result.angle_rad])
         if result.velocity_rad_s is not None:
             joint.velocity = [result.velocity_rad_s]

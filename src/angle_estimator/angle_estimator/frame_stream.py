@@ -31,7 +31,7 @@ from actuator_ros_utils.image_cdr import ImageCdrError, decode_image
 from actuator_ros_utils.sample_period import SamplePeriodEstimator
 
 from .estimator import REJECTION_KINDS, AngleEstimator, Estimate, EstimationError, FrameStats
-from .image_conversion import ColourView, ImageFormatError, image_view, message_view
+from .image_conversion import ColourView, ImageFormatError, cdr_view, image_view
 from .parameters import EstimatorParameters
 
 #: errors of a message that cannot be read as an image (counted as kind 'image')
@@ -114,7 +114,7 @@ class FrameStream:
             msg = decode_image(buffer)
         except ImageCdrError as exc:
             return self._frame(0, None, receive_s, str(exc))
-        return self._frame(msg.stamp.nanoseconds, lambda: message_view(msg), receive_s)
+        return self._frame(msg.stamp.nanoseconds, lambda: cdr_view(msg), receive_s)
 
     def process_compressed(self, format_text: str, data, stamp_ns: int, receive_s: float):
         """A sensor_msgs/CompressedImage's format, data and header stamp [ns]."""

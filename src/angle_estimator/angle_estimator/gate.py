@@ -41,7 +41,7 @@ BODY_CONTRAST_RATIO = 2.0
 #: ... and at least this [grey levels] (a body that stands out from its surroundings)
 MIN_BODY_CONTRAST = 10.0
 #: fractions of the arc where `body_contrast` samples the body
-_BODY_FRACTIONS = np.linspace(0.3, 0.9, 13)
+_BODY_FRACTIONS = np.linspace(0.3, 0.9, 13).tolist()
 
 
 class EstimationError(ValueError):
@@ -218,15 +218,19 @@ class GeometryGate:
         """(theta [rad], kind, problem) of a tip candidate; problem '' if it may be the tip."""
         p, h = self._p, self._history
         if self._calibrated:
-            theta, residual = geometry.locus_residual_px(root_px, blob.centre_px,
-                                                         p.straight_length_px, p.base_axis_rad)
-            theta, residual = float(theta), float(residual)
+            theta, residual = geometry.scalar_locus_residual(
+                root_px, blob.centre_px, p.straight_length_px, p.base_axis_rad)
         else:
-            theta = float(geometry.bending_angle_rad(root_px, blob.centre_px, p.base_axis_rad))
+            theta = geometry.scalar_bending_angle(root_px, blob.centre_px, p.base_axis_rad)
             residual = 0.0
-        where = f'red blob at {_fmt(blob.centre_px)} px'
         if not p.geometry_gate:
             return theta, '', ''
+        limit = self._rate_limit_rad(stamp_s)
+        if abs(theta) <= p.max_angle_rad and abs(residual) <= p.locus_tolerance_px \
+                and not self._area_problem('', blob.area_px, 1) \
+                and (limit is None or abs(theta - h.angle_rad) <= limit):
+            return theta, '', ''   # the usual case: no text to build
+        where = f'red blob at {_fmt(blob.centre_px)} px'
         if abs(theta) > p.max_angle_rad:
             return theta, 'angle_range', (f'{where} gives {theta:.3f} rad, beyond max_angle_rad '
                                           f'{p.max_angle_rad:g}')
@@ -237,7 +241,6 @@ class GeometryGate:
         problem = self._area_problem(where, blob.area_px, 1)
         if problem:
             return theta, 'area', problem
-        limit = self._rate_limit_rad(stamp_s)
         if limit is not None and abs(theta - h.angle_rad) > limit:
             dt = stamp_s - h.stamp_s
             return theta, 'too_fast', (
@@ -311,30 +314,38 @@ def body_contrast(image: np.ndarray, root_px, tip_px, base_axis_rad: float,
     background (a stray blob of marker colour). Samples outside the image
     count as 0.
     """
-    # Scalar arithmetic (this runs on every tracked frame): eq. (23) and the arc of
-    # `geometry.arc_tip_px`, written out for the 13 samples at once.
+    # Scalar arithmetic (this runs on every tracked frame, where the caches are cold:
+    # docs/latency.md): eq. (23) and the arc of `geometry.arc_tip_px`, sample by sample,
+    # then one fancy index for all 3 x 13 pixels.
     c, s = math.cos(base_axis_rad), math.sin(base_axis_rad)
-    dx, dy = tip_px[0] - root_px[0], tip_px[1] - root_px[1]
-    along, lateral = dx * c + dy * s, -dx * s + dy * c
+    along, lateral = geometry.scalar_chord(root_px, tip_px, base_axis_rad)
     theta = 2.0 * math.atan2(lateral, along)
-    half = 0.5 * theta
-    ratio = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+    ratio = geometry.scalar_chord_length_ratio(theta)
     length = math.hypot(along, lateral) / ratio if ratio > 1e-9 else 0.0
-    phi = theta * _BODY_FRACTIONS
-    arc = length * _BODY_FRACTIONS
-    a_part = arc * np.sinc(phi / math.pi)                     # l sin(phi) / phi
-    b_part = arc * (0.5 * phi) * np.sinc(phi / (2 * math.pi)) ** 2  # l (1 - cos(phi)) / phi
-    x = root_px[0] + a_part * c - b_part * s
-    y = root_px[1] + a_part * s + b_part * c
-    nx, ny = -np.sin(base_axis_rad + phi) * offset_px, np.cos(base_axis_rad + phi) * offset_px
-    xs = np.rint(np.concatenate((x, x + nx, x - nx))).astype(np.intp)
-    ys = np.rint(np.concatenate((y, y + ny, y - ny))).astype(np.intp)
+    rx, ry = float(root_px[0]), float(root_px[1])
     height, width = image.shape[:2]
-    inside = (xs >= 0) & (xs < width) & (ys >= 0) & (ys < height)
-    values = np.zeros(xs.size)
-    values[inside] = image[ys[inside], xs[inside]].sum(axis=1, dtype=np.int32)
-    n = _BODY_FRACTIONS.size
-    centre = values[:n]
-    sides = np.abs(centre - values[n:2 * n]) + np.abs(centre - values[2 * n:])
+    points = []   # (x, y) of sample k's centre, then its two sides
+    for fraction in _BODY_FRACTIONS:
+        phi, arc = theta * fraction, length * fraction
+        if phi == 0.0:
+            a_part, b_part = arc, 0.0
+        else:
+            half = math.sin(0.5 * phi)
+            a_part = arc * math.sin(phi) / phi                 # l sin(phi) / phi
+            b_part = arc * 2.0 * half * half / phi             # l (1 - cos(phi)) / phi
+        x, y = rx + a_part * c - b_part * s, ry + a_part * s + b_part * c
+        nx, ny = -math.sin(base_axis_rad + phi) * offset_px, \
+            math.cos(base_axis_rad + phi) * offset_px
+        points.extend(((x, y), (x + nx, y + ny), (x - nx, y - ny)))
+    cells = [(round(y), round(x)) for x, y in points]   # half to even, as np.rint
+    inside = [i for i, (y, x) in enumerate(cells) if 0 <= x < width and 0 <= y < height]
+    values = [0] * len(cells)   # samples outside the image count as 0
+    if inside:
+        rows, cols = zip(*(cells[i] for i in inside))
+        sums = image[list(rows), list(cols)].sum(axis=1, dtype=np.int32).tolist()
+        for i, value in zip(inside, sums):
+            values[i] = value
+    sides = sorted(abs(values[3 * k] - values[3 * k + 1]) + abs(values[3 * k] - values[3 * k + 2])
+                   for k in range(len(_BODY_FRACTIONS)))
     # Median over the samples; sums of 3 channels and 2 sides -> mean grey difference.
-    return float(np.partition(sides, n // 2)[n // 2]) / 6.0
+    return sides[len(sides) // 2] / 6.0

@@ -134,6 +134,50 @@ def locus_residual_px(root_px, tip_px, length_px: float,
     return theta, np.hypot(along, lateral) - length_px * chord_length_ratio(theta)
 
 
+def scalar_chord(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """(chord.a, chord.b) [px] of one root -> tip pair, as floats (`chord_components`).
+
+    The functions `scalar_*` below are the vectorised ones for a single
+    candidate, written with `math`: the estimator calls them a few times per
+    frame, where a frame meets cold caches (docs/latency.md, "What a pause
+    costs") and a dozen numpy calls on 0-d arrays cost ten times the
+    arithmetic. test_est_geometry checks each against its vectorised twin.
+    """
+    dx, dy = float(tip_px[0]) - float(root_px[0]), float(tip_px[1]) - float(root_px[1])
+    c, s = math.cos(base_axis_rad), math.sin(base_axis_rad)
+    return dx * c + dy * s, -dx * s + dy * c
+
+
+def scalar_chord_length_ratio(angle_rad: float) -> float:
+    """`chord_length_ratio` of one angle: 2 sin(theta / 2) / theta (1 at theta = 0)."""
+    half = 0.5 * angle_rad
+    return math.sin(half) / half if half != 0.0 else 1.0
+
+
+def scalar_locus_residual(root_px, tip_px, length_px: float,
+                          base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """`locus_residual_px` of one candidate: (theta [rad], residual [px]) as floats."""
+    along, lateral = scalar_chord(root_px, tip_px, base_axis_rad)
+    theta = 2.0 * math.atan2(lateral, along)
+    return theta, math.hypot(along, lateral) - length_px * scalar_chord_length_ratio(theta)
+
+
+def scalar_bending_angle(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD) -> float:
+    """`bending_angle_rad` of one root -> tip pair [rad]."""
+    along, lateral = scalar_chord(root_px, tip_px, base_axis_rad)
+    return 2.0 * math.atan2(lateral, along)
+
+
+def scalar_radius_of_curvature(root_px, tip_px,
+                               base_axis_rad: float = DEFAULT_BASE_AXIS_RAD) -> float:
+    """`radius_of_curvature_px` of one pair [px]: inf with the sign of +0 when straight."""
+    along, lateral = scalar_chord(root_px, tip_px, base_axis_rad)
+    square = along * along + lateral * lateral
+    if lateral == 0.0:
+        return math.copysign(math.inf, lateral) if square else math.nan
+    return square / (2.0 * lateral)
+
+
 def locus_box_px(root_px, length_px: float, max_angle_rad: float,
                  base_axis_rad: float = DEFAULT_BASE_AXIS_RAD, pad_px: float = 0.0):
     """(x0, y0, x1, y1) [px] bounding the tip locus for |theta| <= max_angle_rad, grown by pad_px.

@@ -80,6 +80,24 @@ def image_to_rgb(height, width, encoding, step, is_bigendian, data) -> np.ndarra
     return view.pixels if view.order == 'rgb' else view.pixels[:, :, ::-1]
 
 
+def cdr_view(image) -> ColourView:
+    """`message_view` of an `actuator_ros_utils.image_cdr.CdrImage`, reusing its pixel view.
+
+    decode_image has checked the lengths and the step and made the strided
+    view already; building a second one from `data` would cost as much again
+    (on a machine whose caches are cold at every frame: 0.1 ms). The checks
+    that are the estimator's own (accepted encodings, the flag, an empty
+    image) are the same as `image_view`'s, with the same errors.
+    """
+    encoding, pixels = image.encoding, image.pixels
+    if pixels is None or encoding not in ENCODINGS or image.is_bigendian not in (0, 1) \
+            or image.height <= 0 or image.width <= 0:
+        return message_view(image)   # raises the error that names the problem
+    if pixels.shape[2] == 4:
+        pixels = pixels[:, :, :3]
+    return ColourView(pixels, 'rgb' if encoding.startswith('rgb') else 'bgr')
+
+
 def message_view(msg) -> ColourView:
     """`image_view` of a sensor_msgs/Image-like object (rclpy or rosbags message)."""
     return image_view(msg.height, msg.width, msg.encoding, msg.step, msg.is_bigendian, msg.data)

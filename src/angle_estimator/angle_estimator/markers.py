@@ -146,10 +146,12 @@ def weighted_centre(component: Component, order: str, colour: str, weighted: boo
     grow = 2
     x0, y0 = max(x - grow, 0), max(y - grow, 0)
     x1, y1 = min(x + w + grow, window.shape[1]), min(y + h + grow, window.shape[0])
-    inside = (labels[y0:y1, x0:x1] == index).astype(np.uint8)
+    # 255 inside the blob (one OpenCV call: fewer calls per frame, docs/latency.md), grown.
+    inside = cv2.compare(labels[y0:y1, x0:x1], index, cv2.CMP_EQ)
     region = cv2.dilate(inside, _GROW_KERNEL, iterations=grow)
     excess = colour_excess(window[y0:y1, x0:x1], order, colour)
-    weights = cv2.multiply(cv2.subtract(excess, weight_floor), region)
+    # region is 0 or 255 (every bit set): AND keeps the weight inside, 0 outside.
+    weights = cv2.bitwise_and(cv2.subtract(excess, weight_floor), region)
     m = cv2.moments(weights)
     if m['m00'] == 0:
         raise MarkerNotFoundError(f'{colour} marker has no colour above weight_floor '

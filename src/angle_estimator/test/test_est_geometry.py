@@ -78,3 +78,31 @@ def test_calibration_from_a_straight_actuator(beta):
 def test_calibration_refuses_coincident_markers():
     with pytest.raises(ValueError, match='coincide'):
         geometry.calibrate_from_markers((1.0, 2.0), (1.0, 2.0))
+
+
+@pytest.mark.parametrize('beta', AXES)
+def test_the_scalar_functions_equal_their_vectorised_twins(beta):
+    """scalar_* (math, one candidate) against the numpy functions, on ideal tips, noisy
+    candidates anywhere in and around the image, the root itself and exact zeros."""
+    rng = np.random.default_rng(3)
+    root = (300.0, 400.0)
+    tips = list(geometry.arc_tip_px(root, ANGLES, 250.0, beta)) \
+        + list(rng.uniform(-100, 740, (200, 2))) + [root, (300.0, 150.0), (550.0, 400.0)]
+    for tip in tips:
+        tip = (float(tip[0]), float(tip[1]))
+        theta, residual = geometry.locus_residual_px(root, tip, 250.0, beta)
+        s_theta, s_residual = geometry.scalar_locus_residual(root, tip, 250.0, beta)
+        assert s_theta == pytest.approx(float(theta), abs=1e-12)
+        assert s_residual == pytest.approx(float(residual), abs=1e-9)
+        assert geometry.scalar_bending_angle(root, tip, beta) == pytest.approx(
+            float(geometry.bending_angle_rad(root, tip, beta)), abs=1e-12)
+        expected = float(geometry.radius_of_curvature_px(root, tip, beta))
+        got = geometry.scalar_radius_of_curvature(root, tip, beta)
+        if math.isnan(expected):
+            assert math.isnan(got)
+        else:
+            assert got == pytest.approx(expected, rel=1e-12)
+    for theta in ANGLES:
+        assert geometry.scalar_chord_length_ratio(float(theta)) == pytest.approx(
+            float(geometry.chord_length_ratio(theta)), abs=1e-15)
+    assert math.isnan(geometry.scalar_radius_of_curvature(root, root, beta))

@@ -12,6 +12,7 @@ sends 0 Pa when it stops for any catchable reason (run_node calls on_shutdown).
 
 import math
 import sys
+import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -63,6 +64,7 @@ class ControllerNode(Node):
         self.timing = SampleTiming(self._controller)  # period from the angles' arrival times
         self.rest = RestLevels()
         self._pub = self.create_publisher(Float64, topics.PRESSURE_CMD, STATE_PUB_QOS)
+        self._command_msg = Float64()
         if subscribe_angle:
             self.create_subscription(Float64, topics.ANGLE, self._on_angle, STATE_SUB_QOS)
         # Two subscriptions: one matches any publisher, one gets a latched reference. A
@@ -91,8 +93,11 @@ class ControllerNode(Node):
     def reference_rad(self) -> float:
         return self._reference
 
-    def _now_s(self) -> float:
-        return self._steady.now().nanoseconds * 1e-9
+    @staticmethod
+    def _now_s() -> float:
+        # The steady clock the watchdog timer runs on: rcl's steady time is CLOCK_MONOTONIC,
+        # as is time.monotonic(), without building an rclpy Time per angle.
+        return time.monotonic()
 
     def _restart_timer(self):
         if self._timer is not None:
@@ -208,7 +213,8 @@ class ControllerNode(Node):
             pressure_pa = SAFE_PRESSURE_PA
         pressure_pa = min(max(pressure_pa, 0.0), self._params.max_pressure_pa)
         self._last_command = pressure_pa
-        self._pub.publish(Float64(data=pressure_pa))
+        self._command_msg.data = pressure_pa   # one message, reused: no constructor per command
+        self._pub.publish(self._command_msg)
 
     def _diagnostics(self):
         sup, timing, reference = self.supervisor, self.timing, self._reference

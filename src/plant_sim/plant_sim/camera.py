@@ -131,29 +131,53 @@ class Frame(NamedTuple):
     dropped: bool
 
 
+def arc_xy_px(angle_rad: float, length_px: float, base_px, base_axis_rad: float,
+              count: int = 48):
+    """`arc_points_px` as two lists (xs, ys) [px], in scalar arithmetic.
+
+    The renderer calls this once per frame: on a machine whose caches are
+    cold at every frame (docs/latency.md, "What a pause costs") a dozen small
+    numpy calls cost more than 48 rounds of `math` (0.30 against 0.03 ms
+    after a 100 ms pause, measured with benchmarks/bench_latency.py's pacing).
+    """
+    ca, sa = math.cos(base_axis_rad), math.sin(base_axis_rad)
+    bx, by = float(base_px[0]), float(base_px[1])
+    step = length_px / (count - 1)
+    xs, ys = [], []
+    if abs(angle_rad) < 1e-6:   # straight: p(s) = base + a s (+ b s x / 2 to first order)
+        for k in range(count):
+            s = k * step
+            lateral = s * (angle_rad * s / length_px) / 2.0
+            xs.append(bx + s * ca - lateral * sa)
+            ys.append(by + s * sa + lateral * ca)
+        return xs, ys
+    radius = length_px / angle_rad   # 1 / kappa
+    for k in range(count):
+        x = angle_rad * (k * step) / length_px
+        half = math.sin(0.5 * x)
+        along, lateral = radius * math.sin(x), 2.0 * radius * half * half  # 1 - cos x
+        xs.append(bx + along * ca - lateral * sa)
+        ys.append(by + along * sa + lateral * ca)
+    return xs, ys
+
+
 def arc_points_px(angle_rad: float, length_px: float, base_px, base_axis_rad: float,
                   count: int = 48) -> np.ndarray:
     """(count, 2) points [px] of the constant-curvature arc, from the base to the tip.
 
     p(s) = base + a sin(kappa s)/kappa + b (1 - cos(kappa s))/kappa with
     kappa = theta / L, a = (cos beta, sin beta), b = (-sin beta, cos beta);
-    written with x = kappa s as s sinc(x) and s (x/2) sinc(x/2)^2 (finite at 0).
+    near theta = 0 (|theta| < 1e-6 rad) the first-order terms a s + b s x / 2
+    with x = kappa s (their error is below 1e-12 L there).
     """
-    s = np.linspace(0.0, length_px, count)
-    x = angle_rad * s / length_px
-    along = s * np.sinc(x / math.pi)
-    lateral = s * (x / 2.0) * np.sinc(x / (2.0 * math.pi)) ** 2
-    ca, sa = math.cos(base_axis_rad), math.sin(base_axis_rad)
-    points = np.empty((count, 2))
-    points[:, 0] = base_px[0] + along * ca - lateral * sa
-    points[:, 1] = base_px[1] + along * sa + lateral * ca
-    return points
+    xs, ys = arc_xy_px(angle_rad, length_px, base_px, base_axis_rad, count)
+    return np.column_stack((xs, ys))
 
 
 def tip_px(angle_rad: float, length_px: float, base_px, base_axis_rad: float):
     """Arc end point (x, y) [px]: the centre of the red tip marker."""
-    end = arc_points_px(angle_rad, length_px, base_px, base_axis_rad, count=2)[-1]
-    return float(end[0]), float(end[1])
+    xs, ys = arc_xy_px(angle_rad, length_px, base_px, base_axis_rad, count=2)
+    return xs[-1], ys[-1]
 
 
 class CameraRenderer:
@@ -254,18 +278,18 @@ class CameraRenderer:
         if not math.isfinite(angle_rad):
             raise ValueError(f'angle_rad must be finite, got {angle_rad!r}')
         cp = self._params
-        points = arc_points_px(angle_rad, self._length_px, cp.base_px, cp.base_axis_rad,
-                               cp.arc_points)
-        tip = (float(points[-1, 0]), float(points[-1, 1]))
+        xs, ys = arc_xy_px(angle_rad, self._length_px, cp.base_px, cp.base_axis_rad,
+                           cp.arc_points)
+        tip = (xs[-1], ys[-1])
         root = (float(cp.base_px[0]), float(cp.base_px[1]))
         if cp.drop_probability > 0 and self._rng.random() < cp.drop_probability:
             return Frame(None, tip, root, True)
         h, w = cp.height_px, cp.width_px
         m = self._margin
-        x0 = max(int(math.floor(points[:, 0].min())) - m, 0)
-        x1 = min(int(math.ceil(points[:, 0].max())) + m + 1, w)
-        y0 = max(int(math.floor(points[:, 1].min())) - m, 0)
-        y1 = min(int(math.ceil(points[:, 1].max())) + m + 1, h)
+        x0 = max(int(math.floor(min(xs))) - m, 0)
+        x1 = min(int(math.ceil(max(xs))) + m + 1, w)
+        y0 = max(int(math.floor(min(ys))) - m, 0)
+        y1 = min(int(math.ceil(max(ys))) + m + 1, h)
         box = (y0, y1, x0, x1) if x1 > x0 and y1 > y0 else None
         noise = None
         if self._noise is not None:
@@ -285,7 +309,7 @@ class CameraRenderer:
             ly0, ly1, lx0, lx1 = last_box
             out[ly0:ly1, lx0:lx1] = self._background[ly0:ly1, lx0:lx1]
         if box is not None:
-            roi = self._light(self._draw_roi(points, tip, root, box), box)
+            roi = self._light(self._draw_roi((xs, ys), tip, root, box), box)
             if noise is not None:
                 cv2.add(roi, noise[0][y0:y1, x0:x1], dst=roi)
                 cv2.subtract(roi, noise[1][y0:y1, x0:x1], dst=roi)
@@ -298,7 +322,9 @@ class CameraRenderer:
         cp = self._params
         y0, y1, x0, x1 = box
         roi = self._plain[y0:y1, x0:x1].copy()
-        fixed = np.rint((points - (x0, y0)) * _ONE).astype(np.int32)
+        xs, ys = points
+        fixed = np.array([(round((x - x0) * _ONE), round((y - y0) * _ONE))
+                          for x, y in zip(xs, ys)], dtype=np.int32)
         cv2.polylines(roi, [fixed.reshape(-1, 1, 2)], False, self._body,
                       thickness=max(int(round(cp.body_width_px)), 1),
                       lineType=cv2.LINE_AA, shift=_SHIFT)

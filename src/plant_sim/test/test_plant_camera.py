@@ -178,3 +178,20 @@ def test_plant_camera_render_into_refuses_a_wrong_buffer_and_forget_rewrites_all
     out[:5] = 0  # written by someone else
     renderer.forget_buffer()
     assert np.array_equal(renderer.render_into(1.0, out).image, renderer.render(1.0).image)
+
+
+def test_plant_camera_scalar_arc_equals_the_closed_form_near_and_far_from_straight():
+    """arc_points_px (math, sample by sample) against p(s) = base + a s sinc(x) + b s (x/2)
+    sinc(x/2)^2, x = theta s / L (numpy's sinc is finite at 0), also for |theta| < 1e-6."""
+    base, length = (320.0, 370.0), 250.0
+    s = np.linspace(0.0, length, 48)
+    for beta in (-math.pi / 2, 0.3):
+        a = np.array([math.cos(beta), math.sin(beta)])
+        b = np.array([-math.sin(beta), math.cos(beta)])
+        for angle in (0.0, 1e-9, -1e-7, 5e-6, 1e-3, -0.4, 2.0, -6.2, 6.2):
+            x = angle * s / length
+            along = s * np.sinc(x / math.pi)
+            lateral = s * (x / 2.0) * np.sinc(x / (2.0 * math.pi)) ** 2
+            expected = np.asarray(base) + along[:, None] * a + lateral[:, None] * b
+            assert_allclose(arc_points_px(angle, length, base, beta), expected, atol=1e-9,
+                            err_msg=f'angle {angle}, beta {beta}')
