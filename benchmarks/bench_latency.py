@@ -514,14 +514,15 @@ def paced_costs(gaps_s=PACING_GAPS_S, count=40):
 
 def add_pacing_rows(report, costs):
     base_render, base_estimate = costs[0.0]
+    note = ('benchmarks/bench_latency.py paced_costs: one process, no DDS; the nodes of the '
+            'loop meet every frame after such a pause (100 ms at 10 Hz, 10 ms at 100 Hz).')
     for gap, (render, estimate) in costs.items():
         if not gap:
             continue
         report.add(SECTION, f'plant render after a {gap * 1e3:g} ms pause', render, 'ms',
                    baseline='the same render back to back', baseline_value=base_render,
-                   note='benchmarks/bench_latency.py paced_costs: one process, no DDS; the '
-                        'nodes of the loop meet every frame after such a pause (100 ms at '
-                        '10 Hz, 10 ms at 100 Hz).')
+                   note=note)
+        note = ''   # said once
         report.add(SECTION, f'estimator node path after a {gap * 1e3:g} ms pause', estimate,
                    'ms', baseline='the same frames back to back', baseline_value=base_estimate)
 
@@ -536,8 +537,7 @@ def run(report, rates=RATES_HZ, repetitions=REPETITIONS):
         for _ in range(repetitions):
             reps.append(repetition(rate))
             r = reps[-1]
-            print(f'  {rate:g} Hz, load {r["load"]:.2f}: loop {r["loop"][0]:.2f}/'
-                  f'{r["loop"][1]:.2f} ms; hops ' + ', '.join(
+            print(f'  {rate:g} Hz, load {r["load"]:.2f}: hops ' + ', '.join(
                       f'{name} {r[name][0]:.2f}/{r[name][1]:.2f}' for name in HOPS)
                   + ''.join(f'; {key} {r[key][0]:.2f}/{r[key][1]:.2f} ms, frames/commands/'
                             f'skipped {"/".join(map(str, r[f"{key} counts"]))}'

@@ -21,6 +21,12 @@ declares (the two nodes declare no name in common), and a name that
 neither declares refuses start-up (exit code 2), as with the single nodes.
 Sections keyed `estimator:` / `controller:` work as well.
 
+Faults: the controller's own step failures go safe as in the lone node
+(0 Pa, reset, bumpless resume). Anything else the hand-off raises is
+logged (throttled) by the estimator, which still publishes the angle; the
+controller then sends no command for that angle, and if that goes on the
+applier's command timeout takes the pressure to 0 Pa.
+
 Stopping: SIGINT/SIGTERM -> the controller sends 0 Pa first, then both
 nodes go. If this process dies, the applier's own command timeout takes
 the pressure to 0 Pa (plant_sim's and the regulator driver's, as when a
