@@ -186,6 +186,21 @@ def _gone(pid):
     return state in ('Z', 'X')
 
 
+def _alive(pids):
+    """What the children still running are and where their threads wait (for a failure)."""
+    out = []
+    for pid in pids:
+        if _gone(pid):
+            continue
+        try:
+            cmd = Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ').decode()[:120]
+            waits = sorted({Path(t, 'wchan').read_text() for t in Path(f'/proc/{pid}/task').iterdir()})
+        except OSError as exc:
+            cmd, waits = str(exc), []
+        out.append(f'{pid} {cmd} waiting in {waits}')
+    return '; '.join(out)
+
+
 def _in_use(path):
     """True if a living process maps `path` or has it open (read from /proc)."""
     for entry in Path('/proc').iterdir():
@@ -236,7 +251,7 @@ def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
         deadline = time.monotonic() + 30
         while not all(map(_gone, children)) and time.monotonic() < deadline:
             time.sleep(0.1)
-        assert all(map(_gone, children))
+        assert all(map(_gone, children)), _alive(children)
         note = clean_leftovers('at start')
         assert 'run directories of killed runners' in note and 'shared-memory' in note
         assert not left[0].exists()
