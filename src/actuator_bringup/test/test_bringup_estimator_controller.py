@@ -3,13 +3,15 @@
 In-process (a private rclpy context): the parameter files of both nodes are taken as they
 are, a name neither node declares is refused, each frame gives one angle on actuator/angle
 and one command (the controller gets the angle by the direct hand-off only, not a second
-time over DDS), and a failing hand-off does not cost the angle. As processes: the composed
-process closes the loop with the plant, other nodes see both nodes and their topics, and
-SIGINT ends it with 0 Pa on the wire.
+time over DDS), and a failing hand-off does not cost the angle. As processes in a namespace:
+the composed process closes the loop with the plant, other nodes see both nodes and their
+topics (rclpy's default QoS), SIGINT ends it with 0 Pa on the wire, and after a SIGKILL the
+plant's command timeout empties the chamber.
 """
 
 import signal
 import subprocess
+import sys
 import time
 
 import pytest
@@ -118,20 +120,31 @@ def test_each_frame_gives_one_angle_and_one_command(composed):
     assert len(got['commands']) == len(got['angles']) == sent
 
 
-def test_a_name_no_node_declares_is_refused_and_the_nodes_are_released():
+def _names(helper):
+    return {'controller', 'estimator'} & set(helper.get_node_names())
+
+
+def test_a_name_no_node_declares_is_refused_and_the_nodes_are_released(wait):
+    """The refusal names the key; the controller built before it is destroyed (a node
+    left behind would still be in its context's graph, as built nodes are)."""
     context = _context('--params-file', ESTIMATOR_YAML, '--params-file', OPERATOR_YAML,
                        '-p', 'kp_gain:=1.0')
     try:
+        helper = rclpy.create_node('helper', context=context)
         with pytest.raises(ValueError, match=r"unknown parameter for node /\w+: 'kp_gain'"):
             make_nodes(context=context)
-        # Both names are free again: a second build in the same context succeeds.
-        context2 = _context('--params-file', ESTIMATOR_YAML, '--params-file', OPERATOR_YAML)
-        try:
-            nodes = make_nodes(context=context2)
-            for node in nodes:
-                node.destroy_node()
-        finally:
-            rclpy.try_shutdown(context=context2)
+        assert wait(lambda: not _names(helper), 5.0), _names(helper)
+        helper.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    # The same query sees nodes that were built and kept: the check above can fail.
+    context = _context('--params-file', ESTIMATOR_YAML, '--params-file', OPERATOR_YAML)
+    try:
+        helper = rclpy.create_node('helper', context=context)
+        nodes = make_nodes(context=context)
+        assert wait(lambda: _names(helper) == {'controller', 'estimator'}, 5.0)
+        for node in (*nodes, helper):
+            node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
 
@@ -181,57 +194,91 @@ def test_an_unknown_name_refuses_start_up_in_one_line():
     assert 'Traceback' not in proc.stderr
 
 
+#: slack on the upper time bound of a SIGKILL: scheduling on a loaded machine (as test_faults)
+LOAD_SLACK_S = 3.0
+NAMESPACE = '/arm7'
+
+
 @pytest.mark.process
-def test_the_composed_process_closes_the_loop_and_stops_with_0_pa(ros_context, tmp_path):
-    """plant + estimator_controller: the true angle reaches the reference; outsiders see
-    /estimator and /controller, the angle (default QoS) and one command per angle; SIGINT:
-    0 Pa last, exit code 0."""
+def test_the_composed_process_in_a_namespace_closes_the_loop_and_fails_safe(ros_context,
+                                                                            tmp_path):
+    """plant + estimator_controller in a namespace: the true angle reaches the reference;
+    outsiders see /arm7/estimator and /arm7/controller, the angle with rclpy's default QoS
+    and one command per angle. SIGINT: 0 Pa last and exit code 0. Started again and
+    killed with SIGKILL: the plant's command timeout empties the chamber."""
     from actuator_ros_utils.processes import stop_process
+    from plant_sim.parameters import DEFAULTS as PLANT
     context, executor, spin_until = ros_context
     probe = rclpy.create_node('composed_probe', context=context)
     executor.add_node(probe)
-    got = {'truth': [], 'angles': [], 'commands': []}
+    got = {'truth': [], 'angles': [], 'commands': [], 'chamber': []}
     for key, topic in (('truth', topics.ANGLE_TRUE), ('angles', topics.ANGLE),
-                       ('commands', topics.PRESSURE_CMD)):
-        probe.create_subscription(Float64, topic, lambda m, k=key: got[k].append(
+                       ('commands', topics.PRESSURE_CMD), ('chamber', topics.PRESSURE_TRUE)):
+        probe.create_subscription(Float64, f'{NAMESPACE}/{topic}', lambda m, k=key: got[k].append(
             (time.monotonic(), m.data)), 10)   # rclpy's default QoS: reliable, depth 10
-    reference = probe.create_publisher(Float64, topics.ANGLE_REF, REFERENCE_PUB_QOS)
+    reference = probe.create_publisher(Float64, f'{NAMESPACE}/{topics.ANGLE_REF}',
+                                       REFERENCE_PUB_QOS)
     reference.publish(Float64(data=REFERENCE_RAD))
-    logs = {name: open(tmp_path / f'{name}.log', 'w') for name in ('plant', 'composed')}
-    procs = [subprocess.Popen(argv, stdout=logs[name], stderr=subprocess.STDOUT)
-             for name, argv in (('plant', [resolve_executable('plant_sim', 'plant')]),
-                                ('composed', _argv()))]
-    plant, composed = procs
+    ns = ['-r', f'__ns:={NAMESPACE}']
+    argv = {'plant': [resolve_executable('plant_sim', 'plant'), '--ros-args', *ns],
+            'composed': _argv(*ns)}
+    procs = {}
+
+    def start(name):
+        with open(tmp_path / f'{name}.log', 'a') as log:
+            procs[name] = subprocess.Popen(argv[name], stdout=log, stderr=subprocess.STDOUT)
+        return procs[name]
 
     def output():
         return '\n'.join(f'--- {n}:\n{(tmp_path / f"{n}.log").read_text()[-2000:]}'
-                         for n in logs)
+                         for n in procs)
+
+    def tracking(since_s):
+        recent = [v for t, v in got['truth'][-10:] if t > since_s]
+        return len(recent) == 10 and all(abs(v - REFERENCE_RAD) < 0.05 for v in recent)
     try:
-        def tracking():
-            recent = [v for _, v in got['truth'][-10:]]
-            return len(recent) == 10 and all(abs(v - REFERENCE_RAD) < 0.05 for v in recent)
-        assert spin_until(tracking, 90.0), (got['truth'][-3:], output())
-        nodes = set(probe.get_node_names())
-        assert {'plant', 'estimator', 'controller'} <= nodes, nodes
+        start('plant')
+        composed = start('composed')
+        started_s = time.monotonic()
+        assert spin_until(lambda: tracking(started_s), 90.0), (got['truth'][-3:], output())
+        nodes = set(probe.get_fully_qualified_node_names())
+        assert {f'{NAMESPACE}/{n}' for n in ('plant', 'estimator', 'controller')} <= nodes, nodes
         subscribers = {i.node_name for i in probe.get_subscriptions_info_by_topic(
-            '/' + topics.ANGLE)}
+            f'{NAMESPACE}/{topics.ANGLE}')}
         assert 'controller' not in subscribers     # it gets the angle in the process
         assert 'controller' in {i.node_name for i in probe.get_subscriptions_info_by_topic(
-            '/' + topics.ANGLE_REF)}
+            f'{NAMESPACE}/{topics.ANGLE_REF}')}
         # A window of 3 s: one command per angle (the controller never sees an angle twice).
-        start = time.monotonic()
+        window_s = time.monotonic()
         spin_until(lambda: False, 3.0)
-        angles = [t for t, _ in got['angles'] if t > start]
-        commands = [t for t, _ in got['commands'] if t > start]
+        angles = [t for t, _ in got['angles'] if t > window_s]
+        commands = [t for t, _ in got['commands'] if t > window_s]
         assert len(angles) >= 15, output()
         assert abs(len(commands) - len(angles)) <= 2, (len(commands), len(angles))
         composed.send_signal(signal.SIGINT)
         assert composed.wait(timeout=20) == 0, output()
         assert spin_until(lambda: got['commands'] and got['commands'][-1][1] == 0.0, 10.0), \
             got['commands'][-3:]
+        # Again, then SIGKILL: no 0 Pa from anyone but the plant's own timeout.
+        composed = start('composed')
+        started_s = time.monotonic()
+        assert spin_until(lambda: tracking(started_s), 90.0), (got['truth'][-3:], output())
+        held_pa = got['chamber'][-1][1]
+        assert held_pa > 1000.0, held_pa
+        composed.kill()
+        killed_s = time.monotonic()
+        composed.wait(timeout=10)
+        assert spin_until(lambda: got['chamber'][-1][1] < 0.01 * held_pa, 10.0 + LOAD_SLACK_S)
+        empty_s = next(t for t, v in got['chamber'] if t > killed_s and v < 0.01 * held_pa) \
+            - killed_s
+        last_command_s = max(t for t, _ in got['commands'])
+        emptying_s = (PLANT['tube_delay_s'] + 5 * PLANT['regulator_time_constant_s']
+                      + 1.0 / PLANT['camera_rate_hz'])
+        due_s = last_command_s - killed_s + PLANT['command_timeout_s']
+        print(f'estimator_controller SIGKILL: chamber below 1 % {empty_s:.3f} s after the '
+              f'kill ({last_command_s - killed_s:+.3f} s: the last command)', file=sys.stderr)
+        assert due_s - 0.2 <= empty_s <= due_s + emptying_s + LOAD_SLACK_S, (empty_s, due_s)
     finally:
-        for proc in procs:
+        for proc in procs.values():
             stop_process(proc)
-        for log in logs.values():
-            log.close()
     assert 'Traceback' not in output(), output()

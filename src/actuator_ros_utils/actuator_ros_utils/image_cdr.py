@@ -142,12 +142,15 @@ class _Reader:
         return data
 
 
+#: (bytes per channel, big-endian flag) -> numpy dtype of one channel (made once, not per frame)
+_DTYPES = {(1, False): np.dtype(np.uint8), (1, True): np.dtype(np.uint8),
+           (2, False): np.dtype('<u2'), (2, True): np.dtype('>u2')}
+
+
 def pixel_dtype(encoding: str, is_bigendian: int) -> Optional[np.dtype]:
     """numpy dtype of one channel of `encoding` (None if unknown), byte order per the flag."""
     fmt = PIXEL_FORMATS.get(encoding)
-    if fmt is None:
-        return None
-    return np.dtype(np.uint8) if fmt[1] == 1 else np.dtype('>u2' if is_bigendian else '<u2')
+    return None if fmt is None else _DTYPES[fmt[1], bool(is_bigendian)]
 
 
 def _pixel_view(buffer, offset, height, width, encoding, is_bigendian, step):
@@ -164,9 +167,6 @@ def _pixel_view(buffer, offset, height, width, encoding, is_bigendian, step):
 _FAST_STRUCTS = {order: (struct.Struct(order + 'iII'), struct.Struct(order + '3I'),
                          struct.Struct(order + 'I'))
                  for order in _ENCAPSULATIONS.values()}
-_DTYPES = {(size, flag): (np.dtype(np.uint8) if size == 1
-                          else np.dtype('>u2' if flag else '<u2'))
-           for size in (1, 2) for flag in (0, 1)}
 
 
 def _decode_fast(view: memoryview) -> Optional[CdrImage]:
@@ -214,9 +214,7 @@ def _decode_fast(view: memoryview) -> Optional[CdrImage]:
     if not 0 <= extra <= 3 or data_len != height * step or fmt is None \
             or step < width * fmt[0] * fmt[1]:
         return None
-    channels, size_b = fmt
-    pixels = np.ndarray((height, width, channels), dtype=_DTYPES[size_b, is_bigendian != 0],
-                        buffer=view, offset=offset, strides=(step, channels * size_b, size_b))
+    pixels = _pixel_view(view, offset, height, width, encoding, is_bigendian, step)
     return CdrImage(Stamp(sec, nanosec), frame_id, height, width, encoding, is_bigendian, step,
                     view[offset:offset + data_len], pixels)
 

@@ -162,7 +162,7 @@ class GeometryGate:
                 return (f'blue blob at {_fmt(blob.centre_px)} px is {off:.1f} px from the '
                         f'calibrated root {_fmt(p.root_px)} (root_tolerance_px '
                         f'{p.root_tolerance_px:g}): camera moved? recalibrate')
-        if p.geometry_gate:
+        if p.geometry_gate and not self._area_fits(blob.area_px, 0):
             return self._area_problem(f'blue blob at {_fmt(blob.centre_px)} px', blob.area_px,
                                       0)
         return ''
@@ -181,11 +181,16 @@ class GeometryGate:
             return (h.root_area_px, h.tip_area_px)[marker]
         return 0
 
-    def _area_problem(self, where: str, area_px: int, marker: int) -> str:
+    def _area_fits(self, area_px: int, marker: int) -> bool:
         reference = self.reference_area_px(marker)
         ratio = self._p.max_area_ratio
-        if reference <= 0 or reference / ratio <= area_px <= reference * ratio:
+        return reference <= 0 or reference / ratio <= area_px <= reference * ratio
+
+    def _area_problem(self, where: str, area_px: int, marker: int) -> str:
+        if self._area_fits(area_px, marker):
             return ''
+        reference = self.reference_area_px(marker)
+        ratio = self._p.max_area_ratio
         what = 'merged with another object or not the marker' if area_px > reference \
             else 'partly hidden'
         return (f'{where} has {area_px} px against the expected {reference} px '
@@ -225,26 +230,23 @@ class GeometryGate:
             residual = 0.0
         if not p.geometry_gate:
             return theta, '', ''
-        limit = self._rate_limit_rad(stamp_s)
-        if abs(theta) <= p.max_angle_rad and abs(residual) <= p.locus_tolerance_px \
-                and not self._area_problem('', blob.area_px, 1) \
-                and (limit is None or abs(theta - h.angle_rad) <= limit):
-            return theta, '', ''   # the usual case: no text to build
-        where = f'red blob at {_fmt(blob.centre_px)} px'
+
+        def where():   # the text only for a problem: most candidates are the tip
+            return f'red blob at {_fmt(blob.centre_px)} px'
         if abs(theta) > p.max_angle_rad:
-            return theta, 'angle_range', (f'{where} gives {theta:.3f} rad, beyond max_angle_rad '
-                                          f'{p.max_angle_rad:g}')
+            return theta, 'angle_range', (f'{where()} gives {theta:.3f} rad, beyond '
+                                          f'max_angle_rad {p.max_angle_rad:g}')
         if abs(residual) > p.locus_tolerance_px:
             return theta, 'off_locus', (
-                f'{where} lies {abs(residual):.1f} px off the locus of tips for L0 '
+                f'{where()} lies {abs(residual):.1f} px off the locus of tips for L0 '
                 f'{p.straight_length_px:.1f} px (locus_tolerance_px {p.locus_tolerance_px:g})')
-        problem = self._area_problem(where, blob.area_px, 1)
-        if problem:
-            return theta, 'area', problem
+        if not self._area_fits(blob.area_px, 1):
+            return theta, 'area', self._area_problem(where(), blob.area_px, 1)
+        limit = self._rate_limit_rad(stamp_s)
         if limit is not None and abs(theta - h.angle_rad) > limit:
             dt = stamp_s - h.stamp_s
             return theta, 'too_fast', (
-                f'{where} gives {theta:.3f} rad, {abs(theta - h.angle_rad):.3f} rad from the '
+                f'{where()} gives {theta:.3f} rad, {abs(theta - h.angle_rad):.3f} rad from the '
                 f'last angle {dt:.3f} s before: faster than max_rate_rad_s '
                 f'{p.max_rate_rad_s:g} (+ rate_margin_rad {p.rate_margin_rad:g})')
         return theta, '', ''
@@ -315,25 +317,18 @@ def body_contrast(image: np.ndarray, root_px, tip_px, base_axis_rad: float,
     count as 0.
     """
     # Scalar arithmetic (this runs on every tracked frame, where the caches are cold:
-    # docs/latency.md): eq. (23) and the arc of `geometry.arc_tip_px`, sample by sample,
+    # docs/latency.md): eq. (23) and `geometry.scalar_arc_tip` sample by sample,
     # then one fancy index for all 3 x 13 pixels.
-    c, s = math.cos(base_axis_rad), math.sin(base_axis_rad)
     along, lateral = geometry.scalar_chord(root_px, tip_px, base_axis_rad)
     theta = 2.0 * math.atan2(lateral, along)
     ratio = geometry.scalar_chord_length_ratio(theta)
     length = math.hypot(along, lateral) / ratio if ratio > 1e-9 else 0.0
-    rx, ry = float(root_px[0]), float(root_px[1])
     height, width = image.shape[:2]
     points = []   # (x, y) of sample k's centre, then its two sides
     for fraction in _BODY_FRACTIONS:
-        phi, arc = theta * fraction, length * fraction
-        if phi == 0.0:
-            a_part, b_part = arc, 0.0
-        else:
-            half = math.sin(0.5 * phi)
-            a_part = arc * math.sin(phi) / phi                 # l sin(phi) / phi
-            b_part = arc * 2.0 * half * half / phi             # l (1 - cos(phi)) / phi
-        x, y = rx + a_part * c - b_part * s, ry + a_part * s + b_part * c
+        # The arc's first part is an arc of length l f bent by theta f.
+        phi = theta * fraction
+        x, y = geometry.scalar_arc_tip(root_px, phi, length * fraction, base_axis_rad)
         nx, ny = -math.sin(base_axis_rad + phi) * offset_px, \
             math.cos(base_axis_rad + phi) * offset_px
         points.extend(((x, y), (x + nx, y + ny), (x - nx, y - ny)))

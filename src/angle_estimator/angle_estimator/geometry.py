@@ -168,6 +168,20 @@ def scalar_bending_angle(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AX
     return 2.0 * math.atan2(lateral, along)
 
 
+def scalar_arc_tip(root_px, angle_rad: float, length_px: float,
+                   base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """`arc_tip_px` of one angle: (x, y) [px] of the end of an arc of length L0 bent by theta."""
+    c, s = math.cos(base_axis_rad), math.sin(base_axis_rad)
+    if abs(angle_rad) < 1e-9:   # straight, to first order (as arc_tip_px)
+        along, lateral = length_px, length_px * angle_rad / 2.0
+    else:
+        half = math.sin(0.5 * angle_rad)
+        along = length_px * math.sin(angle_rad) / angle_rad
+        lateral = length_px * 2.0 * half * half / angle_rad   # L0 (1 - cos theta) / theta
+    return (float(root_px[0]) + along * c - lateral * s,
+            float(root_px[1]) + along * s + lateral * c)
+
+
 def scalar_radius_of_curvature(root_px, tip_px,
                                base_axis_rad: float = DEFAULT_BASE_AXIS_RAD) -> float:
     """`radius_of_curvature_px` of one pair [px]: inf with the sign of +0 when straight."""

@@ -106,3 +106,14 @@ def test_the_scalar_functions_equal_their_vectorised_twins(beta):
         assert geometry.scalar_chord_length_ratio(float(theta)) == pytest.approx(
             float(geometry.chord_length_ratio(theta)), abs=1e-15)
     assert math.isnan(geometry.scalar_radius_of_curvature(root, root, beta))
+
+
+@pytest.mark.parametrize('beta', AXES)
+def test_scalar_arc_tip_equals_arc_tip_px(beta):
+    """Within 1e-7 px: arc_tip_px writes 1 - cos(theta), which loses digits for small
+    theta; the scalar one writes 2 sin^2(theta / 2)."""
+    root = (300.0, 400.0)
+    angles = np.concatenate((ANGLES, [-1e-10, 1e-10, 1e-6, -1e-4]))
+    expected = geometry.arc_tip_px(root, angles, 250.0, beta)
+    got = [geometry.scalar_arc_tip(root, float(theta), 250.0, beta) for theta in angles]
+    np.testing.assert_allclose(got, expected, atol=1e-7, rtol=0)
