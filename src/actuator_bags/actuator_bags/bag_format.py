@@ -222,7 +222,16 @@ def compose_metadata(storage: str, files: list, topics: list,
 
 
 def metadata_text(info: dict) -> str:
+    """metadata.yaml's text: the map under its `rosbag2_bagfile_information` key."""
     return dump_yaml({'rosbag2_bagfile_information': info})
+
+
+def embedded_metadata_text(info: dict) -> str:
+    """The metadata as a storage file embeds it (mcap `rosbag2` metadata record's
+    `serialized_metadata`, sqlite3 `metadata` table): the bare map, as rosbag2's
+    `YAML::convert<BagMetadata>::encode` writes it and `decode` reads it (`version` first,
+    no `rosbag2_bagfile_information` key)."""
+    return dump_yaml(info)
 
 
 def write_metadata(bag_dir: Path, info: dict) -> Path:

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePath
 
 from actuator_bags.bag_format import (BagError, FileInfo, TopicInfo, compose_metadata,
-                                      metadata_text, parse_metadata, read_metadata,
+                                      embedded_metadata_text, metadata_text, parse_metadata, read_metadata,
                                       storage_of, write_metadata)
 from actuator_bags.compression import (FORMATS, NONE, Compression, CorruptData, PayloadCheck,
                                        bag_storage_of, compress_file, compression_of,
@@ -228,10 +228,10 @@ def _aside_name(path: Path) -> Path:
     return candidate
 
 
-def _write_recovered(scan: _Scan, target: Path, storage: str) -> None:
+def _write_recovered(scan: _Scan, target: Path, storage: str, embedded: str) -> None:
     """Write the recovered messages as a complete file at `target` (via a temporary file
     in the same directory, renamed into place; removed if anything fails); compressed whole
-    if `target` is a `.zstd` name."""
+    if `target` is a `.zstd` name. `embedded`: the metadata the file embeds."""
     stem = split_compressed_name(target)[0]
     tmp = target.with_name(f'.{stem}.repair{Path(stem).suffix}')
     tmp.unlink(missing_ok=True)
@@ -241,7 +241,7 @@ def _write_recovered(scan: _Scan, target: Path, storage: str) -> None:
             writer.add_topic(topic)
         for name, stamp, data in scan.messages:
             writer.write(name, stamp, data)
-        writer.close()
+        writer.close(embedded)
         _place(tmp, target)
     except (OSError, sqlite3.Error) as exc:
         raise BagError(f'cannot write the recovered {target.name}: {describe_error(exc)} '
@@ -368,11 +368,23 @@ def repair_bag(bag_dir) -> RepairReport:
         name = path.name
         return (order.index(name) if name in order else len(order),) + _file_index(path)
 
+    def embed(scan, target):
+        """What a rewritten file embeds: the metadata of that file (rosbag2's reader takes
+        counts and times from the storage itself)."""
+        info = FileInfo(split_compressed_name(target)[0], scan.info.start_ns,
+                        scan.info.end_ns, scan.info.message_count, dict(scan.info.topic_counts),
+                        target.name if split_compressed_name(target)[1] else '')
+        kept = (Compression('file', 'zstd') if packed else previous_compression
+                if previous_compression.per_message else NONE)
+        return embedded_metadata_text(compose_metadata(
+            storage, [info], _merge_topics([scan], previous),
+            previous.custom_data if previous else None, kept))
+
     reports, scans = [], []
     work_dir = Path(tempfile.mkdtemp(prefix='.repair-', dir=bag_dir))
     try:
         for path in sorted(top + unfinished, key=position):
-            report, scan = _repair_file(path, bag_dir, storage, packed, work_dir)
+            report, scan = _repair_file(path, bag_dir, storage, packed, work_dir, embed)
             reports.append(report)
             if scan is not None:
                 scans.append(scan)
@@ -415,7 +427,7 @@ def repair_bag(bag_dir) -> RepairReport:
 
 
 def _repair_file(path: Path, bag_dir: Path, storage: str, packed: bool,
-                 work_dir: Path) -> tuple:
+                 work_dir: Path, embed) -> tuple:
     """(FileReport, _Scan or None) for one storage file of the bag (module doc); `packed`:
     the bag is compressed whole, so an unfinished file joins it compressed too."""
     in_place = path.parent == bag_dir
@@ -452,7 +464,7 @@ def _repair_file(path: Path, bag_dir: Path, storage: str, packed: bool,
         aside = f'; the original is kept as {aside_path.name}'
     else:
         aside = f'; the original stays in {path.parent.name}/'
-    _write_recovered(scan, target, storage)
+    _write_recovered(scan, target, storage, embed(scan, target))
     _stored_as(scan.info, target)
     return FileReport(name, 'recovered', scan.info,
                       f'{problem}: recovered {scan.info.message_count} messages into '

@@ -33,7 +33,7 @@ import sqlite3
 from pathlib import Path
 
 from actuator_bags.bag_format import (BagError, FileInfo, TopicInfo, compose_metadata,
-                                      metadata_text, split_name, storage_extension,
+                                      embedded_metadata_text, split_name, storage_extension,
                                       write_metadata)
 from actuator_bags.compression import NONE, Compression, MessageCodec, compress_file
 from actuator_bags.message_types import describe_type
@@ -247,8 +247,9 @@ class SplitBagWriter:
         if suffix:
             self._current.stored_as = self._current.path + suffix
         files = self.files + [self._current]
-        text = metadata_text(compose_metadata(self.storage, files, list(self.topics.values()),
-                                              self.custom_data, self.compression))
+        text = embedded_metadata_text(compose_metadata(
+            self.storage, files, list(self.topics.values()), self.custom_data,
+            self.compression))
         self._guarded('finish', self._writer.close, text)
         self._writer = None
         packed = src.with_name(src.name + suffix)

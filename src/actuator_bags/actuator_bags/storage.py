@@ -23,8 +23,9 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC
 from mcap.writer import CompressionType, Writer as McapWriter
 
-from actuator_bags.bag_format import (BagError, FileInfo, TopicInfo, offered_qos_yaml,
-                                      parse_offered_qos, ros_distro, storage_of)
+from actuator_bags.bag_format import (BAG_VERSION, BagError, FileInfo, TopicInfo,
+                                      offered_qos_yaml, parse_offered_qos, ros_distro,
+                                      storage_of)
 
 #: rosbag2's sqlite3 schema version (rosbag2_storage_sqlite3, Jazzy).
 SQLITE_SCHEMA_VERSION = 4
@@ -376,7 +377,7 @@ class Sqlite3FileWriter:
             if metadata_yaml:
                 self._conn.execute(
                     'INSERT INTO metadata (metadata_version, metadata) VALUES (?, ?)',
-                    (9, metadata_yaml))
+                    (BAG_VERSION, metadata_yaml))
             self._conn.execute('COMMIT')
         finally:
             self._conn.close()

@@ -170,7 +170,7 @@ def test_mcap_file_carries_what_jazzy_writes(tmp_path):
         assert schema.data.decode() == STORE.generate_msgdef(FLOAT64, ros_version=2)[0]
         record = next(m for m in reader.iter_metadata() if m.name == 'rosbag2')
         inner = yaml.safe_load(record.metadata['serialized_metadata'])
-        assert inner['rosbag2_bagfile_information']['relative_file_paths'] == ['bag_0.mcap']
+        assert inner['version'] == 9 and inner['relative_file_paths'] == ['bag_0.mcap']
     with open(tmp_path / 'bag' / 'bag_0.mcap', 'rb') as stream:   # damage is detectable
         chunks = [r for r in StreamReader(stream, emit_chunks=True).records
                   if isinstance(r, Chunk)]
