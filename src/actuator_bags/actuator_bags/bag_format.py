@@ -16,7 +16,9 @@ file and `repair` finds the unfinished one.
 
 from __future__ import annotations
 
+import errno
 import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePath
 
@@ -33,8 +35,24 @@ IMAGE_TYPES = frozenset({'sensor_msgs/msg/Image', 'sensor_msgs/msg/CompressedIma
 SERVICE_EVENT_SUFFIX = '/_service_event'
 
 
+#: the largest metadata.yaml read [bytes] (rosbag2's are a few kB; one per topic and file).
+METADATA_MAX_BYTES = 16 * 1024 * 1024
+#: the deepest nesting of YAML collections read (metadata.yaml needs 5).
+YAML_MAX_DEPTH = 32
+
+
 class BagError(RuntimeError):
     """A bag cannot be created, written, read or repaired; the message says why."""
+
+    exit_code = 1
+
+
+class RefusedBag(BagError):
+    """A bag that would make a tool read or write outside it (a path leaving the bag, a
+    symbolic link) or do unbounded work (YAML aliases, sizes, decompression bombs): refused
+    in one line, exit code 2."""
+
+    exit_code = 2
 
 
 @dataclass(frozen=True)
@@ -95,6 +113,17 @@ class BagMetadata:
     custom_data: dict | None = None
 
 
+def full_type_name(msgtype: str) -> str:
+    """A type name as rosbag2's typesupport lookup reads it: `pkg/Type` is `pkg/msg/Type`
+    (rosbag2_cpp's extract_type_identifier), every other form is left as it is."""
+    parts = str(msgtype).split('/')
+    return f'{parts[0]}/msg/{parts[1]}' if len(parts) == 2 and all(parts) else str(msgtype)
+
+
+def same_type(a: str, b: str) -> bool:
+    return full_type_name(a) == full_type_name(b)
+
+
 def storage_extension(storage: str) -> str:
     try:
         return STORAGE_EXTENSIONS[storage]
@@ -144,10 +173,13 @@ def qos_from_values(history: int, depth: int, reliability: int, durability: int,
 
 def parse_offered_qos(value) -> list:
     """offered_qos_profiles (v9 list, or the YAML string of v4-v8 and of storage files)
-    -> list of rosbags Qos; [] when empty or unreadable (QoS is advisory)."""
+    -> list of rosbags Qos; [] when empty or unreadable (QoS is advisory). A string is
+    parsed with bounded work (load_yaml) before rosbags normalises the profiles."""
     if not value:
         return []
     try:
+        if isinstance(value, (str, bytes)):
+            value = load_yaml(value, 'offered_qos_profiles')
         return parse_qos(value)
     except Exception:  # noqa: BLE001 - a malformed profile must not make a bag unreadable
         return []
@@ -181,10 +213,11 @@ def service_of_event_topic(name: str, msgtype: str) -> tuple:
 
 # -- metadata.yaml ---------------------------------------------------------------------------
 def compose_metadata(storage: str, files: list, topics: list,
-                     custom_data: dict | None = None, compression=None) -> dict:
+                     custom_data: dict | None = None, compression=None,
+                     distro: str | None = None) -> dict:
     """The `rosbag2_bagfile_information` dict for these files and topics, keys in
     the order rosbag2 Jazzy writes them; `compression` a compression.Compression
-    (None: not compressed)."""
+    (None: not compressed); `distro` the ROS distro (None: this one's)."""
     counts = {}
     for info in files:
         for name, count in info.topic_counts.items():
@@ -217,7 +250,7 @@ def compose_metadata(storage: str, files: list, topics: list,
              'message_count': f.message_count}
             for f in files],
         'custom_data': dict(custom_data) if custom_data else None,
-        'ros_distro': ros_distro(),
+        'ros_distro': ros_distro() if distro is None else distro,
     }
 
 
@@ -234,32 +267,151 @@ def embedded_metadata_text(info: dict) -> str:
     return dump_yaml(info)
 
 
-def write_metadata(bag_dir: Path, info: dict) -> Path:
-    """Write `metadata.yaml` atomically (temporary file, then rename)."""
-    path = Path(bag_dir) / 'metadata.yaml'
-    tmp = path.with_suffix('.yaml.tmp')
+# -- files inside the bag ---------------------------------------------------------------------
+def write_inside(target: Path, fill) -> None:
+    """Create `target` (in the bag directory) as a new file written by `fill(stream)`: a
+    temporary file created exclusively beside it (O_EXCL, a name nobody can foresee), then
+    renamed over `target` (a symbolic link there is replaced, never followed). The
+    temporary file is removed if anything fails."""
+    target = Path(target)
+    fd, tmp = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.tmp', dir=target.parent)
     try:
-        tmp.write_text(metadata_text(info), 'utf8')
-        os.replace(tmp, path)
+        with os.fdopen(fd, 'wb') as stream:
+            fill(stream)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def create_exclusive(folder: Path, names) -> tuple:
+    """(path, open binary stream) of the first name in `names` that does not exist in
+    `folder`, created exclusively (O_CREAT|O_EXCL: a symbolic link of that name, even a
+    dangling one, counts as existing and is never followed)."""
+    for name in names:
+        path = Path(folder) / name
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW, 0o644)
+        except FileExistsError:
+            continue
+        return path, os.fdopen(fd, 'wb')
+    raise BagError(f'{folder}: no free name for a copy')
+
+
+_NOFOLLOW = getattr(os, 'O_NOFOLLOW', 0)
+
+
+def open_inside(path: Path, what='file'):
+    """Open a file of the bag for reading, refusing a symbolic link (RefusedBag)."""
+    path = Path(path)
+    if path.is_symlink():
+        raise RefusedBag(f'{path}: a symbolic link; not followed (a {what} must be in the bag '
+                         'itself)')
+    try:
+        return open(os.open(path, os.O_RDONLY | _NOFOLLOW), 'rb')
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
+        if exc.errno == errno.ELOOP:
+            raise RefusedBag(f'{path}: a symbolic link; not followed') from None
+        raise
+
+
+def inside(bag_dir: Path, relative, what='storage file') -> Path:
+    """The path a name from metadata.yaml gives inside the bag; RefusedBag if it leaves the
+    bag (absolute, `..`, empty) or passes a symbolic link."""
+    text = str(relative)
+    pure = PurePath(text)
+    if not text or pure.is_absolute() or '..' in pure.parts or '\0' in text:
+        raise RefusedBag(f"{Path(bag_dir) / 'metadata.yaml'}: {what} path {text!r} leaves the "
+                         'bag directory; refused')
+    path = Path(bag_dir)
+    for part in pure.parts:
+        path = path / part
+        if path.is_symlink():
+            raise RefusedBag(f'{path}: a symbolic link; not followed (a {what} must be in the '
+                             'bag itself)')
+    return path
+
+
+def write_metadata(bag_dir: Path, info: dict) -> Path:
+    """Write `metadata.yaml` atomically (exclusive temporary file, then rename)."""
+    path = Path(bag_dir) / 'metadata.yaml'
+    try:
+        write_inside(path, lambda out: out.write(metadata_text(info).encode('utf8')))
+    except OSError as exc:
         raise BagError(f'cannot write {path}: {exc.strerror or exc}') from exc
     return path
 
 
+# -- YAML with bounded work ---------------------------------------------------------------------
+class _BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader without aliases (an alias bomb costs exponential work) or tags
+    beyond YAML's own, and with nesting capped."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            mark = self.peek_event().start_mark
+            raise RefusedBag(f'YAML alias at line {mark.line + 1}: aliases are not accepted '
+                             '(rosbag2 writes none)')
+        self._depth = getattr(self, '_depth', 0) + 1
+        try:
+            if self._depth > YAML_MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise RefusedBag(f'YAML nested deeper than {YAML_MAX_DEPTH} at line '
+                                 f'{mark.line + 1}')
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _refuse_tag(loader, node):
+    raise RefusedBag(f'YAML tag {node.tag!r} at line {node.start_mark.line + 1} is not '
+                     'accepted (plain YAML only)')
+
+
+_BoundedLoader.add_constructor(None, _refuse_tag)
+
+
+def load_yaml(text: str, where):
+    """Parse YAML text with bounded work; RefusedBag (aliases, tags, depth) or BagError (not
+    YAML) in one line naming `where`."""
+    try:
+        return yaml.load(text, Loader=_BoundedLoader)  # noqa: S506 - a SafeLoader subclass
+    except RefusedBag as exc:
+        raise RefusedBag(f'{where}: {exc}') from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        at = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        raise BagError(f'{where}: not YAML ({getattr(exc, "problem", None) or exc}{at})') \
+            from None
+
+
 def read_metadata(bag_dir: Path) -> dict:
-    """The `rosbag2_bagfile_information` dict of a bag; BagError if missing or broken."""
+    """The `rosbag2_bagfile_information` dict of a bag; BagError if missing or broken,
+    RefusedBag if metadata.yaml is a symbolic link, too large or a YAML bomb."""
     path = Path(bag_dir) / 'metadata.yaml'
     if not Path(bag_dir).is_dir():
         raise BagError(f'{bag_dir} is not a bag: no such directory')
     try:
-        data = yaml.safe_load(path.read_text('utf8'))
-        return data['rosbag2_bagfile_information']
+        with open_inside(path, 'metadata.yaml') as stream:
+            data = stream.read(METADATA_MAX_BYTES + 1)
     except FileNotFoundError:
         raise BagError(f'{bag_dir} is not a bag: no metadata.yaml '
                        '(an unfinished recording? try `repair`)') from None
-    except Exception as exc:  # noqa: BLE001 - any parse error means the same to the user
-        raise BagError(f'cannot read {path}: {exc}') from exc
+    except OSError as exc:
+        raise BagError(f'cannot read {path}: {exc.strerror or exc}') from exc
+    if len(data) > METADATA_MAX_BYTES:
+        raise RefusedBag(f'{path}: larger than {METADATA_MAX_BYTES // 2**20} MiB; refused')
+    try:
+        text = data.decode('utf8')
+    except UnicodeDecodeError as exc:
+        raise BagError(f'cannot read {path}: not UTF-8 text ({exc.reason})') from None
+    info = load_yaml(text, path)
+    if not isinstance(info, dict) or not isinstance(info.get('rosbag2_bagfile_information'),
+                                                    dict):
+        raise BagError(f'{path}: not rosbag2 metadata (no rosbag2_bagfile_information map)')
+    return info['rosbag2_bagfile_information']
 
 
 def parse_metadata(meta: dict, where='metadata.yaml') -> BagMetadata:
@@ -292,6 +444,7 @@ def parse_metadata(meta: dict, where='metadata.yaml') -> BagMetadata:
 
 def resolve_file(bag_dir: Path, relative: str) -> Path:
     """A storage file named by metadata: relative to the bag, or (older rosbag2, which
-    wrote `<bag>/<file>`) by its name alone."""
-    path = Path(bag_dir) / relative
-    return path if path.exists() else Path(bag_dir) / PurePath(relative).name
+    wrote `<bag>/<file>`) by its name alone; RefusedBag for a path that leaves the bag or
+    a symbolic link (`inside`)."""
+    path = inside(bag_dir, relative)
+    return path if path.exists() else inside(bag_dir, PurePath(str(relative)).name)

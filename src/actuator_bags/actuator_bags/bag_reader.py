@@ -104,7 +104,8 @@ class Bag:
         for name, stamp, data in storage.messages(wanted):
             if codec is not None:
                 try:
-                    data = codec.decompress(data)
+                    data = codec.decompress(data, f'{storage.label}: the message on {name} at '
+                                                  f'{stamp} ns')
                 except CorruptData as exc:
                     raise BagError(f'{storage.label}: the message on {name} at {stamp} ns does '
                                    f'not decompress ({exc})') from None

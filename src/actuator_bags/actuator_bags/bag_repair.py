@@ -43,11 +43,13 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePath
 
-from actuator_bags.bag_format import (BagError, FileInfo, TopicInfo, compose_metadata,
-                                      embedded_metadata_text, metadata_text, parse_metadata, read_metadata,
-                                      storage_of, write_metadata)
+from actuator_bags.bag_format import (METADATA_MAX_BYTES, BagError, FileInfo, RefusedBag,
+                                      TopicInfo, compose_metadata, create_exclusive,
+                                      embedded_metadata_text, metadata_text, open_inside,
+                                      parse_metadata, read_metadata, same_type, storage_of,
+                                      write_inside, write_metadata)
 from actuator_bags.compression import (FORMATS, NONE, Compression, CorruptData, PayloadCheck,
-                                       bag_storage_of, compress_file, compression_of,
+                                       bag_storage_of, compress_stream, compression_of,
                                        decompress_file, split_compressed_name)
 from actuator_bags.storage import (describe_error, open_storage, open_writer,
                                    scan_mcap_records)
@@ -61,6 +63,8 @@ class FileReport:
     note: str = ''
 
     def line(self) -> str:
+        if self.status == 'link':
+            return f'  {self.name}: {self.note}'
         count = f'{self.info.message_count} messages' if self.info else 'no messages'
         note = f'; {self.note}' if self.note else ''
         text = {'ok': f'{self.name}: ok, {count} (unchanged){note}',
@@ -81,6 +85,7 @@ class RepairReport:
     count_notes: list = field(default_factory=list)
     backup: str = ''
     compression: Compression = NONE
+    unchanged: bool = False          # a healthy bag: nothing written
 
     @property
     def listed(self) -> list:
@@ -99,8 +104,12 @@ class RepairReport:
         said = '' if self.previous_count is None else \
             f' (metadata.yaml said {self.previous_count})'
         packed = f', {self.compression.describe()}' if self.compression.compressed else ''
-        lines = [f'repaired {self.bag_dir}: {len(self.listed)} file(s), '
-                 f'{self.message_count} messages{said}{packed}']
+        if self.unchanged:
+            lines = [f'{self.bag_dir}: healthy, nothing changed: metadata.yaml matches its '
+                     f'{len(self.listed)} file(s), {self.message_count} messages{packed}']
+        else:
+            lines = [f'repaired {self.bag_dir}: {len(self.listed)} file(s), '
+                     f'{self.message_count} messages{said}{packed}']
         lines += [r.line() for r in self.files]
         lines += [f'  {note}' for note in self.count_notes]
         if self.backup:
@@ -115,6 +124,8 @@ class _Scan:
     messages: list | None       # kept only when the file must be rewritten
     problem: str = ''
     payloads: PayloadCheck = None
+    embedded: dict | None = None     # the metadata the file embeds (rosbag2's map)
+    distro: str = ''                 # the ROS distro the file names (sqlite3 schema table)
 
 
 def _file_index(path: Path) -> tuple:
@@ -130,7 +141,9 @@ def _read_whole(path: Path, label=None) -> _Scan:
         for topic, stamp, data in storage.messages():
             info.add(topic, stamp)
             payloads.add(topic, stamp, data)
-        return _Scan(info, dict(storage.topics), None, payloads=payloads)
+        embedded = storage.embedded_metadata()
+        return _Scan(info, dict(storage.topics), None, payloads=payloads, embedded=embedded,
+                     distro=(embedded or {}).get('ros_distro') or storage.distro())
     finally:
         storage.close()
 
@@ -159,7 +172,7 @@ def _salvage_sqlite3(path: Path, work_dir: Path) -> _Scan:
     journal = False
     for suffix in ('-journal', '-wal', '-shm'):
         side = Path(f'{path}{suffix}')
-        if side.exists():
+        if side.is_file() and not side.is_symlink():     # a link is never followed
             journal = True
             shutil.copy2(side, Path(f'{copy}{suffix}'))
     if not journal:
@@ -195,7 +208,7 @@ def _salvage_sqlite3(path: Path, work_dir: Path) -> _Scan:
             pass
     except (sqlite3.Error, KeyError) as exc:
         problem = describe_error(exc)
-    journal = any(Path(f'{path}{s}').exists() for s in ('-journal', '-wal'))
+    journal = any(os.path.lexists(f'{path}{s}') for s in ('-journal', '-wal'))
     problem = problem or ('not closed by its writer (pending journal)' if journal else '')
     return _Scan(info, topics, kept, problem)
 
@@ -219,22 +232,28 @@ def _fit_page_count(copy: Path) -> None:
         pass
 
 
-def _aside_name(path: Path) -> Path:
-    candidate = path.with_name(path.name + '.damaged')
-    n = 1
-    while candidate.exists():
-        candidate = path.with_name(f'{path.name}.damaged.{n}')
-        n += 1
-    return candidate
+def _copy_aside(path: Path, suffix: str) -> str:
+    """Copy `path` to `<name><suffix>[.N]` beside it, created exclusively (an existing name,
+    also a symbolic link, is never written through); returns the copy's name."""
+    names = (f'{path.name}{suffix}' + (f'.{n}' if n else '') for n in range(1000))
+    target, out = create_exclusive(path.parent, names)
+    try:
+        with out, open_inside(path) as src:
+            shutil.copyfileobj(src, out, 1 << 20)
+    except OSError as exc:
+        target.unlink(missing_ok=True)
+        raise BagError(f'cannot copy {path.name} aside: {describe_error(exc)} (nothing was '
+                       'changed)') from exc
+    return target.name
 
 
-def _write_recovered(scan: _Scan, target: Path, storage: str, embedded: str) -> None:
-    """Write the recovered messages as a complete file at `target` (via a temporary file
-    in the same directory, renamed into place; removed if anything fails); compressed whole
-    if `target` is a `.zstd` name. `embedded`: the metadata the file embeds."""
-    stem = split_compressed_name(target)[0]
-    tmp = target.with_name(f'.{stem}.repair{Path(stem).suffix}')
-    tmp.unlink(missing_ok=True)
+def _write_recovered(scan: _Scan, target: Path, storage: str, embedded: str,
+                     work_dir: Path) -> None:
+    """Write the recovered messages as a complete file at `target` (written in the private
+    work folder, then placed by `_place`); compressed whole if `target` is a `.zstd` name.
+    `embedded`: the metadata the file embeds."""
+    folder = Path(tempfile.mkdtemp(prefix='out-', dir=work_dir))
+    tmp = folder / split_compressed_name(target)[0]
     try:
         writer = open_writer(tmp, storage)
         for topic in scan.topics.values():
@@ -247,22 +266,21 @@ def _write_recovered(scan: _Scan, target: Path, storage: str, embedded: str) -> 
         raise BagError(f'cannot write the recovered {target.name}: {describe_error(exc)} '
                        '(nothing was changed)') from exc
     finally:
-        tmp.unlink(missing_ok=True)
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _place(src: Path, target: Path) -> None:
-    """Copy `src` to `target`, compressed whole if `target` is a `.zstd` name (through a
-    temporary file beside `target`, renamed into place)."""
-    if not split_compressed_name(target)[1]:
-        shutil.copy2(src, target)
-        return
-    tmp = target.with_name(f'.{target.name}.repair')
-    tmp.unlink(missing_ok=True)
-    try:
-        compress_file(src, tmp)
-        os.replace(tmp, target)
-    finally:
-        tmp.unlink(missing_ok=True)
+    """Put a copy of `src` at `target`, compressed whole if `target` is a `.zstd` name: into
+    an exclusive temporary file beside `target`, renamed into place (write_inside)."""
+    packed = bool(split_compressed_name(target)[1])
+
+    def fill(out):
+        with open_inside(src) as fin:
+            if packed:
+                compress_stream(fin, out, src.stat().st_size)
+            else:
+                shutil.copyfileobj(fin, out, 1 << 20)
+    write_inside(target, fill)
 
 
 def _decompressed(path: Path, work_dir: Path) -> tuple:
@@ -287,22 +305,25 @@ def _candidates(bag_dir: Path) -> tuple:
     """(top-level storage files, compressed whole or not; unfinished ones in their folder;
     superseded ones). A compressed file whose uncompressed twin is next to it (what a
     writer killed while compressing leaves) is superseded by the twin."""
-    top = [p for p in bag_dir.iterdir() if p.is_file() and bag_storage_of(p)
-           and not p.name.startswith('.')]
+    links = [p for p in bag_dir.iterdir() if p.is_symlink() and bag_storage_of(p)]
+    top = [p for p in bag_dir.iterdir() if p.is_file() and not p.is_symlink()
+           and bag_storage_of(p) and not p.name.startswith('.')]
     names = {p.name for p in top}
     superseded = [p for p in top if split_compressed_name(p)[1]
                   and split_compressed_name(p)[0] in names]
     top = [p for p in top if p not in superseded]
     unfinished = []
     for folder in bag_dir.iterdir():
-        if not folder.is_dir() or folder.name.startswith('.'):
+        if folder.is_symlink() or not folder.is_dir() or folder.name.startswith('.'):
             continue
         for p in folder.iterdir():
-            if p.is_file() and storage_of(p) and p.stem == folder.name:
-                done = any((bag_dir / name).exists()
+            if p.is_symlink() and storage_of(p):
+                links.append(p)
+            elif p.is_file() and storage_of(p) and p.stem == folder.name:
+                done = any(os.path.lexists(bag_dir / name)
                            for name in [p.name] + [f'{p.name}.{f}' for f in FORMATS])
                 (superseded if done else unfinished).append(p)
-    return top, unfinished, superseded
+    return top, unfinished, superseded, links
 
 
 def _bag_compression(scans: list, previous: Compression) -> Compression:
@@ -321,17 +342,20 @@ def _bag_compression(scans: list, previous: Compression) -> Compression:
 
 
 def _merge_topics(scans: list, previous) -> list:
-    """Topics of every file; the previous metadata's QoS and hash win where it recorded
-    the same type (the recorder knew the publishers' QoS better than the file may)."""
+    """Topics of every file; the previous metadata's type name, serialization format, QoS
+    and hash win where it recorded the same type (in any form rosbag2 reads: `pkg/Type` is
+    `pkg/msg/Type`): the recorder knew the publishers' QoS better than the file may, and a
+    format the metadata names is what rosbag2 plays by."""
     known = {t.name: t for t in previous.topics} if previous else {}
     topics = {}
     for scan in scans:
         for name, topic in scan.topics.items():
             old = known.get(name)
-            if old is not None and old.msgtype == topic.msgtype:
-                topic = TopicInfo(name, topic.msgtype, old.offered_qos or topic.offered_qos,
+            if old is not None and same_type(old.msgtype, topic.msgtype):
+                topic = TopicInfo(name, old.msgtype, old.offered_qos or topic.offered_qos,
                                   topic.msgdef, old.rihs01 or topic.rihs01,
-                                  topic.serialization_format, topic.msgdef_encoding)
+                                  old.serialization_format or topic.serialization_format,
+                                  topic.msgdef_encoding)
             topics.setdefault(name, topic)
     order = [t.name for t in previous.topics] if previous else []
     return sorted(topics.values(), key=lambda t: (order.index(t.name) if t.name in order
@@ -343,7 +367,10 @@ def repair_bag(bag_dir) -> RepairReport:
     bag_dir = Path(bag_dir)
     if not bag_dir.is_dir():
         raise BagError(f'{bag_dir} is not a directory')
-    top, unfinished, superseded = _candidates(bag_dir)
+    if (bag_dir / 'metadata.yaml').is_symlink():
+        raise RefusedBag(f'{bag_dir / "metadata.yaml"}: a symbolic link; not followed, not '
+                         'repaired (nothing was changed)')
+    top, unfinished, superseded, links = _candidates(bag_dir)
     if not (top or unfinished):
         raise BagError(f'{bag_dir} holds no .mcap or .db3 file (nor a .zstd one): nothing to '
                        'repair')
@@ -353,6 +380,8 @@ def repair_bag(bag_dir) -> RepairReport:
     storage = storages.pop()
     try:
         previous = parse_metadata(read_metadata(bag_dir))
+    except RefusedBag as exc:
+        raise RefusedBag(f'{exc}; not repaired (nothing was changed)') from None
     except BagError:
         previous = None
     # A compression this tool cannot read would be lost from the metadata: refuse.
@@ -390,6 +419,11 @@ def repair_bag(bag_dir) -> RepairReport:
                 scans.append(scan)
     finally:
         shutil.rmtree(work_dir, ignore_errors=True)
+    for path in links:
+        reports.append(FileReport(path.name if path.parent == bag_dir else
+                                  f'{path.parent.name}/{path.name}', 'link', None,
+                                  'a symbolic link: not followed, left as it is, not in '
+                                  'metadata.yaml'))
     for path in superseded:
         if path.parent == bag_dir:
             note = (f'a compressed copy of {split_compressed_name(path)[0]}, which is next to '
@@ -406,24 +440,60 @@ def repair_bag(bag_dir) -> RepairReport:
         if note:
             report.note = f'{report.note}; {note}' if report.note else note
     files = [s.info for s in scans]
-    meta = compose_metadata(storage, files, _merge_topics(scans, previous),
-                            previous.custom_data if previous else None, compression)
+    counts = {}
+    for f in files:
+        for topic, n in f.topic_counts.items():
+            counts[topic] = counts.get(topic, 0) + n
+    if _healthy(previous, reports, files, counts, compression, previous_compression, scans):
+        return RepairReport(bag_dir, reports, sum(counts.values()), previous.message_count,
+                            compression=compression, unchanged=True)
+    # facts the storage holds and the new metadata must keep: from metadata.yaml, else
+    # from the metadata a storage file embeds (a lost or unreadable metadata.yaml)
+    facts = previous or _embedded_facts(scans)
+    meta = compose_metadata(storage, files, _merge_topics(scans, facts),
+                            facts.custom_data if facts else None, compression,
+                            distro=(facts.ros_distro if facts else '') or next(
+                                (s.distro for s in scans if s.distro), None))
     backup = _keep_previous_metadata(bag_dir, metadata_text(meta))
     write_metadata(bag_dir, meta)
     report = RepairReport(bag_dir, reports, sum(f.message_count for f in files),
                           previous.message_count if previous else None, backup=backup,
                           compression=compression)
     if previous:
-        counts = {}
-        for f in files:
-            for topic, n in f.topic_counts.items():
-                counts[topic] = counts.get(topic, 0) + n
         for topic in sorted(set(counts) | set(previous.topic_counts)):
             if counts.get(topic, 0) != previous.topic_counts.get(topic, 0):
                 report.count_notes.append(
                     f'{topic}: the files hold {counts.get(topic, 0)} messages, the previous '
                     f'metadata.yaml said {previous.topic_counts.get(topic, 0)}')
     return report
+
+
+def _healthy(previous, reports, files, counts, compression, previous_compression,
+             scans) -> bool:
+    """True if metadata.yaml already says what the files hold: every file present is
+    intact and listed, every listed file present, the counts and the compression agree,
+    and every topic of the files is in it (then `repair` changes nothing)."""
+    if previous is None or any(r.status != 'ok' for r in reports):
+        return False
+    listed = sorted(PurePath(p).name for p in previous.relative_file_paths)
+    present = sorted(f.stored_as or f.path for f in files)
+    topics = {t.name for t in previous.topics}
+    return (listed == present and counts == {t: n for t, n in previous.topic_counts.items()
+                                             if n or t in counts}
+            and previous.message_count == sum(counts.values())
+            and compression == previous_compression
+            and all(set(s.topics) <= topics for s in scans))
+
+
+def _embedded_facts(scans):
+    """The metadata the first storage file embeds that parses, else None."""
+    for scan in scans:
+        if scan.embedded:
+            try:
+                return parse_metadata(scan.embedded, 'embedded metadata')
+            except BagError:
+                continue
+    return None
 
 
 def _repair_file(path: Path, bag_dir: Path, storage: str, packed: bool,
@@ -459,12 +529,10 @@ def _repair_file(path: Path, bag_dir: Path, storage: str, packed: bool,
         return FileReport(name, 'unreadable', None, f'{problem}; nothing readable: left as it '
                                                     'is, not in metadata.yaml'), None
     if in_place:
-        aside_path = _aside_name(path)
-        shutil.copy2(path, aside_path)
-        aside = f'; the original is kept as {aside_path.name}'
+        aside = f'; the original is kept as {_copy_aside(path, ".damaged")}'
     else:
         aside = f'; the original stays in {path.parent.name}/'
-    _write_recovered(scan, target, storage, embed(scan, target))
+    _write_recovered(scan, target, storage, embed(scan, target), work_dir)
     _stored_as(scan.info, target)
     return FileReport(name, 'recovered', scan.info,
                       f'{problem}: recovered {scan.info.message_count} messages into '
@@ -479,17 +547,15 @@ def _stored_as(info: FileInfo, target: Path) -> None:
 
 
 def _keep_previous_metadata(bag_dir: Path, new_text: str) -> str:
-    """Copy metadata.yaml to metadata.yaml.bak[.N] unless it says what we write."""
+    """Copy metadata.yaml to metadata.yaml.bak[.N] (created exclusively) unless it says
+    what we write."""
     path = bag_dir / 'metadata.yaml'
     if not path.is_file():
         return ''
     try:
-        if path.read_text('utf8') == new_text:
-            return ''
-    except (OSError, UnicodeDecodeError):
+        with open_inside(path, 'metadata.yaml') as stream:
+            if stream.read(METADATA_MAX_BYTES + 1) == new_text.encode('utf8'):
+                return ''
+    except OSError:
         pass
-    backup, n = bag_dir / 'metadata.yaml.bak', 1
-    while backup.exists():
-        backup, n = bag_dir / f'metadata.yaml.bak.{n}', n + 1
-    shutil.copy2(path, backup)
-    return backup.name
+    return _copy_aside(path, '.bak')

@@ -99,6 +99,7 @@ def init_rclpy(program: str, args, **kwargs) -> None:
 
 
 def error(program: str, message) -> int:
-    """One error line on stderr; returns exit code 1."""
+    """One error line on stderr; returns the exit code: 2 for a refused bag (RefusedBag: a
+    path out of the bag, a symbolic link, a bomb), else 1."""
     print(f'{program}: {message}', file=sys.stderr, flush=True)
-    return 1
+    return getattr(message, 'exit_code', 1)

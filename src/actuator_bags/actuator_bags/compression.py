@@ -44,6 +44,28 @@ ZSTD_LEVEL = 1
 #: the first four bytes of every zstd frame (RFC 8878, section 3.1.1).
 ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
 _CHUNK_BYTES = 1 << 20
+#: input fed to the decompressor at a time: a zstd RLE block turns 4 bytes into 128 KiB,
+#: so 2 KiB give at most 64 MiB of output per call, checked against the limits below.
+_FEED_BYTES = 2048
+#: decompression limits: output may exceed MAX_RATIO x input only up to the floor, and
+#: never the absolute limit (a message; a file compressed whole). rosbag2's zstd level 1
+#: gives 1.8x on a noisy camera frame, about 280x on a bag of flat simulated frames.
+MAX_RATIO = 1024
+MESSAGE_FLOOR_BYTES, MESSAGE_MAX_BYTES = 16 << 20, 1 << 30
+FILE_FLOOR_BYTES, FILE_MAX_BYTES = 256 << 20, 64 << 30
+
+
+def output_limit(input_bytes: int, floor: int, absolute: int) -> int:
+    """The most bytes `input_bytes` of zstd may decompress to here."""
+    return min(absolute, max(floor, MAX_RATIO * input_bytes))
+
+
+def _bomb(what: str, input_bytes: int, output_bytes: int, limit: int) -> BagError:
+    from actuator_bags.bag_format import RefusedBag
+    return RefusedBag(f'{what}: {input_bytes} compressed bytes would decompress to '
+                      f'{"more than " if output_bytes > limit else ""}{output_bytes} bytes, '
+                      f'over the limit of {limit} bytes (at most {MAX_RATIO}:1 beyond a floor); '
+                      'refused (a decompression bomb?)')
 
 
 class CorruptData(ValueError):
@@ -152,25 +174,41 @@ class MessageCodec:
     def compress(self, data) -> bytes:
         return self._compressor.compress(bytes(data))
 
-    def decompress(self, data) -> bytes:
-        """The payload of one frame; CorruptData (one line) if it is not an intact frame."""
+    def decompress(self, data, what='a message') -> bytes:
+        """The payload of one frame; CorruptData (one line) if it is not an intact frame,
+        RefusedBag if it would decompress past output_limit (the content size its header
+        claims, or what streaming it gives)."""
         data = bytes(data)
         if not looks_compressed(data):
             raise CorruptData('not a zstd frame (no zstd magic number)')
+        limit = output_limit(len(data), MESSAGE_FLOOR_BYTES, MESSAGE_MAX_BYTES)
         try:
-            return self._decompressor.decompress(data)
+            size = _zstandard().frame_content_size(data)
         except self._error as exc:
-            if 'content size' not in str(exc):
+            raise CorruptData(f'zstd: {exc}') from None
+        if size > limit:
+            raise _bomb(what, len(data), size, limit)
+        if size >= 0:
+            try:
+                return self._decompressor.decompress(data)
+            except self._error as exc:
                 raise CorruptData(f'zstd: {exc}') from None
-        # A frame without its content size in the header (not what rosbag2 writes): stream it.
+        # A frame without its content size in the header (not what rosbag2 writes): stream
+        # it, a little input at a time, counting the output.
+        stream, out, written = self._decompressor.decompressobj(), [], 0
         try:
-            stream = self._decompressor.decompressobj()
-            out = stream.decompress(data)
+            for i in range(0, len(data), _FEED_BYTES):
+                out.append(stream.decompress(data[i:i + _FEED_BYTES]))
+                written += len(out[-1])
+                if written > limit:
+                    raise _bomb(what, len(data), written, limit)
+                if stream.eof:
+                    break
         except self._error as exc:
             raise CorruptData(f'zstd: {exc}') from None
         if not stream.eof:
             raise CorruptData('zstd: frame is cut off')
-        return out
+        return b''.join(out)
 
 
 class PayloadCheck:
@@ -213,16 +251,20 @@ class PayloadCheck:
 
 
 # -- whole files -------------------------------------------------------------------------------
+def compress_stream(fin, fout, size: int) -> int:
+    """Compress the `size` bytes of `fin` into `fout` (one zstd frame with content size, as
+    rosbag2's compress_uri writes, plus a checksum); returns the bytes written."""
+    compressor = _zstandard().ZstdCompressor(level=ZSTD_LEVEL, write_checksum=True)
+    return compressor.copy_stream(fin, fout, size=size, read_size=_CHUNK_BYTES,
+                                  write_size=_CHUNK_BYTES)[1]
+
+
 def compress_file(src, dst) -> int:
-    """Compress `src` into a new file `dst` (one zstd frame with content size and checksum,
-    as rosbag2's compress_uri writes, plus the checksum); returns the bytes written."""
-    zstd = _zstandard()
+    """Compress `src` into a new file `dst` (created exclusively); returns the bytes
+    written."""
     src, dst = Path(src), Path(dst)
-    compressor = zstd.ZstdCompressor(level=ZSTD_LEVEL, write_checksum=True)
     with src.open('rb') as fin, dst.open('xb') as fout:
-        _read, written = compressor.copy_stream(fin, fout, size=src.stat().st_size,
-                                                read_size=_CHUNK_BYTES,
-                                                write_size=_CHUNK_BYTES)
+        written = compress_stream(fin, fout, src.stat().st_size)
         fout.flush()
         os.fsync(fout.fileno())
     return written
@@ -231,14 +273,17 @@ def compress_file(src, dst) -> int:
 def decompress_file(src, dst) -> int:
     """Decompress the zstd file `src` (one or more frames) into a new file `dst`; returns the
     bytes written. CorruptData if `src` is damaged or cut off, after writing to `dst`
-    everything that decompressed before the damage (`repair` salvages from it)."""
+    everything that decompressed before the damage (`repair` salvages from it); RefusedBag
+    if the output would pass output_limit (`dst` then holds what came before)."""
+    from actuator_bags.bag_format import open_inside
     zstd = _zstandard()
     decompressor = zstd.ZstdDecompressor()
     written = 0
-    with Path(src).open('rb') as fin, Path(dst).open('xb') as fout:
+    with open_inside(src) as fin, Path(dst).open('xb') as fout:
+        limit = output_limit(os.fstat(fin.fileno()).st_size, FILE_FLOOR_BYTES, FILE_MAX_BYTES)
         stream, in_frame = decompressor.decompressobj(), False
         while True:
-            chunk = fin.read(_CHUNK_BYTES)
+            chunk = fin.read(_FEED_BYTES)
             if not chunk:
                 break
             while chunk:
@@ -248,8 +293,10 @@ def decompress_file(src, dst) -> int:
                 except zstd.ZstdError as exc:
                     raise CorruptData(f'zstd: {exc} (after {written} decompressed bytes)') \
                         from None
-                fout.write(out)
                 written += len(out)
+                if written > limit:
+                    raise _bomb(str(src), os.fstat(fin.fileno()).st_size, written, limit)
+                fout.write(out)
                 if stream.eof:            # a frame ended: what follows is the next frame
                     chunk, in_frame = stream.unused_data, False
                     stream = decompressor.decompressobj()
@@ -299,6 +346,9 @@ class Scratch:
         except CorruptData as exc:
             target.unlink(missing_ok=True)
             raise BagError(f'{label or path}: damaged compressed file ({exc})') from None
+        except BagError:
+            target.unlink(missing_ok=True)
+            raise
         except OSError as exc:
             target.unlink(missing_ok=True)
             raise BagError(f'{label or path}: cannot decompress it into {self.path} '

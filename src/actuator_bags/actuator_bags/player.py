@@ -245,7 +245,7 @@ def play(options: PlayOptions, args=None, out=sys.stdout, err=sys.stderr) -> int
             code = 1
     except BagError as exc:
         print(f'play: ERROR {exc}', file=err, flush=True)
-        code = 1
+        code = exc.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

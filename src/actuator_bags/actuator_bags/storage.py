@@ -23,9 +23,9 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC
 from mcap.writer import CompressionType, Writer as McapWriter
 
-from actuator_bags.bag_format import (BAG_VERSION, BagError, FileInfo, TopicInfo,
-                                      offered_qos_yaml, parse_offered_qos, ros_distro,
-                                      storage_of)
+from actuator_bags.bag_format import (BAG_VERSION, METADATA_MAX_BYTES, BagError, FileInfo,
+                                      RefusedBag, TopicInfo, load_yaml, offered_qos_yaml,
+                                      open_inside, parse_offered_qos, ros_distro, storage_of)
 
 #: rosbag2's sqlite3 schema version (rosbag2_storage_sqlite3, Jazzy).
 SQLITE_SCHEMA_VERSION = 4
@@ -87,7 +87,7 @@ class McapFile:
         self.path = Path(path)
         self.label = label or self.path
         try:
-            self._stream = self.path.open('rb')
+            self._stream = open_inside(self.path, 'storage file')
         except OSError as exc:
             raise _damaged(self.label, exc) from exc
         if not self._ends_with_magic():
@@ -113,6 +113,18 @@ class McapFile:
 
     def close(self) -> None:
         self._stream.close()
+
+    def embedded_metadata(self) -> dict | None:
+        """The metadata the last `rosbag2` metadata record embeds (None: none readable)."""
+        try:
+            texts = [m.metadata.get('serialized_metadata', '')
+                     for m in self._reader.iter_metadata() if m.name == 'rosbag2']
+        except _READ_ERRORS:
+            return None
+        return _embedded(texts[-1] if texts else '', self.label)
+
+    def distro(self) -> str:
+        return (self.embedded_metadata() or {}).get('ros_distro') or ''
 
     @property
     def topics(self) -> dict:
@@ -157,6 +169,9 @@ class Sqlite3File:
     def __init__(self, path, label=None):
         self.path = Path(path)
         self.label = label or self.path
+        if self.path.is_symlink():
+            raise RefusedBag(f'{self.label}: a symbolic link; not followed (a storage file '
+                             'must be in the bag itself)')
         if not self.path.is_file():
             raise BagError(f'{self.label}: no such file')
         journal = [p for p in (Path(f'{self.path}-journal'), Path(f'{self.path}-wal'))
@@ -182,6 +197,22 @@ class Sqlite3File:
         conn = getattr(self, '_conn', None)
         if conn is not None:
             conn.close()
+
+    def _one(self, query) -> str:
+        try:
+            row = self._conn.execute(query).fetchone()
+        except sqlite3.Error:
+            return ''
+        return str(row[0]) if row and row[0] is not None else ''
+
+    def embedded_metadata(self) -> dict | None:
+        """The metadata the last row of the `metadata` table holds (None: none readable)."""
+        return _embedded(self._one('SELECT metadata FROM metadata ORDER BY id DESC LIMIT 1'),
+                         self.label)
+
+    def distro(self) -> str:
+        """The ROS distro the `schema` table names ('' for schema versions before 3)."""
+        return self._one('SELECT ros_distro FROM schema')
 
     def _read_topics(self) -> dict:
         tables = {r[0] for r in self._conn.execute(
@@ -233,6 +264,26 @@ class Sqlite3File:
                 yield self._ids[tid], stamp, data
         except sqlite3.Error as exc:
             raise _damaged(self.label, exc) from exc
+
+
+def _embedded(text: str, label) -> dict | None:
+    """Embedded metadata text -> the map rosbag2 decodes (the whole-document form this
+    project wrote before is read too); None if there is none or it is not a map. A bomb in
+    it is refused as in metadata.yaml (RefusedBag)."""
+    if not text:
+        return None
+    if len(text) > METADATA_MAX_BYTES:
+        raise RefusedBag(f'{label}: embedded metadata larger than '
+                         f'{METADATA_MAX_BYTES // 2**20} MiB; refused')
+    try:
+        data = load_yaml(text, f'{label}: embedded metadata')
+    except RefusedBag:
+        raise
+    except BagError:
+        return None
+    if isinstance(data, dict) and isinstance(data.get('rosbag2_bagfile_information'), dict):
+        data = data['rosbag2_bagfile_information']
+    return data if isinstance(data, dict) else None
 
 
 def scan_mcap_records(path, messages=True):

@@ -258,10 +258,16 @@ def test_repair_of_rosbag2s_compressed_bags_keeps_files_and_compression(
     found in the files: `.zstd` names, or payloads that are all zstd frames."""
     bag_dir = rosbag2_bag(name, with_metadata)
     before = storage_digest(bag_dir)
+    given = (bag_dir / 'metadata.yaml').read_bytes() if with_metadata else None
     assert repair_main([str(bag_dir)]) == 0
     out = capsys.readouterr().out
     assert storage_digest(bag_dir) == before                       # same set, same bytes
     assert out.count('(unchanged)') == 4 and 'recovered' not in out
+    if with_metadata:          # rosbag2's own metadata says what the files hold: healthy
+        assert 'healthy, nothing changed' in out
+        assert (bag_dir / 'metadata.yaml').read_bytes() == given
+        assert not list(bag_dir.glob('metadata.yaml.*'))
+        return
     meta = read_metadata(bag_dir)
     mode = name.split('_')[0]
     assert (meta['compression_mode'], meta['compression_format']) == (mode.upper(), 'zstd')

@@ -173,14 +173,13 @@ def test_repair_leaves_the_storage_files_as_they_are(shared_bags, bag_copy, meta
     assert storage_digest(bag) == before                    # same set, same bytes
     assert metadata_counts(bag) == want
     assert out.count('(unchanged)') == len(before) and 'recovered' not in out
+    assert 'healthy, nothing changed' in out
     assert not [p for p in bag.iterdir() if p.is_dir()], 'no folder left behind'
-    assert (bag / 'metadata.yaml.bak').read_bytes() == (shared_bags / name /
-                                                        'metadata.yaml').read_bytes()
-    text = (bag / 'metadata.yaml').read_text()
+    # a healthy bag is left byte for byte: rosbag2's metadata.yaml too (no .bak)
+    assert (bag / 'metadata.yaml').read_bytes() == (shared_bags / name /
+                                                    'metadata.yaml').read_bytes()
     assert repair_main([str(bag)]) == 0                     # again: nothing changes
-    assert (bag / 'metadata.yaml').read_text() == text
-    assert sorted(p.name for p in bag.iterdir()) == sorted(
-        list(before) + ['metadata.yaml', 'metadata.yaml.bak'])
+    assert sorted(p.name for p in bag.iterdir()) == sorted(list(before) + ['metadata.yaml'])
     assert storage_digest(bag) == before
     assert tree_digest(shared_bags / name) == tree_digest(HERE / 'data' / 'rosbag2_bags' / name)
 
