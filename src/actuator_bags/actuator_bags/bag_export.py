@@ -10,6 +10,7 @@ bag's receive time in seconds from t0: the first message of the first of
 from __future__ import annotations
 
 import csv
+import re
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -103,6 +104,18 @@ def held(signals: Signals, topic: str, at_s, before=math.nan):
     return out.astype(float)
 
 
+_NUMBER = re.compile(r'[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?')
+
+
+def csv_cell(text: str) -> str:
+    """A cell a spreadsheet shows as text: one that would start a formula (=, +, -, @, tab,
+    CR; OWASP's list) and is not a plain number gets a leading apostrophe."""
+    text = str(text)
+    if text[:1] in ('=', '+', '-', '@', '\t', '\r') and not _NUMBER.fullmatch(text):
+        return "'" + text
+    return text
+
+
 def export_csv(signals: Signals, path) -> Path:
     """One row per message time: time_s, then every topic held at that time.
 
@@ -116,10 +129,10 @@ def export_csv(signals: Signals, path) -> Path:
     try:
         with path.open('w', newline='') as stream:
             writer = csv.writer(stream)
-            writer.writerow(['time_s'] + topics)
+            writer.writerow(['time_s'] + [csv_cell(t) for t in topics])
             for i, time_s in enumerate(times):
                 writer.writerow([f'{time_s:.9f}'] + [
-                    '' if math.isnan(c[i]) else repr(float(c[i])) for c in columns])
+                    '' if math.isnan(c[i]) else csv_cell(repr(float(c[i]))) for c in columns])
     except OSError as exc:
         raise BagError(f'cannot write {path}: {exc.strerror or exc}') from exc
     return path

@@ -39,6 +39,17 @@ SERVICE_EVENT_SUFFIX = '/_service_event'
 METADATA_MAX_BYTES = 16 * 1024 * 1024
 #: the deepest nesting of YAML collections read (metadata.yaml needs 5).
 YAML_MAX_DEPTH = 32
+#: decompression limits: output may exceed MAX_RATIO x input only up to the floor, and
+#: never the absolute limit (a message; a file compressed whole). rosbag2's zstd level 1
+#: gives 1.8x on a noisy camera frame, about 280x on a bag of flat simulated frames.
+MAX_RATIO = 1024
+MESSAGE_FLOOR_BYTES, MESSAGE_MAX_BYTES = 16 << 20, 1 << 30
+FILE_FLOOR_BYTES, FILE_MAX_BYTES = 256 << 20, 64 << 30
+
+
+def output_limit(input_bytes: int, floor: int, absolute: int) -> int:
+    """The most bytes `input_bytes` of zstd may decompress to here."""
+    return min(absolute, max(floor, MAX_RATIO * input_bytes))
 
 
 class BagError(RuntimeError):

@@ -18,9 +18,10 @@ import heapq
 from dataclasses import dataclass
 from pathlib import Path
 
-from actuator_bags.bag_format import (BagError, TopicInfo, is_service_event_topic,
+from actuator_bags.bag_format import (BagError, TopicInfo, full_type_name,
+                                      is_service_event_topic,
                                       parse_metadata, read_metadata, resolve_file,
-                                      service_of_event_topic)
+                                      same_type, service_of_event_topic)
 from actuator_bags.compression import (CorruptData, MessageCodec, Scratch, compression_of,
                                        open_bag_file)
 
@@ -67,7 +68,7 @@ class Bag:
         topics = {}
         for topic in self.metadata.topics:
             found = in_files.get(topic.name)
-            if found is not None and found.msgtype == topic.msgtype:
+            if found is not None and same_type(found.msgtype, topic.msgtype):
                 topic = TopicInfo(topic.name, topic.msgtype,
                                   topic.offered_qos or found.offered_qos, found.msgdef,
                                   topic.rihs01 or found.rihs01, topic.serialization_format,
@@ -286,7 +287,8 @@ def decoded_messages(bag_dir, topics=None):
         store = typestore_for(wanted.values())
         for msg in bag.messages(wanted):
             try:
-                yield msg.topic, msg.timestamp_ns, store.deserialize_cdr(msg.data, msg.msgtype)
+                yield msg.topic, msg.timestamp_ns, store.deserialize_cdr(
+                    msg.data, full_type_name(msg.msgtype))
             except Exception as exc:  # noqa: BLE001 - bad bytes: say which message
                 raise BagError(f'{bag.path}: cannot decode a {msg.msgtype} message on '
                                f'{msg.topic} at {msg.timestamp_ns} ns ({type(exc).__name__}: '

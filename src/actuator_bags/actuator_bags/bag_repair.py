@@ -156,11 +156,16 @@ def _with_payloads(scan: _Scan) -> _Scan:
 
 
 def _salvage_mcap(path: Path) -> _Scan:
-    contents, _channels, _schemas, kept, error = scan_mcap_records(path)
-    if isinstance(error, EOFError) and str(error) == 'no footer':
+    contents, _channels, _schemas, kept, error, lost = scan_mcap_records(path)
+    if error is None:
+        what = ''
+    elif isinstance(error, EOFError) and str(error) == 'no footer':
         what = 'no footer (not finished)'
     else:
         what = f'cut off or damaged after {len(kept)} messages ({describe_error(error)})'
+    if lost:
+        what = '; '.join(filter(None, [what, f'{len(lost)} damaged chunk(s) skipped, the '
+                                             f'first: {describe_error(lost[0])}']))
     return _Scan(contents.info, contents.topics, kept, what)
 
 

@@ -32,7 +32,9 @@ import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
-from actuator_bags.bag_format import BagError, storage_of
+from actuator_bags.bag_format import (FILE_FLOOR_BYTES, FILE_MAX_BYTES, MAX_RATIO,
+                                      MESSAGE_FLOOR_BYTES, MESSAGE_MAX_BYTES, BagError,
+                                      output_limit, storage_of)
 from actuator_bags.storage import open_storage
 
 #: what `ros2 bag record --compression-mode` accepts (rosbag2 stores them upper case).
@@ -47,19 +49,6 @@ _CHUNK_BYTES = 1 << 20
 #: input fed to the decompressor at a time: a zstd RLE block turns 4 bytes into 128 KiB,
 #: so 2 KiB give at most 64 MiB of output per call, checked against the limits below.
 _FEED_BYTES = 2048
-#: decompression limits: output may exceed MAX_RATIO x input only up to the floor, and
-#: never the absolute limit (a message; a file compressed whole). rosbag2's zstd level 1
-#: gives 1.8x on a noisy camera frame, about 280x on a bag of flat simulated frames.
-MAX_RATIO = 1024
-MESSAGE_FLOOR_BYTES, MESSAGE_MAX_BYTES = 16 << 20, 1 << 30
-FILE_FLOOR_BYTES, FILE_MAX_BYTES = 256 << 20, 64 << 30
-
-
-def output_limit(input_bytes: int, floor: int, absolute: int) -> int:
-    """The most bytes `input_bytes` of zstd may decompress to here."""
-    return min(absolute, max(floor, MAX_RATIO * input_bytes))
-
-
 def _bomb(what: str, input_bytes: int, output_bytes: int, limit: int) -> BagError:
     from actuator_bags.bag_format import RefusedBag
     return RefusedBag(f'{what}: {input_bytes} compressed bytes would decompress to '

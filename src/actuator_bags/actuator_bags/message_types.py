@@ -25,7 +25,7 @@ import sys
 from functools import lru_cache
 from pathlib import Path
 
-from actuator_bags.bag_format import BagError
+from actuator_bags.bag_format import BagError, full_type_name
 
 _RESOURCE = Path('share') / 'ament_index' / 'resource_index' / 'rosidl_interfaces'
 _NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
@@ -66,8 +66,11 @@ def interface_packages() -> list:
 
 
 def split_type(msgtype: str) -> tuple:
-    """'pkg/msg/Name' -> ('pkg', 'msg', 'Name'); UnknownType if it is not of that form."""
-    parts = msgtype.split('/')
+    """'pkg/msg/Name' -> ('pkg', 'msg', 'Name'), also 'pkg/Name' (as rosbag2's typesupport
+    lookup reads a type without its middle part: a message); UnknownType otherwise."""
+    parts = str(msgtype).split('/')
+    if len(parts) == 2:
+        parts.insert(1, 'msg')
     if len(parts) != 3 or parts[1] not in _KINDS or not all(_NAME.match(p) for p in parts):
         raise UnknownType(f"'{msgtype}' is not a ROS 2 type name (package/msg/Name)")
     return tuple(parts)
@@ -163,15 +166,16 @@ def typestore_for(topics):
     from rosbags.typesys import get_types_from_idl, get_types_from_msg
     store = _jazzy_store()
     for topic in topics:
-        if topic.msgtype in store.fielddefs:
+        msgtype = full_type_name(topic.msgtype)
+        if msgtype in store.fielddefs:
             continue
         if topic.msgdef:
             try:
                 parse = get_types_from_idl if topic.msgdef_encoding == 'ros2idl' \
                     else get_types_from_msg
-                store.register(parse(topic.msgdef, topic.msgtype))
+                store.register(parse(topic.msgdef, msgtype))
                 continue
             except Exception:  # noqa: BLE001 - a bad stored definition: try the installed one
                 pass
-        _register_installed(store, topic.msgtype)
+        _register_installed(store, msgtype)
     return store

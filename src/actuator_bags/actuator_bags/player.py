@@ -26,6 +26,10 @@ from actuator_bags.playback import ClockTicks, DeadlineClock, PlaybackTiming, pl
 
 #: how long the player waits at the end for reliable subscribers by default [ms].
 DEFAULT_ACK_TIMEOUT_MS = 2000
+#: a wait for the next message longer than this [s] is announced with one line.
+LONG_WAIT_S = 10.0
+#: the most a `starting_time` before the first message is honoured (bag time) [ns].
+MAX_LEAD_NS = 3600 * 10**9
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,7 @@ class PlayResult:
     skipped: dict = field(default_factory=dict)      # topic -> why it was not played
     warnings: list = field(default_factory=list)
     error: str | None = None
+    error_code: int = 1
     clock_messages: int = 0
     started_s: float | None = None      # time.monotonic() when the first pass started
 
@@ -110,9 +115,15 @@ class Player:
                 self.result.skipped[name] = f'type {exc}'
                 continue
             offer, note = playback_qos(topic.offered_qos)
+            try:
+                self.publishers[name] = self.node.create_publisher(cls, name,
+                                                                   _qos_profile(offer))
+            except Exception as exc:  # noqa: BLE001 - rclpy's refusal of a name, one line
+                why = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+                self.result.skipped[name] = f'not a valid ROS topic name ({why})'
+                continue
             if note:
                 self.result.warnings.append(f'{name}: {note}')
-            self.publishers[name] = self.node.create_publisher(cls, name, _qos_profile(offer))
         for name, why in self.result.skipped.items():
             self.result.warnings.insert(0, f'skipping topic {name} ({topics[name].msgtype}): '
                                            f'{why}')
@@ -161,21 +172,48 @@ class Player:
             try:
                 finished = self._play_once(should_stop, count_check=first_pass)
             except BagError as exc:
-                self.result.error = str(exc)
+                self.result.error, self.result.error_code = str(exc), exc.exit_code
                 break
             first_pass = False
             if not (opts.loop and finished) or should_stop():
                 break
         return self.result
 
+    def _start_ns(self, first_ns: int) -> int:
+        """The bag time playback starts from: `starting_time` if it lies before the first
+        message by at most the bag's duration (and MAX_LEAD_NS), else the first message
+        (also when a wrong `starting_time` lies after it); a `starting_time` ignored is
+        one line (0, or years before the first message, would mean waiting silently)."""
+        meta = self.bag.metadata
+        lead = first_ns - meta.start_ns
+        if lead <= 0 or not meta.message_count:
+            return first_ns
+        if lead <= min(meta.duration_ns, MAX_LEAD_NS):
+            return meta.start_ns
+        self._say(f'starting_time in metadata.yaml ({meta.start_ns} ns) lies {lead * 1e-9:.0f} '
+                  's before the first message; playing from the first message')
+        return first_ns
+
+    def _say(self, line: str) -> None:
+        if line not in self.result.warnings:
+            self.result.warnings.append(line)
+            if self.notify is not None:
+                self.notify(line)
+                self.said.add(line)
+
+    notify = None              # callable(line): a warning to show at once (play() sets it)
+    said = frozenset()         # the warnings notify() showed already
+
     def _play_once(self, should_stop, count_check: bool) -> bool:
         messages = self.bag.messages(self.publishers)
         first = next(messages, None)
         if first is None:
             return True
-        start_ns = min(self.bag.metadata.start_ns, first.timestamp_ns) \
-            if self.bag.metadata.message_count else first.timestamp_ns
-        timing = PlaybackTiming(start_ns, self.options.start_offset_s, self.options.rate)
+        meta = self.bag.metadata
+        end_ns = meta.start_ns + meta.duration_ns
+        timing = PlaybackTiming(self._start_ns(first.timestamp_ns), self.options.start_offset_s,
+                                self.options.rate)
+        shift_ns, previous_ns = 0, first.timestamp_ns
         ticks = ClockTicks(self.options.clock_hz) if self.clock_pub else None
         read = {}
         clock = DeadlineClock()
@@ -185,7 +223,18 @@ class Player:
         msg = first
         while msg is not None:
             read[msg.topic] = read.get(msg.topic, 0) + 1
-            due_s = timing.due_s(msg.timestamp_ns)
+            gap_ns = msg.timestamp_ns - previous_ns
+            if gap_ns > 10**9 and msg.timestamp_ns > end_ns + 10**9:
+                # a stamp after the end metadata.yaml gives: a lie, not a pause to wait out
+                self._say(f'{msg.topic}: a message at {msg.timestamp_ns} ns lies '
+                          f'{(msg.timestamp_ns - end_ns) * 1e-9:.0f} s after the end '
+                          'metadata.yaml gives; played without waiting')
+                shift_ns += gap_ns
+            previous_ns = msg.timestamp_ns
+            due_s = timing.due_s(msg.timestamp_ns - shift_ns)
+            if due_s is not None and due_s - clock.elapsed_s() > LONG_WAIT_S:
+                self._say(f'waiting {due_s - clock.elapsed_s():.0f} s for the next message '
+                          f'({msg.topic} at {msg.timestamp_ns} ns), as the bag says')
             if due_s is not None:
                 for tick_s in (ticks.due_before(due_s) if ticks else ()):
                     if not clock.wait_until(tick_s, should_stop):
@@ -225,6 +274,8 @@ def play(options: PlayOptions, args=None, out=sys.stdout, err=sys.stderr) -> int
         return not rclpy.ok()
     try:
         player = Player(node, options)
+        player.notify = lambda line: print(f'play: WARNING {line}', file=err, flush=True)
+        player.said = set()
         for line in player.result.warnings:
             print(f'play: WARNING {line}', file=err, flush=True)
         del player.result.warnings[:]
@@ -234,7 +285,8 @@ def play(options: PlayOptions, args=None, out=sys.stdout, err=sys.stderr) -> int
                   f'{options.wait_for_subscribers_s:g} s; playing anyway', file=err, flush=True)
         result = player.run(stopped)
         for line in result.warnings:
-            print(f'play: WARNING {line}', file=err, flush=True)
+            if line not in player.said:
+                print(f'play: WARNING {line}', file=err, flush=True)
         if rclpy.ok():
             player.wait_for_acks(options.wait_for_all_acked_ms)
         per_topic = ', '.join(f'{t}: {n}' for t, n in sorted(result.published.items()))
@@ -242,7 +294,7 @@ def play(options: PlayOptions, args=None, out=sys.stdout, err=sys.stderr) -> int
               f'{Path(options.bag)}', file=out, flush=True)
         if result.error:
             print(f'play: ERROR {result.error}', file=err, flush=True)
-            code = 1
+            code = result.error_code
     except BagError as exc:
         print(f'play: ERROR {exc}', file=err, flush=True)
         code = exc.exit_code

@@ -18,12 +18,13 @@ from pathlib import Path
 from urllib.parse import quote
 
 from mcap.reader import make_reader
-from mcap.records import Channel, Footer, Message, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Chunk, Footer, Message, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC
 from mcap.writer import CompressionType, Writer as McapWriter
 
-from actuator_bags.bag_format import (BAG_VERSION, METADATA_MAX_BYTES, BagError, FileInfo,
+from actuator_bags.bag_format import (BAG_VERSION, MESSAGE_FLOOR_BYTES, METADATA_MAX_BYTES,
+                                      BagError, FileInfo, output_limit,
                                       RefusedBag, TopicInfo, load_yaml, offered_qos_yaml,
                                       open_inside, parse_offered_qos, ros_distro, storage_of)
 
@@ -289,27 +290,47 @@ def _embedded(text: str, label) -> dict | None:
 def scan_mcap_records(path, messages=True):
     """Read an mcap file record by record from the start, as far as it is intact.
 
-    Returns (FileContents, channels, schemas, kept, error): `kept` is the list
-    of (topic, log time, data) when `messages` is true, `error` the exception
-    that stopped the scan (None if the footer was reached).
+    A chunk whose CRC fails or that does not decompress is skipped (its messages
+    lost, the chunks after it read); the scan stops where the records themselves
+    can no longer be framed (a cut, a broken record length). Returns (FileContents,
+    channels, schemas, kept, error, lost): `kept` is the list of (topic, log
+    time, data) when `messages` is true, `error` the exception that stopped the
+    scan (None if the footer was reached), `lost` how many chunks were skipped.
     """
     path = Path(path)
     contents = FileContents(info=FileInfo(path.name))
-    schemas, channels, kept, error, footer = {}, {}, [], None, False
+    schemas, channels, kept, error, footer, lost = {}, {}, [], None, False, []
+
+    def take(record):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Message):
+            channel = channels[record.channel_id]
+            contents.info.add(channel.topic, record.log_time)
+            if messages:
+                kept.append((channel.topic, record.log_time, record.data))
+
     try:
-        with path.open('rb') as stream:
-            for record in StreamReader(stream, validate_crcs=True).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    channel = channels[record.channel_id]
-                    contents.info.add(channel.topic, record.log_time)
-                    if messages:
-                        kept.append((channel.topic, record.log_time, record.data))
+        with open_inside(path, 'storage file') as stream:
+            for record in StreamReader(stream, emit_chunks=True,
+                                       validate_crcs=True).records:
+                if isinstance(record, Chunk):
+                    limit = output_limit(len(record.data), MESSAGE_FLOOR_BYTES, 1 << 30)
+                    try:
+                        if record.uncompressed_size > limit:
+                            raise ValueError(f'claims {record.uncompressed_size} bytes')
+                        inner = breakup_chunk(record, validate_crc=True)
+                    except Exception as exc:  # noqa: BLE001 - a damaged chunk: skip it
+                        lost.append(exc)
+                        continue
+                    for item in inner:
+                        take(item)
                 elif isinstance(record, Footer):
                     footer = True
+                else:
+                    take(record)
     except Exception as exc:  # noqa: BLE001 - a cut-off file ends in any parse error
         error = exc
     if error is None and not footer:
@@ -318,7 +339,7 @@ def scan_mcap_records(path, messages=True):
         contents.topics.setdefault(channel.topic,
                                    channel_topic(channel, schemas.get(channel.schema_id)))
     if messages:
-        return contents, channels, schemas, kept, error
+        return contents, channels, schemas, kept, error, lost
     return contents, channels, schemas
 
 

@@ -34,8 +34,9 @@ def test_the_index_of_the_python_environment_is_searched():
     ('std_msgs/msg/NoSuchThing', "package 'std_msgs' has no interface msg/NoSuchThing"),
     ('std_msgs/msg/Float64;import os', 'is not a ROS 2 type name'),
     ('../../x/msg/Y', 'is not a ROS 2 type name'),
-    ('std_msgs/Float64', 'is not a ROS 2 type name'),
     ('std_msgs/sub/Float64', 'is not a ROS 2 type name'),
+    ('this/Foo', "lists no interface package 'this'"),
+    ('/Float64', 'is not a ROS 2 type name'),
 ])
 def test_what_the_index_does_not_list_is_never_imported(msgtype, reason):
     module = msgtype.split('/')[0]
@@ -44,6 +45,13 @@ def test_what_the_index_does_not_list_is_never_imported(msgtype, reason):
         message_class(msgtype)
     assert 'this' not in sys.modules and 'antigravity' not in sys.modules
     assert not is_installed(msgtype)
+
+
+def test_a_type_without_its_middle_part_is_a_message_as_rosbag2_reads_it():
+    """rosbag2_cpp's typesupport lookup reads `pkg/Type` as `pkg/msg/Type` (its own test
+    bags name `test_msgs/BasicTypes`)."""
+    from std_msgs.msg import Float64
+    assert message_class('std_msgs/Float64') is Float64 and is_installed('std_msgs/Float64')
 
 
 def test_a_package_the_index_lists_whose_module_does_not_load_is_a_clear_error(monkeypatch):
