@@ -44,7 +44,7 @@ YAML_MAX_DEPTH = 32
 #: gives 1.8x on a noisy camera frame, about 280x on a bag of flat simulated frames.
 MAX_RATIO = 1024
 MESSAGE_FLOOR_BYTES, MESSAGE_MAX_BYTES = 16 << 20, 1 << 30
-FILE_FLOOR_BYTES, FILE_MAX_BYTES = 256 << 20, 64 << 30
+FILE_FLOOR_BYTES, FILE_MAX_BYTES = 64 << 20, 64 << 30
 
 
 def output_limit(input_bytes: int, floor: int, absolute: int) -> int:

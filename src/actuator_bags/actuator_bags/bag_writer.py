@@ -28,6 +28,7 @@ from it; an mcap file (no footer yet) stays unfinished in its folder for
 from __future__ import annotations
 
 import errno
+import os
 import shutil
 import sqlite3
 from pathlib import Path
@@ -156,6 +157,12 @@ class SplitBagWriter:
             self._guarded('write', self._writer.flush)
 
     @property
+    def unfinished(self) -> Path | None:
+        """The file left in its folder after a failed write (for `repair`), else None."""
+        path = self._split_path()
+        return path if self.failed and path.exists() else None
+
+    @property
     def message_count(self) -> int:
         """Messages the bag's files hold (those listed in metadata.yaml and the open one)."""
         current = self._current.message_count if self._writer is not None else 0
@@ -187,7 +194,10 @@ class SplitBagWriter:
         """After a failed write: a sqlite3 split's committed rows join the bag as they are."""
         src = self._split_path()
         expected = self._current.message_count
-        if self.storage != 'sqlite3' or not src.exists():
+        journal = any(os.path.lexists(f'{src}{s}') for s in ('-journal', '-wal'))
+        if self.storage != 'sqlite3' or not src.exists() or journal:
+            # (a journal SQLite could not roll back stays with its file, in its folder, for
+            # `repair`: the file is never listed without it)
             self.lost = expected
             return
         try:

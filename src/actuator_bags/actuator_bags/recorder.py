@@ -204,8 +204,11 @@ def record(options: RecordOptions, args=None) -> int:
         rclpy.try_shutdown()
     if recorder.error:
         lost = f', {writer.lost} not saved' if writer.lost else ''
+        left = writer.unfinished
+        hint = (f'; `ros2 run actuator_bags repair {writer.bag_dir}` recovers what the '
+                f'unfinished {left.name} holds' if left is not None else '')
         print(f'record: ERROR {recorder.error}; {writer.message_count} messages are in the '
-              f'files metadata.yaml lists{lost} ({writer.bag_dir})', file=sys.stderr,
+              f'files metadata.yaml lists{lost}{hint} ({writer.bag_dir})', file=sys.stderr,
               flush=True)
         return 1
     print(f'record: {recorder.summary()} to {writer.bag_dir}', flush=True)

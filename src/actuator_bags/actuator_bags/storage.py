@@ -12,6 +12,7 @@ message_definitions, messages).
 
 from __future__ import annotations
 
+import os
 import sqlite3
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +24,8 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import MCAP0_MAGIC as MCAP_MAGIC
 from mcap.writer import CompressionType, Writer as McapWriter
 
-from actuator_bags.bag_format import (BAG_VERSION, MESSAGE_FLOOR_BYTES, METADATA_MAX_BYTES,
+from actuator_bags.bag_format import (BAG_VERSION, MESSAGE_FLOOR_BYTES, MESSAGE_MAX_BYTES,
+                                      METADATA_MAX_BYTES,
                                       BagError, FileInfo, output_limit,
                                       RefusedBag, TopicInfo, load_yaml, offered_qos_yaml,
                                       open_inside, parse_offered_qos, ros_distro, storage_of)
@@ -102,6 +104,13 @@ class McapFile:
             self.close()
             raise BagError(f'{self.label}: not a complete mcap file ({describe_error(exc)}); '
                            '`repair` recovers what a cut-off or unfinished file holds') from exc
+        for index in (self._summary.chunk_indexes if self._summary else ()):
+            limit = output_limit(index.compressed_size, MESSAGE_FLOOR_BYTES, MESSAGE_MAX_BYTES)
+            if index.uncompressed_size > limit:
+                self.close()
+                raise RefusedBag(f'{self.label}: a chunk of {index.compressed_size} bytes '
+                                 f'claims {index.uncompressed_size} bytes uncompressed, over '
+                                 f'the limit of {limit}; refused (a decompression bomb?)')
         self._topics = None
 
     def _ends_with_magic(self) -> bool:
@@ -314,10 +323,12 @@ def scan_mcap_records(path, messages=True):
 
     try:
         with open_inside(path, 'storage file') as stream:
-            for record in StreamReader(stream, emit_chunks=True,
-                                       validate_crcs=True).records:
+            size = os.fstat(stream.fileno()).st_size       # no record is longer than that
+            for record in StreamReader(stream, emit_chunks=True, validate_crcs=True,
+                                       record_size_limit=size).records:
                 if isinstance(record, Chunk):
-                    limit = output_limit(len(record.data), MESSAGE_FLOOR_BYTES, 1 << 30)
+                    limit = output_limit(len(record.data), MESSAGE_FLOOR_BYTES,
+                                         MESSAGE_MAX_BYTES)
                     try:
                         if record.uncompressed_size > limit:
                             raise ValueError(f'claims {record.uncompressed_size} bytes')
