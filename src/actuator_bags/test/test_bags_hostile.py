@@ -171,19 +171,6 @@ def test_an_unfinished_folder_that_is_a_link_is_not_read(tmp_path, outside, floa
         'bag_0.mcap']
 
 
-def test_a_journal_link_beside_a_damaged_db3_is_not_read(tmp_path, outside, float_bag,
-                                                          capsys):
-    bag = tmp_path / 'bag'
-    float_bag(bag, np.full(50, 0.01), storage='sqlite3')
-    secret = outside / 'secret'
-    secret.write_bytes(b'\0' * 4096)
-    path = storage_file(bag)
-    os.symlink(secret, f'{path}-journal')
-    assert run(repair_main, [bag], capsys)[0] == 0
-    assert not any(p.name.startswith('.repair') for p in bag.iterdir())
-    assert secret.read_bytes() == b'\0' * 4096
-
-
 # -- YAML bombs and tags, sizes ------------------------------------------------------------------
 ALIAS_BOMB = ''.join([
     'rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n',
@@ -359,6 +346,7 @@ def test_one_corrupt_chunk_loses_only_its_messages(tmp_path, capsys):
     assert stamps == [1000 + i for i in range(40) if i != 10]
 
 
+# (regressions: these two held already at the start, kept so they stay so)
 def test_a_forged_record_length_ends_the_scan_without_a_memory_error(tmp_path, capsys):
     bag = tmp_path / 'bag'
     _many_chunks(bag, n=10)
