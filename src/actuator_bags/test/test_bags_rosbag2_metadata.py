@@ -312,24 +312,42 @@ def test_recorded_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage, compres
     rosbag2_decode(yaml.safe_dump(meta))
 
 
-@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
-def test_repaired_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage):
-    """A file `repair` rewrites (a cut-off last split) embeds the bare map too."""
-    bag = _record(tmp_path / 'bag', storage, split=True)
-    files = sorted(p for p in bag.iterdir() if p.suffix in ('.mcap', '.db3'))
-    last = files[-1]
-    data = last.read_bytes()
+@pytest.mark.parametrize('storage,packed', [('mcap', False), ('sqlite3', False),
+                                            ('mcap', True)],
+                         ids=['mcap', 'sqlite3', 'mcap-file-compressed'])
+def test_repaired_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage, packed):
+    """A file `repair` rewrites (a cut-off last split; compressed again in file mode)
+    embeds the bare map too."""
+    from actuator_bags.compression import compress_file, decompress_file
+    bag = _record(tmp_path / 'bag', storage, Compression('file', 'zstd') if packed else None,
+                  split=True)
+    ext = '.mcap' if storage == 'mcap' else '.db3'
+    last = sorted(bag.glob(f'*{ext}.zstd' if packed else f'*{ext}'))[-1]
+    if packed:                             # the storage file inside, damaged, compressed
+        plain = tmp_path / last.name[:-5]
+        decompress_file(last, plain)
+    else:
+        plain = last
+    data = plain.read_bytes()
     if storage == 'mcap':
-        last.write_bytes(data[:len(data) * 2 // 3])            # no footer
+        plain.write_bytes(data[:len(data) * 2 // 3])            # no footer
     else:                                  # a journal left beside it: not closed
         last.with_name(last.name + '-journal').write_bytes(b'\0' * 512)
+    if packed:
+        last.unlink()
+        compress_file(plain, last)
     report = repair_bag(bag)
     assert [r.status for r in report.files].count('recovered') == 1, report.summary()
+    if packed:
+        last_plain = tmp_path / 'unpacked' / plain.name
+        last_plain.parent.mkdir()
+        decompress_file(last, last_plain)
+        last = last_plain
     texts, _qos = embedded_texts(last)
     assert texts
     for text in texts:
         got = rosbag2_decode(text)
-        assert got['version'] == 9 and last.name in got['relative_file_paths']
+        assert got['version'] == 9 and last.name in [f['path'] for f in got['files']]
 
 
 def test_the_checker_refuses_the_old_embedded_form(tmp_path):
