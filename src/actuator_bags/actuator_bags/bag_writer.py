@@ -194,6 +194,9 @@ class SplitBagWriter:
         """After a failed write: a sqlite3 split's committed rows join the bag as they are."""
         src = self._split_path()
         expected = self._current.message_count
+        for side in (Path(f'{src}-journal'), Path(f'{src}-wal')):
+            if side.is_file() and not side.is_symlink() and side.stat().st_size == 0:
+                side.unlink()          # an empty journal holds nothing to roll back
         journal = any(os.path.lexists(f'{src}{s}') for s in ('-journal', '-wal'))
         if self.storage != 'sqlite3' or not src.exists() or journal:
             # (a journal SQLite could not roll back stays with its file, in its folder, for
@@ -216,9 +219,13 @@ class SplitBagWriter:
             reader.close()
         try:
             src.replace(self.bag_dir / src.name)
+        except OSError:
+            self.lost = expected
+            return
+        try:
             self._split_dir().rmdir()
         except OSError:
-            return
+            pass                       # the file is up and listed; the folder stays
         self.files.append(info)
         self.lost = expected - info.message_count
 

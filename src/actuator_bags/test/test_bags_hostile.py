@@ -536,3 +536,48 @@ def test_rosbag2_bags_play_every_message_after_repair_without_metadata(
     assert result.published == playable
     assert {t: len(r) for t, r in received.items() if r} == playable
 
+
+
+# -- a write that fails ----------------------------------------------------------------------
+def _failing_sqlite3_writer(bag, journal_bytes):
+    """A sqlite3 bag whose second write fails with a full disk, leaving a journal of these
+    bytes beside the open file (what SQLite leaves when the disk fills)."""
+    import errno
+    writer = SplitBagWriter(bag, 'sqlite3')
+    writer.open()
+    writer.add_topic(TopicInfo('/a', FLOAT64))
+    writer.write('/a', 1, b'\0\1\0\0' + bytes(8))
+    writer.flush()
+    journal = bag / 'bag_0' / 'bag_0.db3-journal'
+
+    def full(*_args):
+        journal.write_bytes(journal_bytes)
+        raise OSError(errno.ENOSPC, 'No space left on device')
+    writer._writer.write = full
+    return writer
+
+
+def test_a_full_disk_leaves_no_journal_outside_the_file_list(tmp_path):
+    """It was: with the empty journal SQLite leaves, the db3 was moved up but not listed
+    ("0 messages"), its journal left behind in the folder; now the empty journal is
+    removed and the file joins the bag with its committed rows."""
+    from actuator_bags.bag_format import BagError
+    bag = tmp_path / 'bag'
+    writer = _failing_sqlite3_writer(bag, b'')
+    with pytest.raises(BagError, match='disk full'):
+        writer.write('/a', 2, b'\0\1\0\0' + bytes(8))
+    assert meta_of(bag)['relative_file_paths'] == ['bag_0.db3']
+    assert meta_of(bag)['message_count'] == 1 and writer.lost == 1
+    assert sorted(p.name for p in bag.iterdir()) == ['bag_0.db3', 'metadata.yaml']
+
+
+def test_a_journal_sqlite_needs_stays_with_its_file_for_repair(tmp_path):
+    from actuator_bags.bag_format import BagError
+    bag = tmp_path / 'bag'
+    writer = _failing_sqlite3_writer(bag, b'\xd9\xd5\x05\xf9\x20\xa1\x63\xd7' + bytes(504))
+    with pytest.raises(BagError, match='disk full'):
+        writer.write('/a', 2, b'\0\1\0\0' + bytes(8))
+    split = bag / 'bag_0' / 'bag_0.db3'
+    assert meta_of(bag)['relative_file_paths'] == [] and writer.unfinished == split
+    assert split.with_name('bag_0.db3-journal').is_file()
+    assert repair_bag(bag).message_count == 1
