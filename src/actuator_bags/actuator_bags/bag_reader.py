@@ -18,7 +18,7 @@ import heapq
 from dataclasses import dataclass
 from pathlib import Path
 
-from actuator_bags.bag_format import (BagError, TopicInfo, full_type_name,
+from actuator_bags.bag_format import (BagError, RefusedBag, TopicInfo, full_type_name,
                                       is_service_event_topic,
                                       parse_metadata, read_metadata, resolve_file,
                                       same_type, service_of_event_topic)
@@ -147,6 +147,7 @@ class BagSummary:
     topics: tuple
     problems: tuple = ()
     compression: str = ''          # e.g. 'zstd, message mode'; '' when not compressed
+    refused: bool = False          # a problem was a refusal (a bomb, a link): exit code 2
 
     @property
     def duration_s(self) -> float:
@@ -175,10 +176,12 @@ def bag_summary(bag_dir) -> BagSummary:
                                 t.serialization_format, t.offered_qos) for t in meta.topics)
     mode = (meta.compression_mode or '').lower()
     compression = '' if mode in ('', 'none') else f'{meta.compression_format}, {mode} mode'
+    problems = _file_problems(bag_dir, meta, paths)
     return BagSummary(bag_dir, meta.relative_file_paths, sum(p.stat().st_size for p in paths),
                       meta.storage, meta.ros_distro, meta.version, meta.start_ns,
                       meta.duration_ns, meta.message_count, topics,
-                      tuple(_file_problems(bag_dir, meta, paths)), compression)
+                      tuple(str(p) for p in problems), compression,
+                      any(isinstance(p, RefusedBag) for p in problems))
 
 
 def _file_problems(bag_dir, meta, paths) -> list:
@@ -202,7 +205,7 @@ def _file_problems(bag_dir, meta, paths) -> list:
                     if storage.path != path:       # a decompressed copy: done with it
                         storage.path.unlink(missing_ok=True)
             except BagError as exc:
-                problems.append(str(exc))
+                problems.append(exc)          # a RefusedBag stays one, for the exit code
                 continue
             if stats is None:
                 problems.append(f'{path.name}: no statistics in the file; counts not checked')

@@ -26,10 +26,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(args=None) -> int:
     opts = build_parser().parse_args(sys.argv[1:] if args is None else args)
     try:
-        print(format_summary(bag_summary(opts.bag), topic_names_only=opts.topic_name))
+        summary = bag_summary(opts.bag)
+        print(format_summary(summary, topic_names_only=opts.topic_name))
     except BagError as exc:
         return error('info', exc)
-    return 0
+    return 2 if summary.refused else 0     # the refusal is its `Warning:` line
 
 
 if __name__ == '__main__':

@@ -258,7 +258,7 @@ def test_a_file_compression_bomb_is_refused(tmp_path, float_bag, tool, capsys):
                                      compression_format='zstd', compression_mode='FILE'))
     args = [bag] + (['--out', tmp_path / 'x.csv'] if tool is export_main else [])
     if tool is info_main:             # info prints the metadata, then the warning line
-        assert info_main([str(bag)]) == 0
+        assert info_main([str(bag)]) == 2
         out = capsys.readouterr().out
         assert out.count('decompression bomb') == 1 and 'Traceback' not in out
     else:
