@@ -287,6 +287,7 @@ def write_inside(target: Path, fill) -> None:
     target = Path(target)
     fd, tmp = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.tmp', dir=target.parent)
     try:
+        os.fchmod(fd, 0o644)            # as an ordinary new file (mkstemp makes it 0600)
         with os.fdopen(fd, 'wb') as stream:
             fill(stream)
             stream.flush()

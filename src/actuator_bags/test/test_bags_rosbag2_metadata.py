@@ -238,7 +238,8 @@ def embedded_texts(path):
         return texts, qos
     conn = sqlite3.connect(f'file:{path}?mode=ro', uri=True)
     try:
-        rows = conn.execute('SELECT metadata_version, metadata FROM metadata ORDER BY id').fetchall()
+        rows = conn.execute('SELECT metadata_version, metadata FROM metadata '
+                            'ORDER BY id').fetchall()
         qos = [r[0] for r in conn.execute('SELECT offered_qos_profiles FROM topics')]
     finally:
         conn.close()
