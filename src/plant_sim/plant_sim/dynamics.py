@@ -46,6 +46,9 @@ from actuator_ros_utils.param_spec import is_real
 
 from actuator_model import (TABLE1, ActuatorParameters, coefficients, critical_angle_rad,
                             critical_pressure_pa, pressure_from_angle_exact)
+from actuator_model.grip import DiscObject, contact_geometry
+
+from .contact import ContactDynamics, StaticLaw, ZohStep, static_slope_bellows
 
 #: Static pressure -> angle laws of the true plant (PlantParameters.static_model).
 STATIC_MODELS = ('bellows', 'exact')
@@ -121,6 +124,8 @@ class PlantParameters:
         angle starts at rest at theta_static of that pressure.
     static_model: the static pressure -> angle law, 'bellows' (eq. 10) or
         'exact' (the exact moment balance, held at 2 pi); see the module docstring.
+    grip_object: an object in the body's way (actuator_model.grip.DiscObject,
+        rigid or soft), or None; plant_sim.contact, docs/grip.md.
     """
 
     actuator: ActuatorParameters = field(default_factory=lambda: TABLE1)
@@ -136,6 +141,7 @@ class PlantParameters:
     seed: int = 0
     initial_pressure_pa: float = 0.0
     static_model: str = 'bellows'
+    grip_object: Optional[DiscObject] = None
 
     def __post_init__(self):
         if not isinstance(self.actuator, ActuatorParameters):
@@ -174,6 +180,13 @@ class PlantParameters:
         if self.static_model not in STATIC_MODELS:
             raise ValueError(f'static_model must be one of {", ".join(STATIC_MODELS)}, '
                              f'got {self.static_model!r}')
+        if self.grip_object is not None:
+            if not isinstance(self.grip_object, DiscObject):
+                raise ValueError(
+                    f'grip_object must be a DiscObject or None, got {self.grip_object!r}')
+            if contact_geometry(0.0, self.actuator.length_m, self.grip_object).gap_m <= 0.0:
+                raise ValueError(f'grip_object {self.grip_object!r} overlaps the straight '
+                                 'actuator: it must start outside the body')
 
     @property
     def max_setpoint_pa(self) -> float:
@@ -264,6 +277,43 @@ class PlantSimulator:
         self._a11, self._a12 = float(phi[0, 0]), float(phi[0, 1])
         self._a21, self._a22 = float(phi[1, 0]), float(phi[1, 1])
         self._b1, self._b2 = float(phi[0, 2]), float(phi[1, 2])
+        previous, self._contact = getattr(self, '_contact', None), None
+        if params.grip_object is not None:
+            self._contact = ContactDynamics(
+                params.grip_object, act, self._static_law(),
+                ZohStep(self._a11, self._a12, self._a21, self._a22, self._b1, self._b2, wn, zeta, dt))
+            self._contact.carry_over(previous)
+
+    def _static_law(self) -> StaticLaw:
+        """The static law in force as callables of the effective pressure (for contact)."""
+        limit_pa, limit_rad = self._limit_pa, self._limit_rad
+
+        def angle(p_eff):
+            if p_eff <= 0.0:  # a net moment backwards: the linear range at 0
+                return slope(0.0) * p_eff
+            return self.static_angle_rad(p_eff + self._p_dead)
+
+        if self._table is None:
+            c1, c2, c3, n = self._c1, self._c2, self._c3, self._n
+            slope = static_slope_bellows(n, c1, c2, c3, limit_pa)
+
+            def free(theta):
+                th = min(max(theta, 0.0), limit_rad)
+                return th * (n * c2 - c1 * th) / (n * n * c3)
+        else:
+            table, scale = self._table, self._table_scale
+            grid = np.arange(len(table) - 1) / scale
+            angles = np.asarray(table[:-1])
+
+            def slope(p_eff):
+                if p_eff >= limit_pa:
+                    return 0.0
+                i = int(max(p_eff, 0.0) * scale)
+                return (table[i + 1] - table[i]) * scale
+
+            def free(theta):
+                return float(np.interp(theta, angles, grid))
+        return StaticLaw(angle, slope, free, limit_rad)
 
     @property
     def params(self) -> PlantParameters:
@@ -282,6 +332,8 @@ class PlantSimulator:
         self._saturated = False
         self._warned = False
         self._rng = np.random.default_rng(self._params.seed)
+        if self._contact is not None:
+            self._contact.reset()
 
     def static_angle_rad(self, pressure_pa: float) -> float:
         """theta_static(p) [rad] of the static law in force, with the dead zone.
@@ -339,6 +391,9 @@ class PlantSimulator:
         return max(steps, 0)
 
     def _run_steps(self, steps: int) -> None:
+        if self._contact is not None:
+            self._run_contact_steps(steps)
+            return
         delay, index, size = self._delay, self._delay_index, len(self._delay)
         use_delay = self._params.delay_steps > 0
         lag, u_now = self._lag, self._setpoint
@@ -391,6 +446,47 @@ class PlantSimulator:
                     f'chamber pressure above p_dead + p_contact = {p_dead + p_limit:.6g} Pa: '
                     f'the exact balance bends past {theta_limit:.6g} rad (2 pi) there, where '
                     f'the tip meets the base; the actuator is held at 2 pi (warned once)')
+
+    def _run_contact_steps(self, steps: int) -> None:
+        # The same chain as _run_steps, the bending through ContactDynamics.step.
+        delay, index, size = self._delay, self._delay_index, len(self._delay)
+        use_delay = self._params.delay_steps > 0
+        lag, u_now, p_dead = self._lag, self._setpoint, self._p_dead
+        p, theta, omega = self._pressure, self._theta, self._omega
+        step, p_limit = self._contact.step, self._limit_pa
+        saturated = False
+        for _ in range(steps):
+            if use_delay:
+                u = delay[index]
+                delay[index] = u_now
+                index += 1
+                if index == size:
+                    index = 0
+            else:
+                u = u_now
+            saturated = saturated or p - p_dead >= p_limit
+            theta, omega = step(p - p_dead, theta, omega)
+            p += (u - p) * lag
+        self._delay_index = index
+        self._pressure, self._theta, self._omega = p, theta, omega
+        self._step_count += steps
+        # In contact the pressure may pass the free law's limit without the free runaway:
+        # saturated says the chamber is there; the once-warning stays the free law's.
+        self._saturated = saturated
+
+    @property
+    def grip_force_n(self) -> float:
+        """True contact force of the object on the body [N] (0 without an object)."""
+        return 0.0 if self._contact is None else self._contact.force_n
+
+    @property
+    def in_contact(self) -> bool:
+        return self._contact is not None and self._contact.in_contact
+
+    @property
+    def contact_angle_rad(self) -> Optional[float]:
+        """Angle [rad] where the body first touches the object (None: none or out of reach)."""
+        return None if self._contact is None else self._contact.contact_angle_rad
 
     @property
     def time_s(self) -> float:
