@@ -22,6 +22,14 @@ PRESSURE_TRUE = 'plant/pressure'
 PRESSURE_OUT = 'actuator/pressure_out'
 #: std_msgs/Float64 [Pa], pressure read back by a regulator driver's sensor.
 PRESSURE_MEASURED = 'actuator/pressure_measured'
+#: std_msgs/Float64 [N], simulator ground truth: the object's contact force on the body.
+GRIP_FORCE_TRUE = 'plant/grip_force_true'
+#: std_msgs/Float64 [N], grip force estimated from pressure and angle (docs/grip.md).
+GRIP_FORCE = 'actuator/grip_force'
+#: std_msgs/Bool, whether the grip force estimator sees a contact.
+CONTACT = 'actuator/contact'
+#: std_msgs/Float64 [N], grip force reference of the grasp controller.
+GRIP_FORCE_REF = 'actuator/grip_force_ref'
 #: sensor_msgs/JointState, the bending angle as a joint (robot_state_publisher, rviz2).
 JOINT_STATES = 'joint_states'
 #: diagnostic_msgs/DiagnosticArray, absolute as in every ROS 2 stack.

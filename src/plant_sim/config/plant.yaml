@@ -38,3 +38,9 @@
     compressed_format: 'jpeg'
     jpeg_quality: 95
     png_level: 3
+    object_enabled: false
+    object_along_m: 0.00233
+    object_lateral_m: 0.00537
+    object_radius_m: 0.001
+    object_rigid: true
+    object_stiffness_n_per_m: 100.0

@@ -13,7 +13,9 @@ computed as s*sinc and s*(x/2)*sinc^2 forms so theta = 0 is the straight line.
 The blue root marker is centred on the base point, the red tip marker on the
 arc end; the chord root -> tip makes theta/2 with a (paper eq. 23).
 
-Rendering: the background (with the illumination gradient) is precomputed.
+Rendering: the background (with the illumination gradient, and an object to
+grip if there is one: a green disc, far in hue from both markers and with no
+red or blue excess over grey) is precomputed.
 Per frame only a region of interest around the actuator is drawn (OpenCV
 anti-aliased polyline and circles with 1/16 px sub-pixel precision), blurred
 and lit; then optional noise and frame drops are applied. Colours are given
@@ -72,6 +74,7 @@ class CameraParameters:
     background_rgb: Tuple[int, int, int] = (80, 85, 90)
     tip_rgb: Tuple[int, int, int] = (220, 30, 30)
     root_rgb: Tuple[int, int, int] = (30, 60, 220)
+    object_rgb: Tuple[int, int, int] = (70, 160, 80)
     noise_std: float = 0.0
     blur_sigma_px: float = 0.0
     illumination_gradient: float = 0.0
@@ -113,7 +116,7 @@ class CameraParameters:
         need(len(self.base_px) == 2 and all(
             is_finite_real(v) for v in self.base_px),
              'base_px must be two finite numbers (x, y)', self.base_px)
-        for name in ('body_rgb', 'background_rgb', 'tip_rgb', 'root_rgb'):
+        for name in ('body_rgb', 'background_rgb', 'tip_rgb', 'root_rgb', 'object_rgb'):
             value = getattr(self, name)
             need(len(value) == 3 and all(0 <= int(c) <= 255 for c in value),
                  f'{name} must be three integers in [0, 255]', value)
@@ -180,12 +183,27 @@ def tip_px(angle_rad: float, length_px: float, base_px, base_axis_rad: float):
     return xs[-1], ys[-1]
 
 
-class CameraRenderer:
-    """Renders frames of an actuator of straight length length_m [m]."""
+def object_disc_px(grip_object, camera_params: CameraParameters):
+    """((x, y), radius) [px] of an object disc (actuator frame [m], actuator_model.grip)."""
+    cp = camera_params
+    ca, sa = math.cos(cp.base_axis_rad), math.sin(cp.base_axis_rad)
+    along = grip_object.centre_along_m * cp.scale_px_per_m
+    lateral = grip_object.centre_lateral_m * cp.scale_px_per_m
+    return ((cp.base_px[0] + along * ca - lateral * sa, cp.base_px[1] + along * sa + lateral * ca),
+            grip_object.radius_m * cp.scale_px_per_m)
 
-    def __init__(self, camera_params: CameraParameters, length_m: float):
+
+class CameraRenderer:
+    """Renders frames of an actuator of straight length length_m [m].
+
+    grip_object: an object disc (actuator_model.grip.DiscObject) drawn behind
+    the body in object_rgb, or None.
+    """
+
+    def __init__(self, camera_params: CameraParameters, length_m: float, grip_object=None):
         if not (math.isfinite(length_m) and length_m > 0):
             raise ValueError(f'length_m must be > 0, got {length_m!r}')
+        self.grip_object = grip_object
         self._params = cp = camera_params
         self._length_px = length_m * cp.scale_px_per_m
         order = (lambda c: tuple(int(v) for v in c)) if cp.encoding == 'rgb8' else (
@@ -206,6 +224,14 @@ class CameraRenderer:
         # faster than numpy's broadcast fill of a colour).
         self._plain = np.empty((h, w, 3), dtype=np.uint8)
         self._plain[:] = self._bg_colour
+        if grip_object is not None:
+            (cx, cy), radius = object_disc_px(grip_object, cp)
+            # clipped far outside the image: OpenCV's fixed point takes int32 coordinates
+            limit = 4 * max(w, h)
+            cx, cy = min(max(cx, -limit), limit), min(max(cy, -limit), limit)
+            cv2.circle(self._plain, (int(round(cx * _ONE)), int(round(cy * _ONE))),
+                       int(round(min(radius, limit) * _ONE)), order(cp.object_rgb),
+                       thickness=-1, lineType=cv2.LINE_AA, shift=_SHIFT)
         self._background = self._light(self._plain, (0, h, 0, w))
         self._margin = int(math.ceil(max(cp.body_width_px / 2, cp.marker_radius_px)
                                      + 3 * cp.blur_sigma_px + 3))

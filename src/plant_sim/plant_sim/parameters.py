@@ -24,6 +24,7 @@ from dataclasses import dataclass, fields
 from typing import Mapping, Optional
 
 from actuator_model import ActuatorParameters
+from actuator_model.grip import DiscObject
 from actuator_model.overrides import ACTUATOR_YAML, OVERRIDE_DEFAULTS, resolve_actuator
 from actuator_ros_utils import compressed_image
 from actuator_ros_utils.param_spec import ParamSpec, is_finite_real
@@ -40,6 +41,18 @@ CLOCK_RATE_RANGE_HZ = (1.0, 1000.0)
 #: Simulated seconds per wall-clock second. Message latencies grow with it in simulated
 #: time; up to 2x the closed loop was measured as at 1x (docs/plant_sim.md, "Simulation time").
 REAL_TIME_FACTOR_RANGE = (0.05, 2.0)
+
+
+#: The default object (off unless object_enabled): a 1 mm disc the tip meets head-on at
+#: 2 rad (actuator_model.grip.head_on_disc(2.0, 1e-3, 7.26e-3), rounded).
+OBJECT_DEFAULT = DiscObject(2.33e-3, 5.37e-3, 1.0e-3)
+#: Object position limits [m]: +-5 cm, seven actuator lengths around the base.
+OBJECT_POSITION_RANGE_M = (-0.05, 0.05)
+#: Object radius limits [m]: 10 um (a speck) to 2 cm.
+OBJECT_RADIUS_RANGE_M = (1e-5, 0.02)
+#: Soft object stiffness [N/m]: default and limits (docs/grip.md, "The object in the simulator").
+OBJECT_SOFT_STIFFNESS_N_PER_M = 100.0
+OBJECT_STIFFNESS_RANGE_N_PER_M = (0.01, 1e7)
 
 
 @dataclass(frozen=True)
@@ -164,6 +177,19 @@ SPECS = (
               'second (with publish_clock)', '', *REAL_TIME_FACTOR_RANGE, read_only=True),
     ParamSpec('compressed', _NODE.compressed, 'Also publish camera/image_raw/compressed '
               '(encoded only while someone subscribes)'),
+    ParamSpec('object_enabled', False, 'An object to grip in the body\'s way (a disc, '
+              'docs/grip.md); true publishes its contact force on plant/grip_force_true'),
+    ParamSpec('object_along_m', OBJECT_DEFAULT.centre_along_m, 'Object centre along the '
+              'straight actuator from its base', 'm', *OBJECT_POSITION_RANGE_M),
+    ParamSpec('object_lateral_m', OBJECT_DEFAULT.centre_lateral_m, 'Object centre sideways, '
+              'positive towards the side the actuator bends to', 'm', *OBJECT_POSITION_RANGE_M),
+    ParamSpec('object_radius_m', OBJECT_DEFAULT.radius_m, 'Object radius', 'm',
+              *OBJECT_RADIUS_RANGE_M),
+    ParamSpec('object_rigid', True, 'Rigid object (a constraint); false: soft with '
+              'object_stiffness_n_per_m'),
+    ParamSpec('object_stiffness_n_per_m', OBJECT_SOFT_STIFFNESS_N_PER_M, 'Contact stiffness '
+              'of a soft object (force per penetration depth)', 'N/m',
+              *OBJECT_STIFFNESS_RANGE_N_PER_M),
 ) + compressed_image.COMPRESSION_SPECS
 DEFAULTS = {spec.name: spec.default for spec in SPECS}
 
@@ -201,6 +227,15 @@ NARROWER = {
     ('illumination_gradient', 'max'): 'CameraParameters allows < 2 (gain > 0); 1.5 keeps the '
                                       'darkest side at a quarter of the nominal light',
     ('seed', 'max'): 'int32, the portable seed range',
+    ('object_along_m', 'min'): 'the object lies within +-5 cm of the base (checked when enabled)',
+    ('object_along_m', 'max'): 'the object lies within +-5 cm of the base (checked when enabled)',
+    ('object_lateral_m', 'min'): 'the object lies within +-5 cm of the base (checked when enabled)',
+    ('object_lateral_m', 'max'): 'the object lies within +-5 cm of the base (checked when enabled)',
+    ('object_radius_m', 'min'): 'below 10 um the disc is a point (checked when enabled)',
+    ('object_radius_m', 'max'): 'above 2 cm the disc is a wall (checked when enabled)',
+    ('object_stiffness_n_per_m', 'min'): 'below 0.01 N/m an object gives no measurable force '
+                                         'before the body passes through it',
+    ('object_stiffness_n_per_m', 'max'): 'above 1e7 N/m use object_rigid',
 }
 
 
@@ -223,7 +258,7 @@ def build_parameters(values: Mapping, file_actuator: Optional[ActuatorParameters
         regulator_max_pa=v['regulator_max_pa'], safety_cap_pa=v['safety_cap_pa'],
         natural_frequency_rad_s=v['natural_frequency_rad_s'],
         damping_ratio=v['damping_ratio'], internal_step_s=v['internal_step_s'],
-        static_model=v['static_model'], seed=v['seed'],
+        static_model=v['static_model'], seed=v['seed'], grip_object=grip_object(v),
         # The chamber starts where the regulator rests: its lowest output.
         initial_pressure_pa=v['regulator_min_pa'])
     camera = CameraParameters(
@@ -234,6 +269,15 @@ def build_parameters(values: Mapping, file_actuator: Optional[ActuatorParameters
         blur_sigma_px=v['blur_sigma_px'], illumination_gradient=v['illumination_gradient'],
         drop_probability=v['drop_probability'], encoding=v['encoding'], seed=v['seed'])
     return plant, camera
+
+
+def grip_object(values: Mapping) -> Optional[DiscObject]:
+    """The object of the object_* parameters, or None when object_enabled is false."""
+    v = {spec.name: _value(values, spec.name) for spec in SPECS if spec.name.startswith('object_')}
+    if not v['object_enabled']:
+        return None
+    return DiscObject(v['object_along_m'], v['object_lateral_m'], v['object_radius_m'],
+                      math.inf if v['object_rigid'] else v['object_stiffness_n_per_m'])
 
 
 def node_settings(values: Mapping) -> NodeSettings:

@@ -3,7 +3,8 @@
 Subscribes actuator/pressure_cmd (Float64, Pa). Per frame it advances the
 PlantSimulator, renders into the outgoing image buffer and publishes
 camera/image_raw (stamped with the capture time; also /compressed when
-asked), plant/angle_true and plant/pressure (Float64). No command for
+asked), plant/angle_true, plant/pressure and plant/grip_force_true (Float64,
+the object's contact force [N], 0 without one; object_* parameters). No command for
 command_timeout_s -> the setpoint falls to 0 Pa. Time: the node's ROS clock,
 or with publish_clock the plant's own simulation time, published on /clock.
 /diagnostics about once a second. The logic lives in plain modules
@@ -52,11 +53,13 @@ class PlantNode(Node):
         self._settings = s = node_settings(self._values)
         self._read_back(plant_params.actuator)
         self._plant = PlantSimulator(plant_params, on_warning=self.get_logger().warning)
-        self._camera = CameraRenderer(camera_params, plant_params.actuator.length_m)
+        self._camera = CameraRenderer(camera_params, plant_params.actuator.length_m,
+                                      plant_params.grip_object)
         self._frames = FrameOutput(self)
         self._frames.configure(camera_params, s)
         self._angle_pub = self.create_publisher(Float64, topics.ANGLE_TRUE, STATE_PUB_QOS)
         self._pressure_pub = self.create_publisher(Float64, topics.PRESSURE_TRUE, STATE_PUB_QOS)
+        self._force_pub = self.create_publisher(Float64, topics.GRIP_FORCE_TRUE, STATE_PUB_QOS)
         self.create_subscription(Float64, topics.PRESSURE_CMD, self._on_command, STATE_SUB_QOS)
         self._timeout = CommandTimeout(s.command_timeout_s)
         self._status = PlantStatus(s.camera_rate_hz,
@@ -115,8 +118,10 @@ class PlantNode(Node):
         self._catch_up()
         self._pending = None  # rendered into the buffer that configure() may replace
         self._plant.retune(plant_params)
-        if camera_params != self._camera.params:
-            self._camera = CameraRenderer(camera_params, plant_params.actuator.length_m)
+        if (camera_params != self._camera.params
+                or plant_params.grip_object != self._camera.grip_object):
+            self._camera = CameraRenderer(camera_params, plant_params.actuator.length_m,
+                                          plant_params.grip_object)
         self._frames.configure(camera_params, settings)
         self._timeout.timeout_s = settings.command_timeout_s
         self._status.camera_rate_hz = settings.camera_rate_hz
@@ -205,14 +210,16 @@ class PlantNode(Node):
     def _render(self, stamp_ns: int):
         angle, pressure = self._plant.angle_rad, self._plant.pressure_pa
         frame = self._camera.render_into(angle, self._frames.pixels)
-        return stamp_ns, frame.dropped, angle, pressure
+        return stamp_ns, frame.dropped, angle, pressure, self._plant.grip_force_n
 
-    def _publish(self, stamp_ns: int, dropped: bool, angle: float, pressure: float):
+    def _publish(self, stamp_ns: int, dropped: bool, angle: float, pressure: float,
+                 force: float = 0.0):
         self._status.frame(stamp_ns * 1e-9, dropped)
         if not dropped:
             self._frames.publish(stamp_ns)  # first: the loop's latency starts here
         self._angle_pub.publish(Float64(data=float(angle)))
         self._pressure_pub.publish(Float64(data=float(pressure)))
+        self._force_pub.publish(Float64(data=float(force)))
         compressed = None if dropped else self._frames.publish_compressed()
         if compressed is not None:
             self._status.compressed(*compressed)
@@ -229,6 +236,9 @@ class PlantNode(Node):
             setpoint_pa=self._plant.command_pa, timed_out=self._timeout.timed_out,
             command_age_s=self._timeout.age_s(now_s), timeout_s=self._timeout.timeout_s)
         values['time_skipped_s'] = skipped_s
+        values['object'] = self._plant.params.grip_object is not None
+        values['grip_force_true_n'] = self._plant.grip_force_n
+        values['in_contact'] = self._plant.in_contact
         return level, message, values
 
 
