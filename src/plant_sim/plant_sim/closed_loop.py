@@ -19,13 +19,14 @@ plant's 1 ms step, so that headless figures are those of the slower, current
 transport; pass 0.0 for the ideal loop of the paper's Simulink model.
 
 Row k of the result holds the values at t_k (measurement, reference, command
-computed then, and the chamber pressure at t_k). The controller protocol is
+computed then, the chamber pressure at t_k, and the true contact force of
+an object at t_k, 0 without one: plant_sim.contact). The controller protocol is
 duck typed: `reset()` and `update(angle_rad, reference_rad) -> pressure_pa`.
 """
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Union
+from typing import Callable, Optional, Union
 
 import numpy as np
 
@@ -45,6 +46,7 @@ class ClosedLoopResult:
     reference_rad: np.ndarray
     command_pa: np.ndarray
     pressure_pa: np.ndarray
+    grip_force_true_n: Optional[np.ndarray] = None
 
 
 def run_closed_loop(plant: PlantSimulator, controller,
@@ -85,7 +87,7 @@ def run_closed_loop(plant: PlantSimulator, controller,
     sample_steps = [int(round(k * camera_period_s / step_s)) for k in range(count)]
     latency_steps = int(round(command_latency_s / step_s))
     pending = []  # (step at which the command reaches the plant, command), in order
-    rows = np.empty((count, 6))
+    rows = np.empty((count, 7))
 
     def advance_to(target_steps):
         # Apply every command due before target_steps at its own time, then go on.
@@ -100,14 +102,15 @@ def run_closed_loop(plant: PlantSimulator, controller,
         measured = plant.measure_angle_rad()
         ref = float(reference(t))
         command = float(controller.update(measured, ref))
-        rows[k] = (t, plant.angle_rad, measured, ref, command, plant.pressure_pa)
+        rows[k] = (t, plant.angle_rad, measured, ref, command, plant.pressure_pa,
+                   plant.grip_force_n)
         pending.append((sample_steps[k] + latency_steps, command))
         advance_to(sample_steps[k])  # applies it now if the latency is 0
         if k < count - 1:
             # Advance to an absolute step count so rounding never accumulates.
             advance_to(sample_steps[k + 1] - 1)
             _advance_steps(plant, start_steps + sample_steps[k + 1], step_s)
-    return ClosedLoopResult(*(rows[:, i].copy() for i in range(6)))
+    return ClosedLoopResult(*(rows[:, i].copy() for i in range(7)))
 
 
 def _advance_steps(plant: PlantSimulator, target_steps: int, step_s: float) -> None:

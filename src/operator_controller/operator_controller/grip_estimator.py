@@ -1,0 +1,207 @@
+"""Grip force and contact from the measured angle and pressure, without a force sensor (no rclpy).
+
+docs/grip.md derives the balance (actuator_model.grip). Per sample k, with
+the measured angle y [rad] and the chamber pressure p [Pa]:
+
+1. p_f: p through a first-order lag of `lag_s` (the bending's equivalent
+   delay 2 zeta / omega_n of the nominal rig, 47 ms): in free motion the
+   angle lags the chamber pressure by about that, so p_f and y belong
+   together; at rest p_f = p.
+2. The free curve, calibrated: p_free(y) = p_dead + b + s * Z(y), Z the
+   nominal p_free_eff (eq. 10 inverted), (s, b) a two-state Kalman filter
+   fed only by samples taken without contact, above `min_calibration_angle_rad`:
+   z = p_f - p_dead = s Z(y) + b + noise, with the noise
+   R = sigma_p^2 + (Z'(y) sigma_y)^2 + (Z'(y) |dy/dt| delta)^2 (a sample taken
+   while the angle moves counts less: the lag is only approximately known).
+   s = E_true / E_nominal and b = the dead zone's error (minus) for a plant
+   of the model's family; on the approach the filter learns them, which is
+   what brings the E x0.8-1.2 and dead zone +-1 kPa errors (docs/grip.md,
+   section 4) down. Frozen while in contact.
+3. M = G (p_f - p_free(y)) [N m], F = M / h_tip(y) [N] (head-on tip contact).
+4. Contact with hysteresis: on after `on_samples` consecutive samples with
+   F > contact_on_n, off at the first sample with F < contact_off_n.
+
+The noise floor (no contact): sigma_F = G sqrt(R) / h_tip (reported with
+every estimate); the thresholds are parameters, their defaults argued in
+docs/grip.md ("The estimator").
+"""
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import NamedTuple
+
+from actuator_model import TABLE1, ActuatorParameters
+from actuator_model.grip import (free_effective_pressure_pa,
+                                 free_effective_pressure_slope_pa_per_rad,
+                                 pressure_moment_per_pa_m3, tip_motion_m_per_rad)
+from actuator_model.rig import NOMINAL_DEAD_ZONE_PA, NOMINAL_LAG
+from actuator_ros_utils.param_spec import is_finite_real
+
+#: The bending's equivalent delay 2 zeta / omega_n of the nominal rig [s].
+NOMINAL_BENDING_LAG_S = 2.0 * NOMINAL_LAG.damping_ratio / NOMINAL_LAG.natural_frequency_rad_s
+
+
+@dataclass(frozen=True)
+class GripEstimatorParameters:
+    """Settings of the grip force estimator (SI units; module docstring)."""
+
+    actuator: ActuatorParameters = field(
+        default_factory=lambda: TABLE1.replace(dead_zone_pa=NOMINAL_DEAD_ZONE_PA))
+    lag_s: float = NOMINAL_BENDING_LAG_S
+    angle_noise_std_rad: float = 0.005
+    pressure_noise_std_pa: float = 30.0
+    timing_uncertainty_s: float = 0.02
+    contact_on_n: float = 6e-5
+    contact_off_n: float = 3e-5
+    on_samples: int = 1
+    calibrate: bool = True
+    scale_prior_std: float = 0.25
+    offset_prior_std_pa: float = 1500.0
+    scale_drift_per_s: float = 1e-5
+    offset_drift_pa2_per_s: float = 100.0
+    min_calibration_angle_rad: float = 0.1
+    min_calibration_rate_rad_s: float = 0.2
+    arm_samples: int = 3
+
+    def __post_init__(self):
+        if not isinstance(self.actuator, ActuatorParameters):
+            raise ValueError(f'actuator must be ActuatorParameters, got {self.actuator!r}')
+        for name in ('lag_s', 'angle_noise_std_rad', 'pressure_noise_std_pa',
+                     'timing_uncertainty_s', 'contact_off_n', 'scale_prior_std',
+                     'offset_prior_std_pa', 'scale_drift_per_s', 'offset_drift_pa2_per_s',
+                     'min_calibration_angle_rad', 'min_calibration_rate_rad_s'):
+            value = getattr(self, name)
+            if not (is_finite_real(value) and value >= 0.0):
+                raise ValueError(f'{name} must be a finite number >= 0, got {value!r}')
+        if not (is_finite_real(self.contact_on_n) and self.contact_on_n > self.contact_off_n):
+            raise ValueError(f'contact_on_n must be a number > contact_off_n '
+                             f'({self.contact_off_n!r} N), got {self.contact_on_n!r}')
+        for name, low in (('on_samples', 1), ('arm_samples', 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f'{name} must be an integer >= {low}, got {value!r}')
+        if not isinstance(self.calibrate, bool):
+            raise ValueError(f'calibrate must be a bool, got {self.calibrate!r}')
+
+    def replace(self, **changes) -> 'GripEstimatorParameters':
+        return replace(self, **changes)
+
+
+class GripEstimate(NamedTuple):
+    """One sample's output (SI)."""
+
+    force_n: float          # estimated contact force (head-on tip contact) [N]
+    moment_n_m: float       # G (p_f - p_free(y)) [N m]
+    contact: bool
+    noise_std_n: float      # the force's noise floor at this sample [N]
+    scale: float            # s = E_true / E_nominal, calibrated
+    offset_pa: float        # b [Pa], calibrated
+
+
+class GripForceEstimator:
+    """Grip force and contact from (angle, pressure) samples (module docstring)."""
+
+    def __init__(self, params: GripEstimatorParameters = GripEstimatorParameters()):
+        self.params = params
+        self._g = pressure_moment_per_pa_m3(params.actuator)
+        self._length_m = params.actuator.length_m
+        self.reset()
+
+    def reset(self) -> None:
+        p = self.params
+        self._filtered_pa = None
+        self._last_angle = None
+        self.scale, self.offset_pa = 1.0, 0.0
+        self._cov = [[p.scale_prior_std ** 2, 0.0], [0.0, p.offset_prior_std_pa ** 2]]
+        self.contact = False
+        self._above = 0
+        self.last = GripEstimate(0.0, 0.0, False, 0.0, 1.0, 0.0)
+        self.switches = 0
+        self.calibration_samples = 0
+
+    @property
+    def armed(self) -> bool:
+        """Contact detection is on: calibrated on arm_samples free samples (or not calibrating)."""
+        p = self.params
+        return not p.calibrate or self.calibration_samples >= p.arm_samples
+
+    # --- pieces -----------------------------------------------------------------
+    def _nominal(self, angle_rad):
+        a = self.params.actuator
+        return (free_effective_pressure_pa(angle_rad, a),
+                free_effective_pressure_slope_pa_per_rad(angle_rad, a))
+
+    def free_pressure_pa(self, angle_rad: float) -> float:
+        """Calibrated free curve p_dead + b + s Z(y) [Pa] (0 at y <= 0 only through Z)."""
+        z, _ = self._nominal(max(angle_rad, 0.0))
+        return self.params.actuator.dead_zone_pa + self.offset_pa + self.scale * z
+
+    def _calibrate(self, measured_pa, z_nom, variance, dt_s):
+        p = self.params
+        c = self._cov
+        c[0][0] += p.scale_drift_per_s * dt_s
+        c[1][1] += p.offset_drift_pa2_per_s * dt_s
+        h0, h1 = z_nom, 1.0
+        ph0 = c[0][0] * h0 + c[0][1] * h1
+        ph1 = c[1][0] * h0 + c[1][1] * h1
+        innovation_var = h0 * ph0 + h1 * ph1 + variance
+        k0, k1 = ph0 / innovation_var, ph1 / innovation_var
+        residual = measured_pa - (self.scale * z_nom + self.offset_pa)
+        self.scale += k0 * residual
+        self.offset_pa += k1 * residual
+        self._cov = [[c[0][0] - k0 * ph0, c[0][1] - k0 * ph1],
+                     [c[1][0] - k1 * ph0, c[1][1] - k1 * ph1]]
+
+    # --- one sample -------------------------------------------------------------
+    def update(self, angle_rad: float, pressure_pa: float, dt_s: float) -> GripEstimate:
+        """Measured angle [rad], chamber pressure [Pa], time since the last sample [s]."""
+        for name, value in (('angle_rad', angle_rad), ('pressure_pa', pressure_pa),
+                            ('dt_s', dt_s)):
+            if not is_finite_real(value):
+                raise ValueError(f'{name} must be a finite number, got {value!r}')
+        if dt_s <= 0.0:
+            raise ValueError(f'dt_s must be > 0, got {dt_s!r} s')
+        p = self.params
+        if self._filtered_pa is None:
+            self._filtered_pa = float(pressure_pa)
+        elif p.lag_s > 0.0:
+            self._filtered_pa += (pressure_pa - self._filtered_pa) * -math.expm1(-dt_s / p.lag_s)
+        else:
+            self._filtered_pa = float(pressure_pa)
+        rate = 0.0 if self._last_angle is None else (angle_rad - self._last_angle) / dt_s
+        self._last_angle = float(angle_rad)
+        y = max(float(angle_rad), 0.0)
+        z_nom, slope = self._nominal(y)
+        variance = (p.pressure_noise_std_pa ** 2 + (slope * p.angle_noise_std_rad) ** 2
+                    + (slope * rate * p.timing_uncertainty_s) ** 2)
+        measured = self._filtered_pa - p.actuator.dead_zone_pa
+        h = tip_motion_m_per_rad(y, self._length_m)
+        force = self._g * (measured - self.offset_pa - self.scale * z_nom) / h
+        # A free sample: the body moves (a blocked one does not: its samples would teach the
+        # filter the object), above the dead zone's edge, and once armed it looks free.
+        free = (not self.contact and y >= p.min_calibration_angle_rad
+                and abs(rate) >= p.min_calibration_rate_rad_s
+                and (not self.armed or force < p.contact_off_n))
+        if p.calibrate and free:
+            self._calibrate(measured, z_nom, variance, dt_s)
+            self.calibration_samples += 1
+        moment = self._g * (measured - self.offset_pa - self.scale * z_nom)
+        force = moment / h
+        if self.armed:
+            self._switch(force)
+        self.last = GripEstimate(force, moment, self.contact, self._g * math.sqrt(variance) / h,
+                                 self.scale, self.offset_pa)
+        return self.last
+
+    def _switch(self, force):
+        p = self.params
+        if self.contact:
+            if force < p.contact_off_n:
+                self.contact = False
+                self.switches += 1
+            return
+        self._above = self._above + 1 if force > p.contact_on_n else 0
+        if self._above >= p.on_samples:
+            self.contact = True
+            self._above = 0
+            self.switches += 1
