@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'controller = operator_controller.controller_node:main',
+            'grip_estimator = operator_controller.grip_estimator_node:main',
         ],
     },
 )

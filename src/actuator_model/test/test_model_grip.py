@@ -211,3 +211,19 @@ def test_force_range():
     assert tip_force_range_n(3.0, TABLE1, max_pressure_pa=1000.0) == 0.0
     assert tip_force_range_n(2.0, TABLE1, max_pressure_pa=60e3) == pytest.approx(
         g * (60e3 - free_effective_pressure_pa(2.0, TABLE1)) / tip_motion_m_per_rad(2.0, L))
+
+
+def test_contact_moment_is_force_times_lever_for_a_body_contact():
+    obj = DiscObject(0.4 * L, 0.35 * L, 0.1 * L)
+    theta = contact_angle_rad(L, obj, 2 * math.pi)     # 1.83 rad, at s = 0.61 L
+    geometry = contact_geometry(theta, L, obj)
+    h = geometry.lever_arm_m
+    assert geometry.arc_length_m < 0.7 * L
+    assert 0.0 < h < 0.5 * tip_motion_m_per_rad(theta, L)   # a body contact: a shorter arm
+    p = DEAD.dead_zone_pa + free_effective_pressure_pa(theta, DEAD) + 4e-4 * h / \
+        pressure_moment_per_pa_m3(DEAD)
+    moment = contact_moment_n_m(p, theta, DEAD)
+    assert moment == pytest.approx(4e-4 * h, rel=1e-10)
+    assert force_from_moment_n(moment, h) == pytest.approx(4e-4, rel=1e-10)
+    # the tip estimate assumes the longer arm: it under-reads a body contact
+    assert tip_force_estimate_n(p, theta, DEAD) < 0.5 * 4e-4

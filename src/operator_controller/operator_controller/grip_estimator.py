@@ -35,7 +35,7 @@ from actuator_model.grip import (free_effective_pressure_pa,
                                  free_effective_pressure_slope_pa_per_rad,
                                  pressure_moment_per_pa_m3, tip_motion_m_per_rad)
 from actuator_model.rig import NOMINAL_DEAD_ZONE_PA, NOMINAL_LAG
-from actuator_ros_utils.param_spec import is_finite_real
+from actuator_ros_utils.param_spec import ParamSpec, is_finite_real
 
 #: The bending's equivalent delay 2 zeta / omega_n of the nominal rig [s].
 NOMINAL_BENDING_LAG_S = 2.0 * NOMINAL_LAG.damping_ratio / NOMINAL_LAG.natural_frequency_rad_s
@@ -205,3 +205,55 @@ class GripForceEstimator:
             self.contact = True
             self._above = 0
             self.switches += 1
+
+
+# --- node parameters (pure: the node declares them, this maps them) ---------------------
+
+#: Where the estimator takes the chamber pressure from: the simulator's ground truth or a
+#: regulator driver's sensor on the bench (any relative topic name; remaps work too).
+PRESSURE_TOPICS = ('plant/pressure', 'actuator/pressure_measured')
+_DEFAULTS = GripEstimatorParameters()
+
+SPECS = (
+    ParamSpec('pressure_topic', PRESSURE_TOPICS[0], 'Chamber pressure topic (Float64, Pa): '
+              'plant/pressure in simulation, actuator/pressure_measured on the bench',
+              choices=PRESSURE_TOPICS, read_only=True),
+    ParamSpec('youngs_modulus_pa', TABLE1.youngs_modulus_pa, "Nominal Young's modulus E of "
+              'the free curve (calibrated on the approach)', 'Pa', 1e4, 1e9),
+    ParamSpec('dead_zone_pa', NOMINAL_DEAD_ZONE_PA, 'Nominal dead zone (calibrated on the '
+              'approach)', 'Pa', 0.0, 30e3),
+    ParamSpec('lag_s', _DEFAULTS.lag_s, 'Pressure lag that aligns it with the angle (the '
+              "bending's 2 zeta / omega_n)", 's', 0.0, 1.0),
+    ParamSpec('angle_noise_std_rad', _DEFAULTS.angle_noise_std_rad, 'Angle measurement noise',
+              'rad', 0.0, 0.5),
+    ParamSpec('pressure_noise_std_pa', _DEFAULTS.pressure_noise_std_pa,
+              'Pressure measurement noise', 'Pa', 0.0, 5e3),
+    ParamSpec('timing_uncertainty_s', _DEFAULTS.timing_uncertainty_s, 'How far the lag '
+              'alignment may be off (moving samples count less)', 's', 0.0, 1.0),
+    ParamSpec('contact_on_n', _DEFAULTS.contact_on_n, 'Contact when the force estimate is '
+              'above this (on_samples in a row)', 'N', 1e-7, 1.0),
+    ParamSpec('contact_off_n', _DEFAULTS.contact_off_n, 'No contact when the estimate falls '
+              'below this (< contact_on_n: the hysteresis)', 'N', 0.0, 1.0),
+    ParamSpec('on_samples', _DEFAULTS.on_samples, 'Samples above contact_on_n that make a '
+              'contact', '', 1, 100),
+    ParamSpec('calibrate', _DEFAULTS.calibrate, 'Calibrate the free curve (E, dead zone) on '
+              'free moving samples'),
+    ParamSpec('arm_samples', _DEFAULTS.arm_samples, 'Free samples calibrated before contact '
+              'detection starts (with calibrate)', '', 0, 1000),
+    ParamSpec('min_calibration_angle_rad', _DEFAULTS.min_calibration_angle_rad,
+              'Calibrate only above this angle (the dead zone edge)', 'rad', 0.0, 3.0),
+    ParamSpec('min_calibration_rate_rad_s', _DEFAULTS.min_calibration_rate_rad_s,
+              'Calibrate only while the angle moves at least this fast (a blocked body does '
+              'not)', 'rad/s', 0.0, 100.0),
+    ParamSpec('pressure_timeout_s', 0.5, 'A pressure older than this is stale: no estimate',
+              's', 0.01, 60.0),
+)
+
+
+def estimator_parameters(values) -> GripEstimatorParameters:
+    """GripEstimatorParameters from node parameter values (missing names: defaults)."""
+    v = {spec.name: values.get(spec.name, spec.default) for spec in SPECS}
+    actuator = TABLE1.replace(youngs_modulus_pa=v['youngs_modulus_pa'],
+                              dead_zone_pa=v['dead_zone_pa'])
+    names = [f for f in GripEstimatorParameters.__dataclass_fields__ if f in v]
+    return GripEstimatorParameters(actuator=actuator, **{name: v[name] for name in names})

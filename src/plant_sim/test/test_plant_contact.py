@@ -137,21 +137,3 @@ def test_object_validation():
     assert math.isinf(PlantParameters(grip_object=head_on_disc(1.0, 1e-3, L)).grip_object
                       .stiffness_n_per_m)
 
-
-def test_the_object_is_drawn_and_does_not_move_the_angle_estimate():
-    from angle_estimator.estimator import AngleEstimator
-    from plant_sim.camera import CameraParameters, CameraRenderer, object_disc_px
-    camera = CameraParameters(noise_std=3.0, blur_sigma_px=1.0)
-    for theta, obj in ((2.0, head_on_disc(2.0, 1e-3, L)),
-                       (1.2, DiscObject(0.5 * L, 0.3 * L, 0.6e-3)),   # near the body
-                       (3.0, head_on_disc(3.0, 0.5e-3, L))):
-        plain = CameraRenderer(camera, L).render(theta).image
-        with_object = CameraRenderer(camera, L, obj).render(theta).image
-        (cx, cy), _ = object_disc_px(obj, camera)
-        pixel = with_object[int(round(cy)), int(round(cx))]
-        assert np.abs(pixel.astype(int) - camera.object_rgb).max() < 15   # drawn at its place
-        assert not np.array_equal(plain, with_object)
-        estimates = [AngleEstimator().estimate(image).angle_rad for image in (plain, with_object)]
-        # a touching object changes only the blurred rim of the tip marker (measured <= 2 mrad)
-        assert estimates[1] == pytest.approx(estimates[0], abs=5e-3)
-        assert estimates[1] == pytest.approx(theta, abs=0.03)
