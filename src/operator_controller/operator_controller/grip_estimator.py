@@ -3,10 +3,12 @@
 docs/grip.md derives the balance (actuator_model.grip). Per sample k, with
 the measured angle y [rad] and the chamber pressure p [Pa]:
 
-1. p_f: p through a first-order lag of `lag_s` (the bending's equivalent
-   delay 2 zeta / omega_n of the nominal rig, 47 ms): in free motion the
-   angle lags the chamber pressure by about that, so p_f and y belong
-   together; at rest p_f = p.
+1. p_f: p delayed by `lag_s` (the bending's equivalent delay 2 zeta / omega_n
+   of the nominal rig, 47 ms; a ramp through the second-order bending comes
+   out exactly that late), by linear interpolation between the last two
+   samples (a delay of at most one sample period): in free motion p_f and y
+   belong together; at rest p_f = p. (A first-order filter of the same time
+   constant, run at 10 Hz, delays a ramp by only 13 ms.)
 2. The free curve, calibrated: p_free(y) = p_dead + b + s * Z(y), Z the
    nominal p_free_eff (eq. 10 inverted), (s, b) a two-state Kalman filter
    fed only by samples taken without contact, above `min_calibration_angle_rad`:
@@ -19,7 +21,10 @@ the measured angle y [rad] and the chamber pressure p [Pa]:
    section 4) down. Frozen while in contact.
 3. M = G (p_f - p_free(y)) [N m], F = M / h_tip(y) [N] (head-on tip contact).
 4. Contact with hysteresis: on after `on_samples` consecutive samples with
-   F > contact_on_n, off at the first sample with F < contact_off_n.
+   F > contact_on_n, off at the first sample with F < contact_off_n; armed
+   (with calibration) once arm_samples free samples were fitted and the
+   calibrated free pressure at the present angle is known to arm_std_pa
+   (1 sigma; 150 Pa is 0.017 mN at the tip, below the on threshold).
 
 The noise floor (no contact): sigma_F = G sqrt(R) / h_tip (reported with
 every estimate); the thresholds are parameters, their defaults argued in
@@ -51,8 +56,8 @@ class GripEstimatorParameters:
     angle_noise_std_rad: float = 0.005
     pressure_noise_std_pa: float = 30.0
     timing_uncertainty_s: float = 0.02
-    contact_on_n: float = 6e-5
-    contact_off_n: float = 3e-5
+    contact_on_n: float = 3e-5
+    contact_off_n: float = 1.5e-5
     on_samples: int = 1
     calibrate: bool = True
     scale_prior_std: float = 0.25
@@ -61,7 +66,8 @@ class GripEstimatorParameters:
     offset_drift_pa2_per_s: float = 100.0
     min_calibration_angle_rad: float = 0.1
     min_calibration_rate_rad_s: float = 0.2
-    arm_samples: int = 3
+    arm_samples: int = 5
+    arm_std_pa: float = 150.0
 
     def __post_init__(self):
         if not isinstance(self.actuator, ActuatorParameters):
@@ -69,7 +75,7 @@ class GripEstimatorParameters:
         for name in ('lag_s', 'angle_noise_std_rad', 'pressure_noise_std_pa',
                      'timing_uncertainty_s', 'contact_off_n', 'scale_prior_std',
                      'offset_prior_std_pa', 'scale_drift_per_s', 'offset_drift_pa2_per_s',
-                     'min_calibration_angle_rad', 'min_calibration_rate_rad_s'):
+                     'min_calibration_angle_rad', 'min_calibration_rate_rad_s', 'arm_std_pa'):
             value = getattr(self, name)
             if not (is_finite_real(value) and value >= 0.0):
                 raise ValueError(f'{name} must be a finite number >= 0, got {value!r}')
@@ -110,6 +116,7 @@ class GripForceEstimator:
     def reset(self) -> None:
         p = self.params
         self._filtered_pa = None
+        self._last_pressure = None
         self._last_angle = None
         self.scale, self.offset_pa = 1.0, 0.0
         self._cov = [[p.scale_prior_std ** 2, 0.0], [0.0, p.offset_prior_std_pa ** 2]]
@@ -118,12 +125,23 @@ class GripForceEstimator:
         self.last = GripEstimate(0.0, 0.0, False, 0.0, 1.0, 0.0)
         self.switches = 0
         self.calibration_samples = 0
+        self._armed = False
+        self._last_z = 0.0
 
     @property
     def armed(self) -> bool:
-        """Contact detection is on: calibrated on arm_samples free samples (or not calibrating)."""
+        """Contact detection is on: not calibrating, or calibrated on at least arm_samples free
+        samples with the free curve known to arm_std_pa at the last angle (it stays on)."""
         p = self.params
-        return not p.calibrate or self.calibration_samples >= p.arm_samples
+        if not p.calibrate or self._armed:
+            return True
+        if self.calibration_samples < p.arm_samples:
+            return False
+        z = self._last_z
+        c = self._cov
+        variance = z * z * c[0][0] + 2.0 * z * c[0][1] + c[1][1]
+        self._armed = variance <= p.arm_std_pa ** 2
+        return self._armed
 
     # --- pieces -----------------------------------------------------------------
     def _nominal(self, angle_rad):
@@ -162,16 +180,14 @@ class GripForceEstimator:
         if dt_s <= 0.0:
             raise ValueError(f'dt_s must be > 0, got {dt_s!r} s')
         p = self.params
-        if self._filtered_pa is None:
-            self._filtered_pa = float(pressure_pa)
-        elif p.lag_s > 0.0:
-            self._filtered_pa += (pressure_pa - self._filtered_pa) * -math.expm1(-dt_s / p.lag_s)
-        else:
-            self._filtered_pa = float(pressure_pa)
+        previous = pressure_pa if self._last_pressure is None else self._last_pressure
+        self._last_pressure = float(pressure_pa)
+        self._filtered_pa = pressure_pa - min(p.lag_s / dt_s, 1.0) * (pressure_pa - previous)
         rate = 0.0 if self._last_angle is None else (angle_rad - self._last_angle) / dt_s
         self._last_angle = float(angle_rad)
         y = max(float(angle_rad), 0.0)
         z_nom, slope = self._nominal(y)
+        self._last_z = z_nom
         variance = (p.pressure_noise_std_pa ** 2 + (slope * p.angle_noise_std_rad) ** 2
                     + (slope * rate * p.timing_uncertainty_s) ** 2)
         measured = self._filtered_pa - p.actuator.dead_zone_pa
@@ -240,6 +256,8 @@ SPECS = (
               'free moving samples'),
     ParamSpec('arm_samples', _DEFAULTS.arm_samples, 'Free samples calibrated before contact '
               'detection starts (with calibrate)', '', 0, 1000),
+    ParamSpec('arm_std_pa', _DEFAULTS.arm_std_pa, 'Contact detection starts once the '
+              'calibrated free pressure is known to this (1 sigma)', 'Pa', 1.0, 1e4),
     ParamSpec('min_calibration_angle_rad', _DEFAULTS.min_calibration_angle_rad,
               'Calibrate only above this angle (the dead zone edge)', 'rad', 0.0, 3.0),
     ParamSpec('min_calibration_rate_rad_s', _DEFAULTS.min_calibration_rate_rad_s,

@@ -32,7 +32,7 @@ def test_free_samples_on_the_model_curve_stay_within_the_noise_floor():
     forces, floors = np.array(forces), np.array(floors)
     assert np.all(np.abs(forces) < 4.0 * floors)
     assert floors.max() < 1e-5   # the documented floor: about 5 uN (5 mrad, 10 Hz)
-    assert est.params.contact_on_n > 10 * floors.max()
+    assert est.params.contact_on_n > 5 * floors.max()   # 5 sigma: no false contact
 
 
 def test_contact_hysteresis_and_arming():

@@ -1,0 +1,223 @@
+"""Grasp: approach by angle tracking, contact, force regulation, release (no rclpy).
+
+GraspController sits on an angle controller of the package's protocol
+(`update(angle_rad, reference_rad, dt_s) -> pressure_pa`, `reset()`,
+`track(command_pa, angle_rad, reference_rad)`: whatever make_controller
+returns) and a GripForceEstimator (grip_estimator.py). States:
+
+* TRACK: plain angle tracking of the angle reference (no grasp asked); the
+  estimator runs and reports, nothing switches on it.
+* APPROACH (grasp asked): angle tracking of a reference ramped from the
+  angle at the start towards the angle reference at approach_rate_rad_s (a
+  step would drive the body into the object at full pressure). The
+  estimator calibrates the free curve on the way (docs/grip.md).
+* GRIP (the estimator sees contact): force regulation,
+      u = p_free(y) + F_c h(y) / G + I,    I += (F_c - F^) h(y) / G * dt / T_i,
+  p_free the estimator's calibrated free curve, F_c = min(F_ref, force limit)
+  the force command, h the tip's lever arm, G the pressure moment: the
+  model's inverse of the force (feed-forward; the estimate uses the same
+  model, so it alone brings F^ to F_c once the chamber follows) plus a slow
+  integral on the estimated force for what the model does not see (a
+  regulator offset), integrating only while |F_c - F^| < integral_band of
+  F_c: a set-point step is the regulator's lag, not an error to integrate. Leaves for RELEASE when the contact is lost (the
+  estimate below the off threshold: an object removed or crushed) or the
+  angle runs more than slip_angle_rad past the contact angle, or when the
+  grasp is cancelled.
+* RELEASE: the command is 0 Pa (vent: the angle controller's model may not
+  know the dead zone well enough to bring the body back to 0 rad); TRACK
+  once the angle is below released_below_rad or after release_timeout_s,
+  the angle controller taking over bumplessly from 0 Pa.
+
+Limits, in every state: the command never exceeds the pressure that, by the
+calibrated model, presses with force_limit_n at the present angle (so no
+approach or regulation asks for more than the limit), nor the angle
+controller's clamp (max pressure, itself below the 60 kPa safety cap), and
+is never below 0 Pa. Every switch is appended to `events` (time, from, to,
+reason) and passed to `on_switch`.
+"""
+
+from dataclasses import dataclass, replace
+from typing import Callable, NamedTuple, Optional
+
+from actuator_model.grip import pressure_moment_per_pa_m3, tip_motion_m_per_rad
+from actuator_model.rig import SAFETY_CAP_PA
+from actuator_ros_utils.param_spec import is_finite_real
+
+from .grip_estimator import GripForceEstimator
+
+TRACK, APPROACH, GRIP, RELEASE = 'track', 'approach', 'grip', 'release'
+STATES = (TRACK, APPROACH, GRIP, RELEASE)
+
+
+@dataclass(frozen=True)
+class GraspParameters:
+    """Settings of the grasp state machine and force regulator (SI units)."""
+
+    force_limit_n: float = 1.0e-3
+    approach_rate_rad_s: float = 0.5
+    force_integral_time_s: float = 1.0
+    integral_band: float = 0.2
+    slip_angle_rad: float = 0.5
+    released_below_rad: float = 0.2
+    release_timeout_s: float = 2.0
+    max_pressure_pa: float = SAFETY_CAP_PA
+
+    def __post_init__(self):
+        for name in ('force_limit_n', 'approach_rate_rad_s', 'force_integral_time_s',
+                     'integral_band',
+                     'slip_angle_rad', 'released_below_rad', 'release_timeout_s',
+                     'max_pressure_pa'):
+            value = getattr(self, name)
+            if not (is_finite_real(value) and value > 0.0):
+                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        if self.max_pressure_pa > SAFETY_CAP_PA:
+            raise ValueError(f'max_pressure_pa must be <= the safety cap {SAFETY_CAP_PA:g} Pa, '
+                             f'got {self.max_pressure_pa!r}')
+
+    def replace(self, **changes) -> 'GraspParameters':
+        return replace(self, **changes)
+
+
+class GraspEvent(NamedTuple):
+    time_s: float
+    from_state: str
+    to_state: str
+    reason: str
+
+
+class GraspController:
+    """The grasp state machine on an angle controller and a force estimator (module doc)."""
+
+    def __init__(self, angle_controller, estimator: GripForceEstimator,
+                 params: GraspParameters = GraspParameters(),
+                 on_switch: Optional[Callable[[GraspEvent], None]] = None):
+        self.angle_controller = angle_controller
+        self.estimator = estimator
+        self.params = params
+        self._on_switch = on_switch
+        actuator = estimator.params.actuator
+        self._g = pressure_moment_per_pa_m3(actuator)
+        self._length_m = actuator.length_m
+        self.force_ref_n = 0.0
+        self.reset()
+
+    def reset(self) -> None:
+        self.angle_controller.reset()
+        self.estimator.reset()
+        self.state = TRACK
+        self.events = []
+        self._time_s = 0.0
+        self._grasp = False
+        self._ramp_rad = None
+        self._integral_pa = 0.0
+        self._contact_angle_rad = None
+        self._release_start_s = 0.0
+        self.last_command_pa = 0.0
+        self.limited = False
+
+    # --- commands -------------------------------------------------------------------
+    def grasp(self, on: bool) -> None:
+        """Ask for a grasp (approach, grip) or a release."""
+        self._grasp = bool(on)
+
+    def set_force_ref(self, force_n: float) -> None:
+        if not (is_finite_real(force_n) and force_n >= 0.0):
+            raise ValueError(f'force reference must be a finite number >= 0 N, got {force_n!r}')
+        self.force_ref_n = float(force_n)
+
+    @property
+    def force_command_n(self) -> float:
+        return min(self.force_ref_n, self.params.force_limit_n)
+
+    # --- model pieces ---------------------------------------------------------------
+    def _pressure_for_force_pa(self, angle_rad, force_n):
+        h = tip_motion_m_per_rad(max(angle_rad, 0.0), self._length_m)
+        return self.estimator.free_pressure_pa(angle_rad) + force_n * h / self._g
+
+    def _switch(self, to_state, reason):
+        event = GraspEvent(self._time_s, self.state, to_state, reason)
+        self.events.append(event)
+        self.state = to_state
+        if self._on_switch is not None:
+            self._on_switch(event)
+
+    # --- one sample -----------------------------------------------------------------
+    def update(self, angle_rad: float, pressure_pa: float, angle_ref_rad: float,
+               dt_s: float) -> float:
+        """Measured angle [rad], chamber pressure [Pa], angle reference [rad], dt [s] -> command."""
+        estimate = self.estimator.update(angle_rad, pressure_pa, dt_s)  # validates the inputs
+        if not is_finite_real(angle_ref_rad):
+            raise ValueError(f'angle reference must be a finite number, got {angle_ref_rad!r}')
+        self._time_s += dt_s
+        p = self.params
+        self._transitions(angle_rad, angle_ref_rad, estimate)
+        if self.state == GRIP:
+            h = tip_motion_m_per_rad(max(angle_rad, 0.0), self._length_m)
+            error_n = self.force_command_n - estimate.force_n
+            if abs(error_n) < p.integral_band * self.force_command_n:
+                self._integral_pa += error_n * h / self._g * dt_s / p.force_integral_time_s
+            raw = self._pressure_for_force_pa(angle_rad, self.force_command_n) + self._integral_pa
+        else:
+            reference = angle_ref_rad
+            if self.state == APPROACH:
+                self._ramp_rad = min(self._ramp_rad + p.approach_rate_rad_s * dt_s,
+                                     angle_ref_rad)
+                reference = self._ramp_rad
+            raw = (0.0 if self.state == RELEASE
+                   else self.angle_controller.update(angle_rad, reference, dt_s))
+        command = self._limit(raw, angle_rad)
+        if self.state == GRIP and command != raw:
+            self._integral_pa -= raw - command   # no wind-up against a limit
+        self.last_command_pa = command
+        return command
+
+    def _limit(self, raw_pa, angle_rad):
+        force_cap = self._pressure_for_force_pa(angle_rad, self.params.force_limit_n)
+        high = min(force_cap, self.params.max_pressure_pa, SAFETY_CAP_PA)
+        command = min(max(raw_pa, 0.0), max(high, 0.0))
+        self.limited = command != raw_pa
+        return command
+
+    def _transitions(self, angle_rad, angle_ref_rad, estimate):
+        p = self.params
+        if self.state == TRACK and self._grasp:
+            self._ramp_rad = max(angle_rad, 0.0)
+            self._switch(APPROACH, f'grasp asked: approach towards {angle_ref_rad:.3g} rad')
+        if self.state == APPROACH:
+            if not self._grasp:
+                self._to_release(angle_rad, 'grasp cancelled during the approach')
+            elif estimate.contact:
+                self._contact_angle_rad = angle_rad
+                self._integral_pa = 0.0
+                self._switch(GRIP, f'contact at {angle_rad:.3g} rad, {estimate.force_n * 1e3:.3g}'
+                             f' mN: force regulation to {self.force_command_n * 1e3:.3g} mN')
+        elif self.state == GRIP:
+            if not self._grasp:
+                self._to_release(angle_rad, 'release asked')
+            elif not estimate.contact:
+                self._to_release(angle_rad, f'contact lost at {angle_rad:.3g} rad (estimate '
+                                 f'{estimate.force_n * 1e3:.3g} mN): object gone or crushed')
+            elif angle_rad > self._contact_angle_rad + p.slip_angle_rad:
+                self._to_release(angle_rad, f'angle {angle_rad:.3g} rad ran more than '
+                                 f'{p.slip_angle_rad:g} rad past the contact: slipping')
+        if self.state == RELEASE:
+            waited = self._time_s - self._release_start_s
+            if angle_rad <= p.released_below_rad or waited >= p.release_timeout_s:
+                # Bumpless back to angle tracking: the controller starts from 0 Pa.
+                self.angle_controller.track(0.0, angle_rad, angle_ref_rad)
+                self._switch(TRACK, f'released at {angle_rad:.3g} rad after {waited:.2g} s')
+
+    def _to_release(self, angle_rad, reason):
+        self._grasp = False
+        self._release_start_s = self._time_s
+        self._switch(RELEASE, reason + ': venting to 0 Pa')
+
+    def values(self) -> dict:
+        """/diagnostics: state, force reference and command, the last estimate, limits."""
+        e = self.estimator.last
+        return {'grasp_state': self.state, 'force_ref_n': self.force_ref_n,
+                'force_command_n': self.force_command_n, 'grip_force_n': e.force_n,
+                'contact': e.contact, 'command_pa': self.last_command_pa,
+                'limited': self.limited, 'force_limit_n': self.params.force_limit_n,
+                'switches': len(self.events),
+                'last_switch': self.events[-1].reason if self.events else ''}
