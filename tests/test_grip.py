@@ -49,18 +49,18 @@ def test_estimate_within_ten_percent_with_e_and_dead_zone_errors(theta_c, e_rati
     assert est.scale == pytest.approx(e_ratio, rel=0.05)   # learned on the approach
     settled = rows[(rows[:, 0] > 1.5) & np.isclose((rows[:, 0] - 1.5) % 1.0, 0.9)]  # hold ends
     true, estimate = settled[:, 1], settled[:, 2]
-    big = true >= 0.19e-3   # 10 % of the worst absolute error measured (docs/grip.md)
-    assert big.sum() >= 2
+    big = true >= 0.09e-3   # 10 x the worst absolute error measured: 8.2 uN (docs/grip.md)
+    assert big.sum() >= 3
     assert np.all(np.abs(estimate[big] - true[big]) <= 0.10 * true[big])
-    assert np.all(np.abs(estimate - true) <= 0.02e-3)
+    assert np.all(np.abs(estimate - true) <= 0.01e-3)
 
 
 @pytest.mark.parametrize('stiffness', [30.0, 300.0])
 def test_soft_objects_too(stiffness):
     rows, _ = _run_contact(1.1, 2500.0, 2.0, stiffness)
     settled = rows[(rows[:, 0] > 1.5) & np.isclose((rows[:, 0] - 1.5) % 1.0, 0.9)]
-    big = settled[:, 1] >= 0.19e-3
-    assert big.sum() >= 2
+    big = settled[:, 1] >= 0.09e-3
+    assert big.sum() >= 3
     assert np.all(np.abs(settled[big, 2] - settled[big, 1]) <= 0.10 * settled[big, 1])
 
 
