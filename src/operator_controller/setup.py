@@ -25,6 +25,7 @@ setup(
         'console_scripts': [
             'controller = operator_controller.controller_node:main',
             'grip_estimator = operator_controller.grip_estimator_node:main',
+            'grasp = operator_controller.grasp_node:main',
         ],
     },
 )

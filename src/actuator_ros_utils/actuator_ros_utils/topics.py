@@ -30,6 +30,8 @@ GRIP_FORCE = 'actuator/grip_force'
 CONTACT = 'actuator/contact'
 #: std_msgs/Float64 [N], grip force reference of the grasp controller.
 GRIP_FORCE_REF = 'actuator/grip_force_ref'
+#: std_msgs/Bool, true: grasp (approach, grip), false: release.
+GRASP = 'actuator/grasp'
 #: sensor_msgs/JointState, the bending angle as a joint (robot_state_publisher, rviz2).
 JOINT_STATES = 'joint_states'
 #: diagnostic_msgs/DiagnosticArray, absolute as in every ROS 2 stack.

@@ -19,10 +19,10 @@ returns) and a GripForceEstimator (grip_estimator.py). States:
   model, so it alone brings F^ to F_c once the chamber follows) plus a slow
   integral on the estimated force for what the model does not see (a
   regulator offset), integrating only while |F_c - F^| < integral_band of
-  F_c: a set-point step is the regulator's lag, not an error to integrate. Leaves for RELEASE when the contact is lost (the
-  estimate below the off threshold: an object removed or crushed) or the
-  angle runs more than slip_angle_rad past the contact angle, or when the
-  grasp is cancelled.
+  F_c: a set-point step is the regulator's lag, not an error to integrate.
+  Leaves for RELEASE when the contact is lost (the estimate below the off
+  threshold: an object removed or crushed), when the angle runs more than
+  slip_angle_rad past the contact angle, or when the grasp is cancelled.
 * RELEASE: the command is 0 Pa (vent: the angle controller's model may not
   know the dead zone well enough to bring the body back to 0 rad); TRACK
   once the angle is below released_below_rad or after release_timeout_s,
@@ -41,7 +41,7 @@ from typing import Callable, NamedTuple, Optional
 
 from actuator_model.grip import pressure_moment_per_pa_m3, tip_motion_m_per_rad
 from actuator_model.rig import SAFETY_CAP_PA
-from actuator_ros_utils.param_spec import is_finite_real
+from actuator_ros_utils.param_spec import ParamSpec, is_finite_real
 
 from .grip_estimator import GripForceEstimator
 
@@ -221,3 +221,33 @@ class GraspController:
                 'limited': self.limited, 'force_limit_n': self.params.force_limit_n,
                 'switches': len(self.events),
                 'last_switch': self.events[-1].reason if self.events else ''}
+
+
+_G = GraspParameters()
+#: What `ros2 run operator_controller grasp` declares beyond the estimator's parameters.
+SPECS = (
+    ParamSpec('force_limit_n', _G.force_limit_n, 'No command asks for more force than this '
+              '(by the calibrated model, at the present angle)', 'N', 1e-6, 0.1),
+    ParamSpec('approach_rate_rad_s', _G.approach_rate_rad_s, 'Rate of the approach reference',
+              'rad/s', 0.01, 10.0),
+    ParamSpec('force_integral_time_s', _G.force_integral_time_s, 'Integral time of the force '
+              'correction', 's', 0.05, 100.0),
+    ParamSpec('integral_band', _G.integral_band, 'Integrate only while the force error is '
+              'below this fraction of the force command', '', 0.01, 1.0),
+    ParamSpec('slip_angle_rad', _G.slip_angle_rad, 'Release when the angle runs this far past '
+              'the contact angle', 'rad', 0.01, 6.0),
+    ParamSpec('released_below_rad', _G.released_below_rad, 'Release done below this angle',
+              'rad', 0.01, 6.0),
+    ParamSpec('release_timeout_s', _G.release_timeout_s, 'Release done after this long at the '
+              'latest', 's', 0.1, 60.0),
+    ParamSpec('max_pressure_pa', _G.max_pressure_pa, 'Largest command (<= the 60 kPa safety cap)',
+              'Pa', 1e3, SAFETY_CAP_PA),
+    ParamSpec('watchdog_timeout_s', 0.5, 'No angle for this long -> 0 Pa until angles are back',
+              's', 0.05, 10.0),
+)
+
+
+def grasp_parameters(values) -> GraspParameters:
+    """GraspParameters from node parameter values (missing names: defaults)."""
+    names = [f for f in GraspParameters.__dataclass_fields__]
+    return GraspParameters(**{n: values.get(n, getattr(_G, n)) for n in names})
