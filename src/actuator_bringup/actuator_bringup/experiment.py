@@ -65,6 +65,10 @@ class ExperimentError(RuntimeError):
     pass
 
 
+#: The grasp scenario (actuator_bringup.grasp_experiment, docs/grip.md): not a YAML scenario.
+GRASP_SCENARIO = 'grasp'
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='ros2 run actuator_bringup experiment',
@@ -336,7 +340,14 @@ def main(args=None) -> int:
     if opts.list:
         for name in available_scenarios():
             print(f'{name:<14} {load_scenario(name).description.splitlines()[0][:70]}')
+        print(f'{GRASP_SCENARIO:<14} close on objects, a staircase of force set points, release')
         return 0
+    if opts.scenario == GRASP_SCENARIO:   # its own driver: force set points, not an angle plan
+        from actuator_bringup import grasp_experiment
+        return grasp_experiment.main(['--out', opts.out or str(Path.cwd() / 'bags'),
+                                      '--storage', opts.storage]
+                                     + ([] if opts.domain_id is None
+                                        else ['--domain-id', str(opts.domain_id)]))
     reservation = None
     try:
         namespace = normalize_namespace(opts.namespace)
