@@ -134,3 +134,54 @@ def test_grasp_over_dds(ros_context, tmp_path):
     assert max(v for _, v in record.true) <= FORCE_LIMIT_N
     released = _Record.between(record.true, release_s + 1.5, math.inf)
     assert released and all(v == 0.0 for _, v in released)
+
+
+def test_grasp_node_killed_mid_grip_vents_the_chamber(ros_context, tmp_path):
+    """SIGKILL of the grasp node while it holds 0.5 mN: the plant's command timeout (0.5 s)
+    brings the setpoint to 0 Pa; the chamber and the force follow."""
+    import rclpy
+    context, executor, spin_until = ros_context
+    node = rclpy.create_node('grasp_kill_probe', context=context)
+    executor.add_node(node)
+    namespace = '/grip_kill'
+    record = _Record(node, namespace)
+    pressures = []
+    node.create_subscription(Float64, f'{namespace}/plant/pressure', lambda m: pressures.append(
+        (time.monotonic(), m.data)), STATE_SUB_QOS)
+    reference = node.create_publisher(Float64, f'{namespace}/actuator/angle_ref',
+                                      REFERENCE_PUB_QOS)
+    force_ref = node.create_publisher(Float64, f'{namespace}/actuator/grip_force_ref',
+                                      STATE_PUB_QOS)
+    grasp = node.create_publisher(Bool, f'{namespace}/actuator/grasp', STATE_PUB_QOS)
+    processes = {}
+    try:
+        for name, argv in _commands(namespace).items():
+            processes[name] = subprocess.Popen(argv, stdout=subprocess.DEVNULL,
+                                               stderr=subprocess.DEVNULL,
+                                               stdin=subprocess.DEVNULL, env=dict(os.environ))
+        reference.publish(Float64(data=0.0))
+        assert spin_until(lambda: len(record.commands) >= 10 and force_ref
+                          .get_subscription_count() and grasp.get_subscription_count(), 60.0)
+        force_ref.publish(Float64(data=0.5e-3))
+        reference.publish(Float64(data=3.0))
+        grasp.publish(Bool(data=True))
+        assert spin_until(lambda: record.true and abs(record.true[-1][1] - 0.5e-3) < 0.05e-3,
+                          20.0), record.true[-3:]
+        held_pa = pressures[-1][1]
+        processes['grasp'].kill()
+        killed_s = time.monotonic()
+        processes['grasp'].wait(timeout=10.0)
+        assert spin_until(lambda: pressures[-1][1] < 0.01 * held_pa and record.true[-1][1] == 0.0,
+                          5.0), pressures[-3:]
+        vented_s = pressures[-1][0] - killed_s
+        last_command_s = record.commands[-1][0] - killed_s
+        trace = [(round(t - killed_s, 3), round(p)) for t, p in pressures if t > killed_s]
+    finally:
+        for process in processes.values():
+            stop_process(process)
+    print(f'grasp node killed holding {held_pa:.0f} Pa: chamber below 1 % and no force after '
+          f'{vented_s:.2f} s (last command {last_command_s:.2f} s); chamber {trace}',
+          file=sys.stderr)
+    # the plant's timeout 0.5 s + its 0.1 s check + 1 % of the 50 ms regulator lag (0.25 s)
+    # + one frame (0.1 s) = 0.95 s; measured 0.87 s, once 1.31 s on the loaded 2-core machine
+    assert last_command_s < 0.2 and vented_s <= 1.5
