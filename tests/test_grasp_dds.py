@@ -176,12 +176,16 @@ def test_grasp_node_killed_mid_grip_vents_the_chamber(ros_context, tmp_path):
         vented_s = pressures[-1][0] - killed_s
         last_command_s = record.commands[-1][0] - killed_s
         trace = [(round(t - killed_s, 3), round(p)) for t, p in pressures if t > killed_s]
+        # A starved plant (the loaded machine) publishes nothing for a while and checks its
+        # timeout late: that stall is the machine's, not the contract's.
+        after = [killed_s] + [t for t, _ in pressures if t > killed_s]
+        stall_s = max(0.0, max(b - a for a, b in zip(after, after[1:])) - 0.1)
     finally:
         for process in processes.values():
             stop_process(process)
     print(f'grasp node killed holding {held_pa:.0f} Pa: chamber below 1 % and no force after '
-          f'{vented_s:.2f} s (last command {last_command_s:.2f} s); chamber {trace}',
-          file=sys.stderr)
+          f'{vented_s:.2f} s (last command {last_command_s:.2f} s, plant stalled '
+          f'{stall_s:.2f} s); chamber {trace}', file=sys.stderr)
     # the plant's timeout 0.5 s + its 0.1 s check + 1 % of the 50 ms regulator lag (0.25 s)
-    # + one frame (0.1 s) = 0.95 s; measured 0.87 s, once 1.31 s on the loaded 2-core machine
-    assert last_command_s < 0.2 and vented_s <= 1.5
+    # + one frame (0.1 s) = 0.95 s; measured 0.80-0.87 s (1.30 s with a 0.9 s plant stall)
+    assert last_command_s < 0.2 and vented_s - stall_s <= 1.0

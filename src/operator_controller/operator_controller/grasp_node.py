@@ -26,12 +26,13 @@ from actuator_ros_utils.node_main import run_node
 from actuator_ros_utils.parameters import declare_parameters, make_set_parameters_callback
 from actuator_ros_utils.qos import (REFERENCE_LATCHED_SUB_QOS, REFERENCE_SUB_QOS, STATE_PUB_QOS,
                                    STATE_SUB_QOS)
+from actuator_ros_utils.sample_period import SamplePeriodEstimator
 
 from .controller import make_controller
 from .grasp import SPECS as GRASP_SPECS
 from .grasp import GraspController, grasp_parameters
 from .grip_estimator import SPECS as ESTIMATOR_SPECS
-from .grip_estimator import GripForceEstimator, estimator_parameters
+from .grip_estimator import FramePairing, GripForceEstimator, estimator_parameters
 from .parameters import ControllerParameters
 
 SPECS = ESTIMATOR_SPECS + GRASP_SPECS
@@ -49,10 +50,12 @@ class GraspNode(Node):
         self._values = declare_parameters(self, SPECS)
         self._grasp = self._make()
         self._angle_ref = 0.0
-        self._pressure = self._pressure_s = self._last_angle_s = None
+        self._pressure = None
+        self._pairing, self._dt = FramePairing(), 0.1
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._last_angle_steady = None
         self.timed_out = False
+        self._period = SamplePeriodEstimator()  # dt: median of the arrival intervals
         self._cmd_pub = self.create_publisher(Float64, topics.PRESSURE_CMD, STATE_PUB_QOS)
         self._force_pub = self.create_publisher(Float64, topics.GRIP_FORCE, STATE_PUB_QOS)
         self._contact_pub = self.create_publisher(Bool, topics.CONTACT, STATE_PUB_QOS)
@@ -67,7 +70,7 @@ class GraspNode(Node):
         self.create_subscription(Float64, topics.GRIP_FORCE_REF, self._on_force_ref,
                                  STATE_SUB_QOS)
         self.create_subscription(Bool, topics.GRASP, self._on_grasp, STATE_SUB_QOS)
-        self.create_timer(0.05, self._watchdog)
+        self.create_timer(0.02, self._watchdog)
         DiagnosticsPublisher(self, 'grasp', self._diagnostics)
         self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
         self.get_logger().info(f"grasp: force limit {self._values['force_limit_n']:g} N, "
@@ -99,7 +102,10 @@ class GraspNode(Node):
 
     def _on_pressure(self, msg):
         if math.isfinite(msg.data):
-            self._pressure, self._pressure_s = msg.data, self._now_s()
+            self._pressure = msg.data
+            pair = self._pairing.pressure(self._now_s(), msg.data)
+            if pair is not None:
+                self._process(*pair)
 
     def _on_angle_ref(self, msg):
         if math.isfinite(msg.data) and msg.data >= 0.0:
@@ -119,17 +125,20 @@ class GraspNode(Node):
         self._grasp.grasp(msg.data)
 
     def _on_angle(self, msg):
+        now = self._now_s()
+        self._dt = self._period.add(now) or self._dt   # the median of the arrival intervals
+        pair = self._pairing.angle(now, msg.data, self._dt)
+        if pair is not None:
+            self._process(*pair)
+
+    def _process(self, angle_rad, pressure_pa):
         try:
-            now = self._now_s()
-            fresh = self._pressure is not None and \
-                now - self._pressure_s <= self._values['pressure_timeout_s']
-            dt = 0.1 if self._last_angle_s is None else now - self._last_angle_s
-            if not fresh or dt <= 0.0:
+            if self._pairing.pressure_s is None or \
+                    self._now_s() - self._pairing.pressure_s > self._values['pressure_timeout_s']:
                 self.get_logger().warning('no fresh chamber pressure: no command',
                                           throttle_duration_sec=THROTTLE_S)
                 return
-            command = self._grasp.update(msg.data, self._pressure, self._angle_ref, dt)
-            self._last_angle_s = now
+            command = self._grasp.update(angle_rad, pressure_pa, self._angle_ref, self._dt)
             self._last_angle_steady = self._steady.now().nanoseconds * 1e-9
             if self.timed_out:
                 self.timed_out = False
@@ -141,8 +150,14 @@ class GraspNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f'angle sample refused: {exc}',
                                       throttle_duration_sec=THROTTLE_S)
+        except Exception as exc:  # noqa: BLE001 - a callback must never take the node down
+            self.get_logger().error(f'sample failed: {type(exc).__name__}: {exc}',
+                                    throttle_duration_sec=THROTTLE_S)
 
     def _watchdog(self):
+        pair = self._pairing.expire(self._now_s(), self._dt)
+        if pair is not None:
+            self._process(*pair)
         if self._last_angle_steady is None or self.timed_out:
             return
         if self._steady.now().nanoseconds * 1e-9 - self._last_angle_steady > \

@@ -15,7 +15,9 @@ the measured angle y [rad] and the chamber pressure p [Pa]:
    z = p_f - p_dead = s Z(y) + b + noise, with the noise
    R = sigma_p^2 + (Z'(y) sigma_y)^2 + (Z'(y) |dy/dt| delta)^2 (a sample taken
    while the angle moves counts less: the lag is only approximately known).
-   s = E_true / E_nominal and b = the dead zone's error (minus) for a plant
+   A sample more than calibration_gate_sigma (4) from the predicted curve
+   is left out (an outlier: over DDS, an angle paired with another frame's
+   pressure). s = E_true / E_nominal and b = the dead zone's error (minus) for a plant
    of the model's family; on the approach the filter learns them, which is
    what brings the E x0.8-1.2 and dead zone +-1 kPa errors (docs/grip.md,
    section 4) down. Frozen while in contact.
@@ -68,6 +70,7 @@ class GripEstimatorParameters:
     min_calibration_rate_rad_s: float = 0.2
     arm_samples: int = 5
     arm_std_pa: float = 150.0
+    calibration_gate_sigma: float = 4.0
 
     def __post_init__(self):
         if not isinstance(self.actuator, ActuatorParameters):
@@ -75,7 +78,8 @@ class GripEstimatorParameters:
         for name in ('lag_s', 'angle_noise_std_rad', 'pressure_noise_std_pa',
                      'timing_uncertainty_s', 'contact_off_n', 'scale_prior_std',
                      'offset_prior_std_pa', 'scale_drift_per_s', 'offset_drift_pa2_per_s',
-                     'min_calibration_angle_rad', 'min_calibration_rate_rad_s', 'arm_std_pa'):
+                     'min_calibration_angle_rad', 'min_calibration_rate_rad_s', 'arm_std_pa',
+                     'calibration_gate_sigma'):
             value = getattr(self, name)
             if not (is_finite_real(value) and value >= 0.0):
                 raise ValueError(f'{name} must be a finite number >= 0, got {value!r}')
@@ -125,6 +129,7 @@ class GripForceEstimator:
         self.last = GripEstimate(0.0, 0.0, False, 0.0, 1.0, 0.0)
         self.switches = 0
         self.calibration_samples = 0
+        self.calibration_rejected = 0
         self._armed = False
         self._last_z = 0.0
 
@@ -163,12 +168,18 @@ class GripForceEstimator:
         ph0 = c[0][0] * h0 + c[0][1] * h1
         ph1 = c[1][0] * h0 + c[1][1] * h1
         innovation_var = h0 * ph0 + h1 * ph1 + variance
-        k0, k1 = ph0 / innovation_var, ph1 / innovation_var
         residual = measured_pa - (self.scale * z_nom + self.offset_pa)
+        if p.calibration_gate_sigma > 0.0 and \
+                residual * residual > p.calibration_gate_sigma ** 2 * innovation_var:
+            # An outlier (over DDS: an angle paired with the pressure of another frame)
+            self.calibration_rejected += 1
+            return False
+        k0, k1 = ph0 / innovation_var, ph1 / innovation_var
         self.scale += k0 * residual
         self.offset_pa += k1 * residual
         self._cov = [[c[0][0] - k0 * ph0, c[0][1] - k0 * ph1],
                      [c[1][0] - k1 * ph0, c[1][1] - k1 * ph1]]
+        return True
 
     # --- one sample -------------------------------------------------------------
     def update(self, angle_rad: float, pressure_pa: float, dt_s: float) -> GripEstimate:
@@ -198,8 +209,7 @@ class GripForceEstimator:
         free = (not self.contact and y >= p.min_calibration_angle_rad
                 and abs(rate) >= p.min_calibration_rate_rad_s
                 and (not self.armed or force < p.contact_off_n))
-        if p.calibrate and free:
-            self._calibrate(measured, z_nom, variance, dt_s)
+        if p.calibrate and free and self._calibrate(measured, z_nom, variance, dt_s):
             self.calibration_samples += 1
         moment = self._g * (measured - self.offset_pa - self.scale * z_nom)
         force = moment / h
@@ -258,6 +268,9 @@ SPECS = (
               'detection starts (with calibrate)', '', 0, 1000),
     ParamSpec('arm_std_pa', _DEFAULTS.arm_std_pa, 'Contact detection starts once the '
               'calibrated free pressure is known to this (1 sigma)', 'Pa', 1.0, 1e4),
+    ParamSpec('calibration_gate_sigma', _DEFAULTS.calibration_gate_sigma, 'A calibration '
+              'sample further than this many sigma from the curve is an outlier (0: no gate)',
+              '', 0.0, 100.0),
     ParamSpec('min_calibration_angle_rad', _DEFAULTS.min_calibration_angle_rad,
               'Calibrate only above this angle (the dead zone edge)', 'rad', 0.0, 3.0),
     ParamSpec('min_calibration_rate_rad_s', _DEFAULTS.min_calibration_rate_rad_s,
@@ -275,3 +288,50 @@ def estimator_parameters(values) -> GripEstimatorParameters:
                               dead_zone_pa=v['dead_zone_pa'])
     names = [f for f in GripEstimatorParameters.__dataclass_fields__ if f in v]
     return GripEstimatorParameters(actuator=actuator, **{name: v[name] for name in names})
+
+
+class FramePairing:
+    """Pairs each angle sample with the chamber pressure of its own frame (no rclpy).
+
+    The plant publishes a frame's pressure with its image; the angle comes
+    from that image a few ms later, so the newest pressure at an angle's
+    arrival is normally its frame's. On a loaded machine the pressure can
+    arrive after the angle: then the newest one is the previous frame's,
+    off by a whole period of pressure change (measured over DDS: every
+    other sample during an approach, a 20-30 uN bias that tripped a false
+    contact). An angle arriving more than `fresh_fraction` of the sample
+    period after the newest pressure therefore waits for the next pressure,
+    at most `max_wait_fraction` of a period, and is then paired with
+    whatever is newest. Times in s of one clock.
+    """
+
+    def __init__(self, fresh_fraction: float = 0.5, max_wait_fraction: float = 0.5):
+        self.fresh_fraction, self.max_wait_fraction = fresh_fraction, max_wait_fraction
+        self.pressure_pa = self.pressure_s = None
+        self._waiting = None   # (angle_rad, arrival_s)
+        self.deferred = 0
+
+    def pressure(self, t_s: float, pressure_pa: float):
+        """A pressure sample; returns (angle, pressure) of a waiting angle, else None."""
+        self.pressure_pa, self.pressure_s = float(pressure_pa), float(t_s)
+        if self._waiting is None:
+            return None
+        angle, _ = self._waiting
+        self._waiting = None
+        return angle, self.pressure_pa
+
+    def angle(self, t_s: float, angle_rad: float, period_s: float):
+        """An angle sample; returns (angle, pressure) to use now, or None (it waits)."""
+        if self.pressure_s is not None and t_s - self.pressure_s <= self.fresh_fraction * period_s:
+            return float(angle_rad), self.pressure_pa
+        self._waiting = (float(angle_rad), float(t_s))
+        self.deferred += 1
+        return None
+
+    def expire(self, t_s: float, period_s: float):
+        """(angle, newest pressure) of an angle that waited too long, else None."""
+        if self._waiting is None or t_s - self._waiting[1] <= self.max_wait_fraction * period_s:
+            return None
+        angle, _ = self._waiting
+        self._waiting = None
+        return None if self.pressure_s is None else (angle, self.pressure_pa)

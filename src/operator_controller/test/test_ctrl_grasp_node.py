@@ -35,10 +35,10 @@ def test_grasp_node_commands_switches_and_falls_to_zero(ros_context):
     assert spin_until(lambda: node.grasp.force_ref_n == 0.3e-3 and node.grasp._grasp, 5.0)
 
     def sample(angle):
-        count, stamp = len(commands), node._pressure_s
+        count, stamp = len(commands), node._pairing.pressure_s
         pubs['pressure'].publish(Float64(data=nominal.dead_zone_pa
                                          + free_effective_pressure_pa(angle, nominal)))
-        assert spin_until(lambda: node._pressure_s != stamp, 5.0)
+        assert spin_until(lambda: node._pairing.pressure_s != stamp, 5.0)
         pubs['angle'].publish(Float64(data=angle))
         assert spin_until(lambda: len(commands) > count, 5.0)
 

@@ -79,3 +79,24 @@ def test_bad_samples_raise_and_leave_the_state():
         with pytest.raises(ValueError):
             est.update(*args)
     assert est.last == before
+
+
+def test_frame_pairing_waits_for_a_late_pressure():
+    from operator_controller.grip_estimator import FramePairing
+    pairing = FramePairing()
+    assert pairing.angle(0.0, 0.1, 0.1) is None            # no pressure yet
+    assert pairing.pressure(0.0, 1000.0) == (0.1, 1000.0)  # the waiting angle gets it
+    assert pairing.pressure(0.100, 1100.0) is None
+    assert pairing.angle(0.105, 0.2, 0.1) == (0.2, 1100.0)  # normal: pressure first
+    # loaded: the angle of the frame at 0.2 s comes before that frame's pressure
+    assert pairing.angle(0.205, 0.3, 0.1) is None
+    assert pairing.pressure(0.215, 1200.0) == (0.3, 1200.0)
+    assert pairing.deferred == 2
+    # a pressure that never comes: after half a period the newest one is used
+    assert pairing.angle(0.320, 0.4, 0.1) is None
+    assert pairing.expire(0.350, 0.1) is None
+    assert pairing.expire(0.380, 0.1) == (0.4, 1200.0)
+    assert pairing.expire(0.500, 0.1) is None
+    # no pressure at all yet: an angle that waited too long is dropped, never paired with None
+    fresh = FramePairing()
+    assert fresh.angle(0.0, 0.1, 0.1) is None and fresh.expire(1.0, 0.1) is None
