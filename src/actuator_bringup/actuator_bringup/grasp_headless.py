@@ -129,7 +129,7 @@ def run_grasp(case: GraspCase, grasp_params: GraspParameters = GraspParameters()
             grasp.grasp(False)
         angle, pressure = plant.measure_angle_rad(), plant.pressure_pa
         command = grasp.update(angle, pressure, target if t < release_s else 0.0, dt)
-        cap = grasp._pressure_for_force_pa(angle, grasp_params.force_limit_n)
+        cap = grasp.pressure_for_force_pa(angle, grasp_params.force_limit_n)
         run.force_cap_exceeded |= command > cap + 1e-9
         e = grasp.estimator.last
         rows.append((t, plant.angle_rad, pressure, command, grasp.force_command_n, e.force_n,

@@ -130,7 +130,8 @@ class GraspController:
         return min(self.force_ref_n, self.params.force_limit_n)
 
     # --- model pieces ---------------------------------------------------------------
-    def _pressure_for_force_pa(self, angle_rad, force_n):
+    def pressure_for_force_pa(self, angle_rad: float, force_n: float) -> float:
+        """p [Pa] that presses with force_n [N] at angle_rad by the calibrated model."""
         h = tip_motion_m_per_rad(max(angle_rad, 0.0), self._length_m)
         return self.estimator.free_pressure_pa(angle_rad) + force_n * h / self._g
 
@@ -156,7 +157,7 @@ class GraspController:
             error_n = self.force_command_n - estimate.force_n
             if abs(error_n) < p.integral_band * self.force_command_n:
                 self._integral_pa += error_n * h / self._g * dt_s / p.force_integral_time_s
-            raw = self._pressure_for_force_pa(angle_rad, self.force_command_n) + self._integral_pa
+            raw = self.pressure_for_force_pa(angle_rad, self.force_command_n) + self._integral_pa
         else:
             reference = angle_ref_rad
             if self.state == APPROACH:
@@ -172,7 +173,7 @@ class GraspController:
         return command
 
     def _limit(self, raw_pa, angle_rad):
-        force_cap = self._pressure_for_force_pa(angle_rad, self.params.force_limit_n)
+        force_cap = self.pressure_for_force_pa(angle_rad, self.params.force_limit_n)
         high = min(force_cap, self.params.max_pressure_pa, SAFETY_CAP_PA)
         command = min(max(raw_pa, 0.0), max(high, 0.0))
         self.limited = command != raw_pa
