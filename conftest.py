@@ -4,61 +4,120 @@ DDS is shared by every process on the machine, so the whole test session gets
 its own ROS_DOMAIN_ID and stays on localhost; processes that tests start
 inherit this environment. The Fast DDS profile with a large shared-memory
 segment is used so that camera frames cross process boundaries intact.
+
+The support module (tests/testkit.py, its docstring says why it lives there)
+is put on sys.path here; `python -m pytest` from the top and `colcon test` both
+load this file first.
+
+Lanes. `process` marks a test that starts an executable of the workspace (or
+a Python child) or talks over DDS; `node` (in-process rclpy: still DDS
+discovery and delivery, only within one process) counts as `process` too and
+gets that marker at collection. The fast lane, `-m "not process"` (what
+`bash scripts/test.sh --fast` runs), depends on no process start and no DDS
+timing. That is enforced, not hoped for: in a test without the marker,
+initialising an rclpy Context or starting such a child fails the test with a
+message naming the marker.
 """
 
 import os
 import pathlib
-import time
+import sys
 
 import pytest
 
 WORKSPACE = pathlib.Path(__file__).resolve().parent
+if str(WORKSPACE / 'tests') not in sys.path:
+    sys.path.insert(0, str(WORKSPACE / 'tests'))
+
+import testkit  # noqa: E402
+from testkit import wait_for  # noqa: E402,F401  (kept importable from conftest)
+
+_DOMAIN_ID, _DOMAIN_RESERVATION = testkit.reserve_domain()
+testkit.isolate_dds(os.environ, _DOMAIN_ID)
 
 
+# ---- the process marker, enforced ----------------------------------------------------------
+_GUARD = {'item': None}   # the unmarked test running now (None: no guard), for every thread
+_PROJECT_DIRS = tuple(str(WORKSPACE / d) + os.sep for d in ('install', 'build', 'src',
+                                                              'scripts'))
 
-def _session_domain() -> str:
-    """A ROS domain no other participant on this host uses, held for the whole session.
 
-    The experiment runner's own choice (actuator_bringup.isolation: ports seen in
-    /proc/net/udp and /dev/shm, reserved by an abstract socket), so two test
-    sessions, or a session and a runner, never share a domain. Without the
-    workspace on the path (a bare checkout): 1 + pid % 100 as before.
-    """
-    global _DOMAIN_RESERVATION
+class MissingProcessMarker(RuntimeError):
+    pass
+
+
+def _unmarked():
+    return _GUARD['item']
+
+
+def _refuse(what):
+    item = _unmarked()
+    raise MissingProcessMarker(
+        f'{item.nodeid} {what} but is not marked: add @pytest.mark.process (or '
+        '`pytestmark = pytest.mark.process`), so that the fast lane leaves it out')
+
+
+def _is_project_child(executable, args) -> bool:
+    argv = [os.fsdecode(a) for a in (args if isinstance(args, (list, tuple)) else [args])]
+    program = os.fsdecode(executable) if executable else (argv[0] if argv else '')
+    words = [program, *argv[:3]]
+    if any(os.path.abspath(w).startswith(_PROJECT_DIRS) for w in words if os.sep in w):
+        return True
+    name = os.path.basename(program)
+    return name.startswith('python') or name in ('ros2', 'ros2_run') or \
+        os.path.realpath(program) == os.path.realpath(sys.executable)
+
+
+def _audit(event, args):
+    if event == 'subprocess.Popen' and _unmarked() is not None:
+        executable, argv = args[0], args[1]
+        if _is_project_child(executable, argv):
+            _refuse(f'starts {argv!r}')
+
+
+def _guard_rclpy():
     try:
-        from actuator_bringup.isolation import choose_domain
+        from rclpy.context import Context
     except ImportError:
-        return str(1 + os.getpid() % 100)
-    domain_id, _DOMAIN_RESERVATION = choose_domain()
-    return str(domain_id)
+        return
+    original = Context.init
+
+    def init(self, *args, **kwargs):
+        if _unmarked() is not None:
+            _refuse('initialises rclpy (DDS)')
+        return original(self, *args, **kwargs)
+    init.__doc__ = original.__doc__
+    Context.init = init
 
 
-_DOMAIN_RESERVATION = None
-os.environ['ROS_DOMAIN_ID'] = _session_domain()
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.pop('ROS_LOCALHOST_ONLY', None)
-_profile = WORKSPACE / 'src' / 'actuator_bringup' / 'config' / 'fastdds_shm.xml'
-if _profile.exists():
-    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(_profile)
+def pytest_configure(config):
+    sys.addaudithook(_audit)
+    _guard_rclpy()
 
 
-def wait_for(condition, timeout_s, spin=None, period_s=0.01):
-    """Poll `condition()` until true or `timeout_s` passes; returns its last value.
-
-    `spin`, when given, is called between polls (e.g. `lambda:
-    executor.spin_once(timeout_sec=0.01)`), so callbacks run while waiting.
-    """
-    deadline = time.monotonic() + timeout_s
-    while True:
-        value = condition()
-        if value or time.monotonic() >= deadline:
-            return value
-        if spin is not None:
-            spin()
-        else:
-            time.sleep(period_s)
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.get_closest_marker('node') and not item.get_closest_marker('process'):
+            item.add_marker(pytest.mark.process)
 
 
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    _GUARD['item'] = None if item.get_closest_marker('process') else item
+    try:
+        return (yield)
+    finally:
+        _GUARD['item'] = None
+
+
+def pytest_sessionfinish(session, exitstatus):
+    left = testkit.reap()
+    if left:
+        print(f'\nconftest: killed {len(left)} process(es) a test left running: {left}',
+              file=sys.stderr)
+
+
+# ---- fixtures ------------------------------------------------------------------------------
 @pytest.fixture
 def ros_context():
     """A private, initialised rclpy Context and a SingleThreadedExecutor on it.
@@ -74,8 +133,7 @@ def ros_context():
     executor = SingleThreadedExecutor(context=context)
 
     def spin_until(condition, timeout_s=10.0):
-        return wait_for(condition, timeout_s,
-                        spin=lambda: executor.spin_once(timeout_sec=0.01))
+        return testkit.spin_until(executor, condition, timeout_s)
 
     try:
         yield context, executor, spin_until
@@ -92,4 +150,15 @@ def ros_context():
 @pytest.fixture
 def wait():
     """The bounded poll `wait_for(condition, timeout_s, spin=None)`."""
-    return wait_for
+    return testkit.wait_for
+
+
+@pytest.fixture
+def processes(tmp_path):
+    """testkit.Processes logging into tmp_path: whatever the test starts through it is
+    stopped (SIGINT, SIGTERM, SIGKILL) when the test ends, however it ends."""
+    group = testkit.Processes(tmp_path)
+    try:
+        yield group
+    finally:
+        group.stop_all()

@@ -10,7 +10,6 @@ publisher, and the queue keeps every sample through a stall of a loaded machine.
 """
 
 import contextlib
-import signal
 import subprocess
 import time
 
@@ -19,7 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from actuator_ros_utils.executables import resolve_executable
-from actuator_ros_utils.processes import stop_process
+import testkit
 
 PROBE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
                        reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -49,8 +48,8 @@ class NodeProcess:
         with open(self.log_path, 'a') as log:
             log.write(f'--- start {self.starts + 1}: {" ".join(self.argv)}\n')
             log.flush()
-            self.process = subprocess.Popen(self.argv, stdout=log, stderr=subprocess.STDOUT,
-                                            stdin=subprocess.DEVNULL)
+            self.process = testkit.adopt(subprocess.Popen(
+                self.argv, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL))
         self.started_s, self.starts = time.monotonic(), self.starts + 1
         return self
 
@@ -128,16 +127,11 @@ class Probe:
 
     def spin_until(self, condition, timeout_s: float):
         """Spin until `condition()` is true or `timeout_s` passes; its last value."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            value = condition()
-            if value or time.monotonic() >= deadline:
-                return value
-            self.executor.spin_once(timeout_sec=0.01)
+        return testkit.spin_until(self.executor, condition, timeout_s)
 
     def spin_for(self, duration_s: float) -> None:
         """Keep receiving for `duration_s` (the window a test records, not a wait for a state)."""
-        self.spin_until(lambda: False, duration_s)
+        testkit.spin_for(self.executor, duration_s)
 
     def set_parameters(self, node_name: str, **values) -> None:
         """Set parameters of a running node through its parameter service; all must succeed."""
@@ -161,12 +155,5 @@ class Probe:
 
 def stop_all(processes, timeout_s: float = 10.0) -> None:
     """SIGINT to every process still running (at once, as Ctrl-C in a launch would), then
-    SIGTERM and SIGKILL to any that is still there after timeout_s (stop_process)."""
-    running = [proc for proc in processes if proc.alive]
-    for proc in running:
-        proc.process.send_signal(signal.SIGINT)
-    for proc in running:
-        try:
-            proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            stop_process(proc.process)
+    SIGTERM and SIGKILL to any that is still there after timeout_s (testkit.stop_all)."""
+    testkit.stop_all([proc.process for proc in processes if proc.alive], timeout_s)

@@ -34,7 +34,8 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
+
+from testkit import wait_for
 
 PREFIX = 'acthost'
 SWITCH = 'switch'
@@ -103,16 +104,6 @@ def _netns_inode(name: str) -> int | None:
         return None
 
 
-def wait_until(condition, timeout_s: float, period_s: float = 0.02):
-    """Poll condition() until true or timeout_s passes; returns its last value."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        value = condition()
-        if value or time.monotonic() >= deadline:
-            return value
-        time.sleep(period_s)
-
-
 def pids_in_namespace(name: str) -> list:
     out = subprocess.run(['ip', 'netns', 'pids', name], capture_output=True, text=True,
                          check=False).stdout
@@ -144,7 +135,7 @@ def delete_namespaces(names, timeout_s: float = 5.0) -> list:
                 os.kill(pid, sig)
             except ProcessLookupError:
                 pass
-        if not pids or wait_until(lambda: not [p for p in pids if not _gone(p)], timeout_s):
+        if not pids or wait_for(lambda: not [p for p in pids if not _gone(p)], timeout_s):
             break
     for name in names:
         subprocess.run(['ip', 'netns', 'delete', name], capture_output=True, check=False)

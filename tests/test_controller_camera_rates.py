@@ -27,7 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64
 
 from actuator_ros_utils.executables import resolve_executable
-from actuator_ros_utils.processes import stop_process
+from testkit import stop_process
 from actuator_ros_utils.qos import REFERENCE_PUB_QOS, STATE_SUB_QOS
 from plant_sim.metrics import step_metrics
 

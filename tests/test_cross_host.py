@@ -28,6 +28,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import netns_hosts  # noqa: E402
+from testkit import wait_for  # noqa: E402
 from netns_hosts import HostsUnavailable, SimulatedHosts  # noqa: E402
 from netns_roles import READY_TIMEOUT_S, message_key  # noqa: E402
 
@@ -188,7 +189,7 @@ def test_leftovers_of_a_crashed_run_are_removed_and_live_ones_kept():
     try:
         subprocess.run(['ip', 'netns', 'add', stale], check=True, capture_output=True)
         orphan = subprocess.Popen(['ip', 'netns', 'exec', stale, 'sleep', '60'])
-        assert netns_hosts.wait_until(lambda: orphan.pid in netns_hosts.pids_in_namespace(stale),
+        assert wait_for(lambda: orphan.pid in netns_hosts.pids_in_namespace(stale),
                                       10.0)
         with SimulatedHosts(['y']) as hosts:
             assert stale in hosts.removed_leftovers

@@ -14,6 +14,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
 
+import testkit
 from actuator_ros_utils import topics
 
 pytestmark = pytest.mark.node
@@ -30,7 +31,6 @@ def graph():
     from rclpy.executors import SingleThreadedExecutor
 
     from angle_estimator.estimator_node import EstimatorNode
-    from conftest import wait_for
     from operator_controller.controller_node import ControllerNode
     from plant_sim.plant_node import PlantNode
 
@@ -48,7 +48,7 @@ def graph():
         executor.add_node(node)
 
     def spin_until(condition, timeout_s=10.0):
-        return wait_for(condition, timeout_s, spin=lambda: executor.spin_once(timeout_sec=0.01))
+        return testkit.spin_until(executor, condition, timeout_s)
 
     def add(node):
         nodes.append(node)

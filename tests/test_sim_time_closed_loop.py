@@ -12,7 +12,7 @@ import pytest
 from std_msgs.msg import Float64
 
 from actuator_ros_utils.executables import resolve_executable
-from actuator_ros_utils.processes import stop_process
+from testkit import stop_process
 
 # The probe is user code with default QoS (reliable, volatile, depth 10).
 DEFAULT_QOS = 10

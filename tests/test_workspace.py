@@ -40,6 +40,9 @@ THIRD_PARTY = {
 # Imported only by the workspace-level tests in tests/ (no package manifest declares them):
 # python-control has no rosdep key.
 WORKSPACE_TEST_ONLY = {'control'}
+# The workspace's test support (tests/testkit.py, on sys.path through the top conftest.py):
+# package tests import it, as they use that conftest's fixtures; no package provides it.
+WORKSPACE_TEST_SUPPORT = {'testkit'}
 
 
 def _setup_call(pkg_dir):
@@ -119,6 +122,8 @@ def test_declared_dependencies_cover_imports(pkg_dir):
         for name in sorted(_imported_top_levels(files)):
             if name in sys.stdlib_module_names or name == package.name:
                 continue
+            if files is tests and name in WORKSPACE_TEST_SUPPORT:
+                continue
             key = name if name in PACKAGE_NAMES else THIRD_PARTY.get(name)
             assert key is not None, (
                 f'{package.name} imports {name}, which has no rosdep key in THIRD_PARTY: add it '
@@ -140,9 +145,10 @@ def test_actuator_model_is_pure():
     assert 'rclpy' not in _imported_top_levels(files)
 
 
-def test_colcon_meta_names_only_workspace_packages():
+def test_colcon_meta_names_every_workspace_package():
+    """`colcon test` passes each package the same pytest arguments (importlib mode)."""
     meta = json.loads((WORKSPACE / 'colcon.meta').read_text())
-    assert set(meta['names']) <= set(PACKAGE_NAMES)
+    assert set(meta['names']) == set(PACKAGE_NAMES)
 
 
 def test_ci_runs_the_readme_test_command():
@@ -173,6 +179,7 @@ def test_share_files_installed(pkg_dir):
         assert (share / 'config' / config.name).is_file(), f'{config.name} not installed'
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('package, executable, target', ALL_SCRIPTS,
                          ids=[f'{p}/{e}' for p, e, _ in ALL_SCRIPTS])
 def test_executable_resolves_and_answers_help(package, executable, target):
@@ -193,6 +200,7 @@ def test_missing_executable_is_a_clear_error():
         resolve_executable('no_such_package', 'x')
 
 
+@pytest.mark.process
 def test_ros2_run_script_execs_like_ros2_run():
     result = subprocess.run([str(WORKSPACE / 'scripts' / 'ros2_run'), 'actuator_model',
                              'fit_model', '--help'], capture_output=True, text=True, timeout=60)

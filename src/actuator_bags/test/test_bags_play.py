@@ -170,6 +170,7 @@ def test_executable_errors_are_one_line(tmp_path, float_bag):
         in result.stderr and 'Traceback' not in result.stderr
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('damage', ['truncate', 'flip'])
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_damaged_files_are_one_error_line_for_play_and_export(tmp_path, float_bag, damage,

@@ -291,6 +291,7 @@ def read_strings(bag):
                 for m in reader.messages()]
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_a_file_size_limit_stops_the_bag_with_one_line_and_consistent_metadata(tmp_path,
                                                                                 storage):

@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from actuator_ros_utils.processes import escalate
+
 _PR_SET_PDEATHSIG = 1
 
 
@@ -53,23 +55,8 @@ class ManagedProcess:
     def stop(self, sigint_timeout_s: float = 5.0, sigterm_timeout_s: float = 3.0,
              sigkill_timeout_s: float = 3.0):
         """SIGINT, wait; SIGTERM, wait; SIGKILL. Returns the exit code (None if unknown)."""
-        for sig, timeout_s in ((signal.SIGINT, sigint_timeout_s),
-                               (signal.SIGTERM, sigterm_timeout_s),
-                               (signal.SIGKILL, sigkill_timeout_s)):
-            if self.proc.poll() is not None:
-                break
-            try:
-                self.proc.send_signal(sig)
-            except ProcessLookupError:
-                break
-            self.stopped_by = sig.name
-            try:
-                self.proc.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                continue
-            break
-        self.close_log()
-        return self.proc.poll()
+        return stop_all([self], sigint_timeout_s, sigterm_timeout_s,
+                        sigkill_timeout_s)[self.name][0]
 
     def close_log(self) -> None:
         if not self._log.closed:
@@ -93,22 +80,9 @@ def stop_all(processes: list, sigint_timeout_s: float = 5.0, sigterm_timeout_s: 
     """
     stages = ((signal.SIGINT, sigint_timeout_s), (signal.SIGTERM, sigterm_timeout_s),
               (signal.SIGKILL, sigkill_timeout_s))
-    for sig, timeout_s in stages:
-        running = [p for p in processes if p.running()]
-        if not running:
-            break
-        for proc in running:
-            try:
-                proc.proc.send_signal(sig)
-                proc.stopped_by = sig.name
-            except ProcessLookupError:
-                pass
-        deadline = time.monotonic() + timeout_s
-        for proc in running:
-            try:
-                proc.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                pass
+    sent = escalate([p.proc for p in processes], stages)
+    for proc in processes:
+        proc.stopped_by = sent.get(proc.proc, proc.stopped_by)
     results = {}
     for proc in processes:
         proc.close_log()

@@ -112,6 +112,7 @@ def own_segments(pid):
                   and p.stat().st_ino in inodes)
 
 
+@pytest.mark.process
 def test_kill_9_a_participant_then_clean_removes_its_segment_only():
     procs = [subprocess.Popen([sys.executable, '-c', PARTICIPANT], stdout=subprocess.PIPE,
                               text=True) for _ in range(2)]

@@ -16,6 +16,7 @@ import time
 
 import pytest
 import rclpy
+import testkit
 import yaml
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
@@ -82,7 +83,7 @@ def composed(wait):
     frames = helper.create_publisher(Image, topics.IMAGE, IMAGE_PUB_QOS)
 
     def spin_until(condition, timeout_s=20.0):
-        return wait(condition, timeout_s, spin=lambda: executor.spin_once(timeout_sec=0.01))
+        return testkit.spin_until(executor, condition, timeout_s)
     try:
         yield nodes, helper, frames, got, spin_until
     finally:
@@ -92,6 +93,7 @@ def composed(wait):
         rclpy.try_shutdown(context=context)
 
 
+@pytest.mark.process
 def test_each_frame_gives_one_angle_and_one_command(composed):
     controller, estimator = nodes = composed[0]
     _, helper, frames, got, spin_until = composed
@@ -124,6 +126,7 @@ def _names(helper):
     return {'controller', 'estimator'} & set(helper.get_node_names())
 
 
+@pytest.mark.process
 def test_a_name_no_node_declares_is_refused_and_the_nodes_are_released(wait):
     """The refusal names the key; the controller built before it is destroyed (a node
     left behind would still be in its context's graph, as built nodes are)."""
@@ -149,6 +152,7 @@ def test_a_name_no_node_declares_is_refused_and_the_nodes_are_released(wait):
         rclpy.try_shutdown(context=context)
 
 
+@pytest.mark.process
 def test_a_failing_hand_off_still_publishes_the_angle(wait):
     from rclpy.executors import SingleThreadedExecutor
 
@@ -165,7 +169,7 @@ def test_a_failing_hand_off_still_publishes_the_angle(wait):
     frames = helper.create_publisher(Image, topics.IMAGE, IMAGE_PUB_QOS)
     try:
         def spin_until(condition, timeout_s=20.0):
-            return wait(condition, timeout_s, spin=lambda: executor.spin_once(timeout_sec=0.01))
+            return testkit.spin_until(executor, condition, timeout_s)
         assert spin_until(lambda: frames.get_subscription_count() > 0)
         frames.publish(_frame(CameraRenderer(CameraParameters(), TABLE1.length_m), 0.5, 10**8))
         assert spin_until(lambda: angles)
@@ -206,7 +210,7 @@ def test_the_composed_process_in_a_namespace_closes_the_loop_and_fails_safe(ros_
     outsiders see /arm7/estimator and /arm7/controller, the angle with rclpy's default QoS
     and one command per angle. SIGINT: 0 Pa last and exit code 0. Started again and
     killed with SIGKILL: the plant's command timeout empties the chamber."""
-    from actuator_ros_utils.processes import stop_process
+    from testkit import stop_process
     from plant_sim.parameters import DEFAULTS as PLANT
     context, executor, spin_until = ros_context
     probe = rclpy.create_node('composed_probe', context=context)

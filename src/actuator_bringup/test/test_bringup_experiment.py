@@ -58,6 +58,7 @@ def run_dirs_of(pid):
     return list(Path(tempfile.gettempdir()).glob(f'{RUN_DIR_PREFIX}{pid}-*'))
 
 
+@pytest.mark.process
 def test_paper_scenario_over_dds_tracks_3_rad(tmp_path):
     result = run_experiment('--scenario', 'paper', '--no-compare', '--duration', 5,
                             '--image-decimation', 5, '--out', tmp_path)
@@ -93,6 +94,7 @@ def test_unique_dir_never_reuses_an_existing_directory(tmp_path):
     assert unique_dir(tmp_path, 'run') not in (tmp_path / 'run', other)
 
 
+@pytest.mark.process
 def test_help_and_unknown_scenario():
     result = run_experiment('--help', timeout_s=30)
     assert result.returncode == 0 and '--scenario' in result.stdout
@@ -101,6 +103,7 @@ def test_help_and_unknown_scenario():
     assert 'paper' in result.stderr
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('bad', [['--scenario', 'paper', '--duration', '0'],
                                  ['--domain-id', '300'], ['--namespace', '1arm'],
                                  ['--duration', '3'], ['--scenario', 'paper', '--dwell', '2'],
@@ -111,6 +114,7 @@ def test_bad_options_are_refused(tmp_path, bad):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.process
 def test_sigterm_to_the_runner_stops_every_process_and_closes_the_bag(tmp_path):
     import signal
     proc = start_experiment('--scenario', 'paper', '--no-compare', '--no-images', '--duration',
@@ -145,6 +149,7 @@ def scenario_file(tmp_path, name, reference_rad):
     return path
 
 
+@pytest.mark.process
 def test_two_runs_at_once_never_drive_each_others_plants(tmp_path):
     """Issue 9: two clones on one host, ROS_DOMAIN_ID unset, started together (both
     used domain 0 before: 195 % overshoot, exit code 0)."""
@@ -223,6 +228,7 @@ def _locked_segments(pid):
     return [p for p in Path('/dev/shm').glob('fastrtps_*_el') if p.stat().st_ino in inodes]
 
 
+@pytest.mark.process
 def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
     """Issue 14.8: SIGKILL leaves the run directory and the runner's own shared-memory
     segments; the children stop (they get SIGTERM when the runner dies) and close the
@@ -270,6 +276,7 @@ def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
                 os.kill(pid, signal.SIGKILL)
 
 
+@pytest.mark.process
 def test_composed_run_tracks_3_rad_with_estimator_and_controller_in_one_process(tmp_path):
     """--composed: the same run with actuator_bringup estimator_controller; the runner's
     checks (one publisher per topic, by node name) pass and the bag has the same topics."""

@@ -50,6 +50,7 @@ def test_shm_ports_are_read_from_their_file_names(tmp_path):
     assert shm_port_numbers(tmp_path / 'missing') == set()
 
 
+@pytest.mark.process
 def test_a_live_participant_marks_its_domain_in_use(ros_context):
     import os
     context, executor, _spin = ros_context
@@ -87,6 +88,7 @@ def test_choose_domain_skips_domains_in_use_and_reserved_ones():
     again.release()
 
 
+@pytest.mark.process
 def test_a_reservation_dies_with_its_process():
     code = ('import sys, time\n'
             'from actuator_bringup.isolation import DomainReservation\n'

@@ -80,6 +80,7 @@ def _parameters(node, spin_until, remote, names):
     return {n: parameter_value_to_python(v) for n, v in zip(names, future.result().values)}
 
 
+@pytest.mark.process
 def test_namespaced_nodes_take_the_values_of_the_shipped_files(arms, ros_context):
     import rclpy
     scenarios, procs = arms
@@ -105,6 +106,7 @@ def test_namespaced_nodes_take_the_values_of_the_shipped_files(arms, ros_context
     assert all(p.running() for p in procs), [p.log_tail() for p in procs if not p.running()]
 
 
+@pytest.mark.process
 def test_two_arms_track_their_own_references_without_crosstalk(arms, ros_context):
     import rclpy
     from std_msgs.msg import Float64

@@ -74,6 +74,7 @@ def test_parameter_files_round_trip(tmp_path):
     assert parameters_in_file(path, 'controller') == {'kp': 1.0, 'ki': 2.0}
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('ignore, stopped_by', [
     ([], 'SIGINT'), (['SIGINT'], 'SIGTERM'), (['SIGINT', 'SIGTERM'], 'SIGKILL')])
 def test_stop_escalates_sigint_sigterm_sigkill(tmp_path, ignore, stopped_by):
@@ -86,6 +87,7 @@ def test_stop_escalates_sigint_sigterm_sigkill(tmp_path, ignore, stopped_by):
     assert proc.stopped_by == stopped_by and exit_code is not None and not proc.running()
 
 
+@pytest.mark.process
 def test_stop_all_runs_each_stage_for_every_process(tmp_path):
     from actuator_bringup.processes import stop_all
     code = ('import signal, sys, time\n'

@@ -65,6 +65,7 @@ def staircase_run(tmp_path_factory):
     return result, bag, params, plan, signals, schedule, steps
 
 
+@pytest.mark.process
 def test_the_runner_never_publishes_a_level_out_of_reach(staircase_run):
     result, _bag, _params, plan, signals, schedule, _steps = staircase_run
     assert plan.left_out == (2,) and plan.requested[2] == 4.6
@@ -79,6 +80,7 @@ def test_the_runner_never_publishes_a_level_out_of_reach(staircase_run):
     assert 'settling = first time after which' in result.stdout     # definitions printed
 
 
+@pytest.mark.process
 def test_every_step_settles_over_dds_within_a_bound_noise_cannot_break(staircase_run):
     _result, _bag, params, _plan, _signals, _schedule, steps = staircase_run
     counted = counted_steps(steps)
@@ -90,6 +92,7 @@ def test_every_step_settles_over_dds_within_a_bound_noise_cannot_break(staircase
         assert 0.0 <= step.peak_pressure_pa <= params.controller.max_pressure_pa + 1e-6, step
 
 
+@pytest.mark.process
 def test_dds_and_headless_settle_within_one_camera_period(staircase_run):
     _result, bag, params, plan, signals, schedule, steps = staircase_run
     timing = sa.loop_timing(signals, PERIOD_S, analysis.image_stamps_s(bag, signals))
@@ -115,6 +118,7 @@ def test_dds_and_headless_settle_within_one_camera_period(staircase_run):
     assert 'frame -> command latency' in written['timing']
 
 
+@pytest.mark.process
 def test_analyse_gives_the_same_table_from_the_bag(staircase_run, tmp_path, capsys):
     from actuator_bringup.analyse import main as analyse_main
     _result, bag, _params, _plan, _signals, _schedule, steps = staircase_run

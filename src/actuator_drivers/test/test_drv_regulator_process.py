@@ -17,7 +17,7 @@ import rclpy
 from std_msgs.msg import Float64
 
 from actuator_ros_utils.executables import resolve_executable
-from actuator_ros_utils.processes import stop_process
+from testkit import stop_process
 from actuator_ros_utils.qos import STATE_PUB_QOS, STATE_SUB_QOS
 from actuator_ros_utils.topics import PRESSURE_CMD, PRESSURE_MEASURED, PRESSURE_OUT
 

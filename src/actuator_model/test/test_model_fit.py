@@ -181,6 +181,7 @@ def _executable(name):
     return [resolve_executable('actuator_model', name)]
 
 
+@pytest.mark.process
 @pytest.mark.parametrize('name', ['fit_model', 'model_figures'])
 def test_executables_answer_help(name):
     result = subprocess.run(_executable(name) + ['--help'], capture_output=True, text=True,
@@ -191,6 +192,7 @@ def test_executables_answer_help(name):
         assert 'pressure_pa' in result.stdout and 'angle_rad' in result.stdout
 
 
+@pytest.mark.process
 def test_fit_model_executable_on_temp_csv(tmp_path):
     csv_path = write_csv(tmp_path / 'd.csv', *synthetic())
     out = tmp_path / 'fit.yaml'

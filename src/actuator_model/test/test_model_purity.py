@@ -5,6 +5,8 @@ import re
 import subprocess
 import sys
 
+import pytest
+
 PACKAGE_DIR = pathlib.Path(__file__).resolve().parent.parent / 'actuator_model'
 
 
@@ -16,6 +18,7 @@ def test_no_rclpy_in_package_sources():
     assert offenders == []
 
 
+@pytest.mark.process
 def test_import_loads_neither_rclpy_nor_scipy_nor_matplotlib():
     code = ('import sys, actuator_model; '
             'print(sorted(m for m in ("rclpy", "scipy", "matplotlib") if m in sys.modules))')

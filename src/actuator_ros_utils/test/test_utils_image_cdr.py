@@ -361,6 +361,7 @@ def faults_per_frame(mode):
     return out[0] == 'True', float(out[1])
 
 
+@pytest.mark.process
 def test_malloc_tuning_keeps_frame_pages_mapped():
     tuned, faults = faults_per_frame('tuned')  # in a child: the tuning is process-wide
     if not tuned:

@@ -25,6 +25,7 @@ def test_an_unknown_executor_names_the_choices(value):
         node_main.executor_choice({'ACTUATOR_ROS_EXECUTOR': value})
 
 
+@pytest.mark.process
 def test_make_executor(ros_context):
     from rclpy.executors import SingleThreadedExecutor
     context, _executor, _spin = ros_context

@@ -111,6 +111,7 @@ def test_cli_reports_unreadable_and_markerless_images(tmp_path, capsys):
     assert 'calibration failed' in capsys.readouterr().err
 
 
+@pytest.mark.process
 def test_cli_runs_as_a_program_with_help():
     result = subprocess.run([sys.executable, '-m', 'angle_estimator.calibrate', '--help'],
                             capture_output=True, text=True, timeout=60)

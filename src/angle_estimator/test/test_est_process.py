@@ -20,7 +20,7 @@ from sensor_msgs.msg import Image
 from actuator_model import TABLE1
 from actuator_ros_utils.executables import resolve_executable
 from actuator_ros_utils.image_cdr import decode_image
-from actuator_ros_utils.processes import stop_process
+from testkit import stop_process
 from plant_sim.camera import DEFAULT_SCALE_PX_PER_M, CameraParameters, CameraRenderer
 
 DEFAULT_QOS = 10  # the user publisher of images: default QoS

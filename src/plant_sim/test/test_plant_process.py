@@ -8,7 +8,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
 
 from actuator_ros_utils.executables import resolve_executable
-from actuator_ros_utils.processes import stop_process
+from testkit import stop_process
 
 # The peers in these tests are user code with default QoS (reliable, volatile, depth 10).
 DEFAULT_QOS = 10

@@ -1,0 +1,79 @@
+"""The fast lane is enforced: in a test without the `process` marker, starting a workspace
+executable or a Python child, or initialising rclpy, fails loudly (conftest.py's guard);
+other tools still run, and `node` tests count as `process` tests."""
+
+import subprocess
+import sys
+
+import pytest
+
+import conftest
+import testkit
+
+
+@pytest.fixture
+def guarded(request):
+    """The guard as an unmarked test sees it (this test's own marker notwithstanding)."""
+    saved = conftest._GUARD['item']
+    conftest._GUARD['item'] = request.node
+    try:
+        yield
+    finally:
+        conftest._GUARD['item'] = saved
+
+
+@pytest.mark.parametrize('argv', [
+    [sys.executable, '-c', 'pass'],
+    [str(testkit.WORKSPACE / 'scripts' / 'ros2_run'), 'plant_sim', 'plant'],
+    ['bash', str(testkit.WORKSPACE / 'scripts' / 'run_experiment.sh'), '--help'],
+    ['python3', '-c', 'pass'],
+])
+def test_an_unmarked_test_cannot_start_a_project_process(guarded, argv):
+    with pytest.raises(conftest.MissingProcessMarker, match='pytest.mark.process'):
+        subprocess.run(argv, capture_output=True, timeout=30)
+
+
+def test_an_unmarked_test_cannot_initialise_rclpy(guarded):
+    rclpy = pytest.importorskip('rclpy')
+    with pytest.raises(conftest.MissingProcessMarker, match='initialises rclpy'):
+        rclpy.init(context=rclpy.Context())
+
+
+def test_an_unmarked_test_may_run_other_tools(guarded):
+    assert subprocess.run(['true'], timeout=30).returncode == 0
+
+
+def test_node_tests_are_process_tests():
+    class Item:
+        def __init__(self, *names):
+            self.marks = set(names)
+
+        def get_closest_marker(self, name):
+            return name if name in self.marks else None
+
+        def add_marker(self, mark):
+            self.marks.add(mark.name)
+    node, pure = Item('node'), Item()
+    conftest.pytest_collection_modifyitems(None, [node, pure])
+    assert node.marks == {'node', 'process'} and pure.marks == set()
+
+
+def test_the_guard_is_on_in_an_unmarked_test():
+    """This test is unmarked, so the guard is on here; outside a test it is off."""
+    assert conftest._GUARD['item'] is not None
+
+
+def test_wait_for_returns_the_last_value_and_bounds_the_wait():
+    values = iter([0, 0, 5])
+    assert testkit.wait_for(lambda: next(values), 10.0) == 5
+    assert testkit.wait_for(lambda: [], 0.05) == []
+
+
+@pytest.mark.process
+def test_stop_process_escalates_to_sigkill_for_a_child_that_ignores_sigterm(tmp_path):
+    code = ('import signal, sys, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); '
+            'print("ready", flush=True); time.sleep(60)')
+    proc = testkit.start([sys.executable, '-c', code], tmp_path / 'stubborn.log')
+    assert testkit.wait_for(lambda: 'ready' in testkit.log_tail(proc.log_path), 30.0)
+    assert testkit.stop_process(proc, timeout_s=0.5) == -9
+    assert testkit.reap() == []
