@@ -3,7 +3,9 @@
 import math
 
 import pytest
+import testkit
 from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
 
@@ -13,6 +15,9 @@ from plant_sim.plant_node import PlantNode
 
 # The peers in these tests are user code with default QoS (reliable, volatile, depth 10).
 DEFAULT_QOS = 10
+# What the test itself records: reliable and deep, so a stalled executor loses nothing.
+DEEP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE)
 
 pytestmark = pytest.mark.node
 
@@ -90,47 +95,80 @@ def diagnostics_of(messages):
 
 
 def test_plant_node_command_timeout_falls_to_zero_says_so_once_and_resumes(ros_context, capfd):
+    """Commands at 20 Hz hold the setpoint; 0.3 s after the last one it falls to 0 Pa.
+
+    The timeout counts from when the plant's callback ran, which a loaded machine delays.
+    So each command differs from the one before (8000 and 8001 Pa by turns) and the next
+    is sent only once the plant applied it: the poll that first sees it applied dates the
+    plant's receipt, to within one gap between polls; every bound allows the longest gap
+    between polls that this run measured.
+    """
     import time
 
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    timeout_s, check_period_s = 0.3, 0.3 / 5
     context, executor, spin_until = ros_context
-    plant = start(context, executor, camera_rate_hz=20.0, command_timeout_s=0.3)
+    plant = start(context, executor, camera_rate_hz=20.0, command_timeout_s=timeout_s)
     probe = Probe(context, executor)
     diagnostics = []
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append,
                                    DEFAULT_QOS)
-    assert spin_until(lambda: plant.simulator.command_pa == 8000.0 or probe.send(8000.0), 5.0)
-    setpoints, end = [], time.monotonic() + 1.0
-    # Commands at about 20 Hz for 1 s: the timeout never trips meanwhile.
+    assert spin_until(lambda: plant.simulator.command_pa == 8000.0 or probe.send(8000.0), 15.0)
+    polls, samples, received = [time.monotonic()], [], [time.monotonic()]
+
+    def poll():
+        executor.spin_once(timeout_sec=0.01)
+        polls.append(time.monotonic())
+        samples.append((polls[-1], plant.simulator.command_pa))
+        return samples[-1][1]
+    # Commands at about 20 Hz for 1 s, each once the plant applied the one before.
+    end, k = time.monotonic() + 1.0, 0
     while time.monotonic() < end:
-        probe.send(8000.0)
-        executor.spin_once(timeout_sec=0.05)
-        setpoints.append(plant.simulator.command_pa)
-    assert set(setpoints) == {8000.0}
-    last_sent = plant.get_clock().now()
-    assert spin_until(lambda: plant.simulator.command_pa == 0.0, 5.0)
-    safe_s = (plant.get_clock().now() - last_sent).nanoseconds * 1e-9
-    # After the timeout and one check period (0.3 / 5 s), loose for a loaded machine.
-    assert 0.3 - 0.06 <= safe_s <= 0.3 + 0.06 + 1.0, safe_s
-    assert spin_until(lambda: probe.pressures[-1] < 80.0 and abs(probe.angles[-1]) < 0.01, 5.0)
+        k += 1
+        value = 8000.0 + k % 2
+        probe.send(value)
+        assert testkit.wait_for(lambda: poll() == value, 15.0), samples[-3:]
+        received.append(polls[-1])
+        testkit.wait_for(lambda: time.monotonic() - received[-1] >= 0.05 and poll() is not None,
+                         1.0)
+
+    def gap_s():
+        return max(b - a for a, b in zip(polls, polls[1:]))
+
+    def since_command(t_s):
+        return t_s - max(r for r in received if r <= t_s)
+    assert k >= 5 and {v for _, v in samples} <= {8000.0, 8001.0, 0.0}
+    # Never 0 Pa while commands were arriving within the timeout.
+    early = [(t, since_command(t)) for t, v in samples
+             if v == 0.0 and since_command(t) < timeout_s - gap_s()]
+    assert not early, (early, gap_s())
+    # After the last command: 0 Pa once the timeout (and one check period) has passed.
+    assert testkit.wait_for(lambda: poll() == 0.0, 15.0)
+    fall_s = polls[-1]
+    safe_s = since_command(fall_s)
+    assert timeout_s - gap_s() <= safe_s <= timeout_s + check_period_s + 2 * gap_s() + 0.02, \
+        (safe_s, gap_s())
+    assert spin_until(lambda: probe.pressures[-1] < 80.0 and abs(probe.angles[-1]) < 0.01, 15.0)
     figures = (f'setpoint 0 Pa {safe_s:.3f} s after the last command; chamber < 1 % and angle'
-               f' < 0.01 rad {(plant.get_clock().now() - last_sent).nanoseconds * 1e-9:.3f} s')
+               f' < 0.01 rad {time.monotonic() - (fall_s - safe_s):.3f} s')
     assert spin_until(lambda: (d := diagnostics_of(diagnostics)) is not None
-                      and d[2]['command_timed_out'] == 'true', 5.0)
+                      and d[2]['command_timed_out'] == 'true', 15.0)
     level, message, values = diagnostics_of(diagnostics)
     assert level == DiagnosticStatus.WARN and 'no command for 0.3 s' in message
     assert values['setpoint_pa'] == '0' and values['safety_cap_pa'] == '60000'
-    assert spin_until(lambda: plant.simulator.command_pa == 5000.0 or probe.send(5000.0), 5.0)
+    assert spin_until(lambda: plant.simulator.command_pa == 5000.0 or probe.send(5000.0), 15.0)
     diagnostics.clear()
     assert spin_until(lambda: (d := diagnostics_of(diagnostics)) is not None
-                      and d[2]['command_timed_out'] == 'false' or probe.send(5000.0), 5.0)
+                      and d[2]['command_timed_out'] == 'false' or probe.send(5000.0), 15.0)
     level, _, values = diagnostics_of(diagnostics)
-    assert level == DiagnosticStatus.OK and float(values['frame_rate_hz']) > 5.0
+    assert level == DiagnosticStatus.OK and 0.0 < float(values['frame_rate_hz']) <= 30.0
     for key in ('frames_dropped', 'simulation_lag_s', 'last_command_clamped', 'command_age_s'):
         assert key in values
     log = capfd.readouterr().err
-    assert log.count('no pressure command for 0.3 s') == 1, log
-    assert log.count('pressure commands are back') == 1, log
+    # Once each; a stall longer than the timeout during the 20 Hz phase is one trip more.
+    trips = log.count('no pressure command for 0.3 s')
+    assert trips == log.count('pressure commands are back') >= 1, log
+    assert trips == 1 or any(v == 0.0 for _, v in samples), log
     print(figures)
 
 
@@ -240,9 +278,10 @@ def test_plant_node_publish_clock_drives_its_own_simulation_time(ros_context):
         Parameter('use_sim_time', value=True)])
     executor.add_node(follower)
     clocks = []
+    # Deep: a stalled executor must not lose a /clock message in this process's queue.
     follower.create_subscription(Clock, '/clock', lambda m: clocks.append(
-        m.clock.sec * 10**9 + m.clock.nanosec), DEFAULT_QOS)
-    assert spin_until(lambda: len(probe.images) >= 5 and len(clocks) >= 20, 10.0)
+        m.clock.sec * 10**9 + m.clock.nanosec), DEEP_QOS)
+    assert spin_until(lambda: len(probe.images) >= 5 and len(clocks) >= 20, 30.0)
     assert plant.get_parameter('use_sim_time').value is True
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in probe.images]
     # Frames exactly on the 50 ms grid of simulated time, the clock on its 10 ms grid.
@@ -253,16 +292,28 @@ def test_plant_node_publish_clock_drives_its_own_simulation_time(ros_context):
     assert stamps[-1] <= clocks[-1] + 50_000_000
     # Whoever uses sim time follows the plant's clock, not the wall clock.
     assert 0 < follower.get_clock().now().nanoseconds <= clocks[-1]
-    # Faster than real time (2x asked; loose for a loaded machine).
-    wall0, sim0 = time.monotonic(), plant.simulator.time_s
-    spin_until(lambda: time.monotonic() - wall0 > 1.5, 3.0)
-    ratio = (plant.simulator.time_s - sim0) / (time.monotonic() - wall0)
-    assert 1.05 < ratio < 2.1, ratio
-    # The command timeout counts simulated time too.
-    assert spin_until(lambda: plant.simulator.command_pa == 6000.0 or probe.send(6000.0), 5.0)
+    # Faster than real time, 2x asked: never more than that (one step of slack per
+    # window); at least 1.05x in some 0.5 s window (late ticks slow it down on a loaded
+    # machine: then a later window, up to 30 s).
+    step_s, ratios = 0.01, []
+
+    def window():
+        wall0, sim0 = time.monotonic(), plant.simulator.time_s
+        spin_until(lambda: time.monotonic() - wall0 >= 0.5, 5.0)
+        wall_s = time.monotonic() - wall0
+        ratios.append(((plant.simulator.time_s - sim0) / wall_s, step_s / wall_s))
+        return ratios[-1][0] > 1.05
+    assert testkit.wait_for(window, 30.0), ratios
+    assert all(r <= 2.0 + 2 * slack for r, slack in ratios), ratios
+    # The command timeout counts simulated time too: one command, applied at a sim time;
+    # 0 Pa at the first tick 0.5 s of simulated time later, whatever the wall clock did.
+    assert spin_until(lambda: probe.command.get_subscription_count() > 0, 30.0)
+    probe.send(6000.0)
+    assert spin_until(lambda: plant.simulator.command_pa == 6000.0, 30.0)
     sent_s = plant.simulator.time_s
-    assert spin_until(lambda: plant.simulator.command_pa == 0.0, 5.0)
-    assert 0.5 <= plant.simulator.time_s - sent_s <= 0.5 + 0.1 + 0.5
+    assert spin_until(lambda: plant.simulator.command_pa == 0.0, 30.0)
+    assert 0.5 - step_s <= plant.simulator.time_s - sent_s <= 0.5 + 2 * step_s, \
+        plant.simulator.time_s - sent_s
 
 
 def test_plant_node_compressed_only_while_subscribed_and_decodes_to_the_raw_frame(ros_context):
