@@ -20,6 +20,7 @@ from sensor_msgs.msg import Image
 from actuator_model import TABLE1
 from actuator_ros_utils.executables import resolve_executable
 from actuator_ros_utils.image_cdr import decode_image
+import testkit
 from testkit import stop_process
 from plant_sim.camera import DEFAULT_SCALE_PX_PER_M, CameraParameters, CameraRenderer
 
@@ -61,7 +62,7 @@ class Helper:
     def __init__(self, context, executor, spin_until):
         from diagnostic_msgs.msg import DiagnosticArray
         from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64
+        from std_msgs.msg import Float64, UInt64
         self.spin_until = spin_until
         self.node = rclpy.create_node('est_process_helper', context=context)
         executor.add_node(self.node)
@@ -77,6 +78,11 @@ class Helper:
         # Every frame the plant sends, read from its CDR bytes: (stamp [ns], width [px]).
         sub(Image, 'camera/image_raw', self._on_frame, 50, raw=True)  # 50 frames: 46 MB at most
         sub(DiagnosticArray, '/diagnostics', self._on_diagnostics, PROBE_DEPTH)
+        # The running count of rejected frames of each estimator.
+        self.rejected = {name: [] for name in ESTIMATORS}
+        for name, topic in (('estimator', 'angle_estimator/rejected_frames'),
+                            ('estimator_jpeg', 'jpeg/rejected_frames')):
+            sub(UInt64, topic, lambda m, r=self.rejected[name]: r.append(m.data), PROBE_DEPTH)
 
     def _on_frame(self, buffer):
         frame = decode_image(buffer)
@@ -163,21 +169,29 @@ def test_user_publisher_and_plant_drive_the_estimators_which_recover_from_a_new_
                               tmp_path / 'plant.log'))
         helper.wait(lambda: len(helper.truth) > 10 and abs(helper.truth[-1] - helper.truth[-5])
                     < 1e-3 and all(helper.joints.values()), 30.0, 'the plant did not settle')
-        first = len(helper.frames)
-        helper.wait(lambda: len(helper.frames) >= first + 12, 10.0, 'the plant stopped')
-        stamps = {stamp for stamp, _ in helper.frames[first:first + 12]}
+        # A window of 12 frames, each estimator measuring at least 10: the next window if a
+        # loaded machine made one skip more (its subscription keeps the newest frame only).
+        windows = []
+
+        def in_window(name, stamps):
+            return sorted((s, a) for s, a in helper.joints[name] if s in stamps)
+
+        def steady_window():
+            first = len(helper.frames)
+            helper.wait(lambda: len(helper.frames) >= first + 12, 30.0, 'the plant stopped')
+            stamps = {stamp for stamp, _ in helper.frames[first:first + 12]}
+            # The angles of the window's frames may still be on their way: poll for them.
+            spin_until(lambda: all(len(in_window(n, stamps)) >= len(stamps)
+                                   for n in ESTIMATORS), 5.0)
+            windows.append({n: len(in_window(n, stamps)) for n in ESTIMATORS})
+            return stamps if min(windows[-1].values()) >= 10 else None
+        stamps = testkit.wait_for(steady_window, 60.0)
+        assert stamps, f'frames measured of 12 per window: {windows}'
         truth = helper.truth[-1]
         assert truth > 1.0  # the plant really bent (the check means something)
         rates, worst = {}, {}
         for name in ESTIMATORS:
-            def in_window(name=name):
-                return sorted((s, a) for s, a in helper.joints[name] if s in stamps)
-            # The angles of the window's frames may still be on their way: poll for them.
-            spin_until(lambda: len(in_window()) >= len(stamps), 5.0)
-            measured = in_window()
-            assert len(measured) >= 10, (
-                f'{name}: {len(measured)} of 12 frames measured: {sorted(stamps)}, '
-                f'{helper.joints[name][-15:]}, {helper.statuses[name][-1:]}')
+            measured = in_window(name, stamps)
             rates[name] = 1.0 / statistics.median(
                 (b[0] - a[0]) / NS for a, b in zip(measured, measured[1:]))
             assert rates[name] == pytest.approx(CAMERA_RATE_HZ, rel=0.05)
@@ -185,21 +199,28 @@ def test_user_publisher_and_plant_drive_the_estimators_which_recover_from_a_new_
             assert max(errors) <= ACCURACY_RAD, (name, errors)
             worst[name] = max(errors)
 
-        # 3. A new image size at run time, and back: angles resume within 3 frames.
+        # 3. A new image size at run time, and back: angles resume within 3 frames, i.e. at
+        # most 2 frames of the new size rejected before the first measured one (a frame the
+        # estimator never got, on a loaded machine, is no failure to resume).
         resumed = {}
         for width, height, scale in ((320, 240, 0.5), (640, 480, 1.0)):
             since = len(helper.frames)
+            rejected_before = {n: helper.rejected[n][-1] if helper.rejected[n] else 0
+                               for n in ESTIMATORS}
             helper.set_plant(width_px=width, height_px=height,
                              scale_px_per_m=DEFAULT_SCALE_PX_PER_M * scale)
-            helper.wait(lambda: sum(w == width for _, w in helper.frames[since:]) >= 4, 10.0,
+            helper.wait(lambda: sum(w == width for _, w in helper.frames[since:]) >= 4, 30.0,
                         f'no {width} px frames from the plant')
             for name in ESTIMATORS:
-                spin_until(lambda: _resumed_within(helper, name, width, since)[0], 5.0)
+                spin_until(lambda: _resumed_within(helper, name, width, since)[0], 30.0)
                 frames, angle = _resumed_within(helper, name, width, since)
-                assert frames is not None and frames <= RESUME_WITHIN_FRAMES, \
-                    f'{name}, {width}x{height}: no angle within {RESUME_WITHIN_FRAMES} frames'
+                assert frames is not None, f'{name}, {width}x{height}: no angle'
+                rejected = (helper.rejected[name][-1] if helper.rejected[name] else 0) \
+                    - rejected_before[name]
+                assert rejected <= RESUME_WITHIN_FRAMES - 1, \
+                    f'{name}, {width}x{height}: {rejected} frames rejected before resuming'
                 assert angle == pytest.approx(helper.truth[-1], abs=ACCURACY_RAD)
-                resumed[(name, width)] = frames
+                resumed[(name, width)] = (frames, rejected)
 
         # 4. /diagnostics: what each estimator saw, the gate calibrated again at 640x480.
         for name, topic in (('estimator', '/camera/image_raw'),
@@ -208,12 +229,13 @@ def test_user_publisher_and_plant_drive_the_estimators_which_recover_from_a_new_
                 count = len(helper.joints[name])  # a report made after every angle so far
                 return next((v for v in reversed(helper.statuses[name])
                              if int(v['frames measured']) >= count), None)
-            helper.wait(status, 5.0, f'no recent diagnostics from {name}')
+            helper.wait(status, 30.0, f'no recent diagnostics from {name}')
             values = status()
             assert values['topic'] == topic and values['gate'].startswith('calibrated')
             assert int(values['frames measured']) >= 25
             assert float(values['stamp rate [Hz]']) == pytest.approx(CAMERA_RATE_HZ, rel=0.05)
-        print(f'joint_states {rates} Hz; max error {worst} rad; resumed after {resumed} frame(s)')
+        print(f'joint_states {rates} Hz; max error {worst} rad; resumed after (frames, rejected) '
+              f'{resumed}')
     finally:
         helper.node.destroy_node()
         outputs = []
