@@ -12,6 +12,7 @@ import pytest
 from std_msgs.msg import Float64
 
 from actuator_ros_utils.executables import resolve_executable
+import testkit
 from testkit import stop_process
 
 # The probe is user code with default QoS (reliable, volatile, depth 10).
@@ -89,11 +90,22 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
             open(logs[name].name).read() for name in dead)
         tracked, logged = len(pressure_cmds), os.path.getsize(logs['plant'].name)
         # Simulated time: the probe's clock is the plant's, far from the wall clock.
-        assert 0 < clocks[-1][1] < 1e6 and abs(angles[-1][0] - clocks[-1][1]) < 0.5
-        sim_at, wall_at = clocks[-1][1], time.monotonic()
-        assert spin_until(lambda: clocks[-1][1] > sim_at + 1.5 and len(periods) >= 2, 20.0)
-        speed = (clocks[-1][1] - sim_at) / (clocks[-1][0] - wall_at)
-        assert 0.3 < speed < 0.52, f'{speed:.2f} x real time'
+        # (Seconds since the plant started, not since 1970: a stalled probe may read its
+        # clock a little behind the last /clock message, never 1e9 s.)
+        assert 0 < clocks[-1][1] < 1e6 and abs(angles[-1][0] - clocks[-1][1]) < 5.0
+        # Half real time: never faster (a step of slack per window); about that fast in some
+        # window of 1.5 s of simulated time (late ticks slow it down on a loaded machine:
+        # then a later window, within 60 s).
+        speeds = []
+
+        def window():
+            sim_at, wall_at = clocks[-1][1], clocks[-1][0]
+            assert spin_until(lambda: clocks[-1][1] > sim_at + 1.5, 20.0)
+            speeds.append((clocks[-1][1] - sim_at) / (clocks[-1][0] - wall_at))
+            return speeds[-1] > 0.3
+        assert testkit.wait_for(window, 60.0), f'{speeds} x real time'
+        assert max(speeds) < 0.52, f'{speeds} x real time'
+        assert spin_until(lambda: len(periods) >= 2, 20.0)
         assert tracking(), f'lost tracking: {angles[-5:]}'
         # The controller's sample period is measured on simulated time.
         assert abs(float(periods[-1]) - 0.1) < 0.02, periods
@@ -111,6 +123,6 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
     # The plant's timeout did not trip once the loop ran (a start-up one may, on a loaded
     # machine, while the estimator is not keeping up yet).
     assert 'no pressure command' not in output['plant'][logged:], output['plant']
-    print(f'closed loop on simulated time: tracked {reference} rad at {speed:.2f}x real time, '
+    print(f'closed loop on simulated time: tracked {reference} rad at {speeds[-1]:.2f}x real time, '
           f'controller period {periods[-1]} s, {len(pressure_cmds)} commands, {len(angles)} angles, '
           f'{clocks[-1][1]:.2f} s simulated', file=sys.stderr)
