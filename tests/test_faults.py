@@ -88,10 +88,17 @@ STARTUP_CASES = {
 }
 #: the executables a case applies to (actuator_yaml: the plant's true actuator)
 STARTUP_APPLIES = {'broken actuator_yaml': ('plant',)}
+#: The node executables parse their arguments in one place (actuator_ros_utils' run_node,
+#: every case tested on its own in test_utils_node_main.py): the plant gets every case, the
+#: other nodes the two that involve their own files and parameters; record and play parse
+#: theirs themselves and get every case.
+RUN_NODE_EXECUTABLES = ('estimator', 'camera', 'regulator')
+RUN_NODE_CASES = ('yaml syntax error', 'empty -p value')
 STARTUP_PARAMS = [
     pytest.param(exe, case, id=f'{exe}-{case}')
     for exe in STARTUP_EXECUTABLES for case in STARTUP_CASES
-    if exe in STARTUP_APPLIES.get(case, STARTUP_EXECUTABLES)]
+    if exe in STARTUP_APPLIES.get(case, STARTUP_EXECUTABLES)
+    and (exe not in RUN_NODE_EXECUTABLES or case in RUN_NODE_CASES)]
 STARTUP_TEST = 'test_a_start_up_error_is_one_line_and_a_non_zero_exit_code'
 
 

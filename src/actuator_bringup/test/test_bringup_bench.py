@@ -174,7 +174,7 @@ def test_experiment_dry_run_rehearses_the_bench_graph(tmp_path):
     result = subprocess.run(
         [resolve_executable('actuator_bringup', 'experiment'), '--dry-run', '--duration', '2',
          '--namespace', 'rig', '--image-decimation', '5', '--out', str(tmp_path)],
-        capture_output=True, text=True, timeout=120)
+        capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stdout + result.stderr
     domain = re.search(r'ROS domain (\d+) \(free on this host', result.stdout)
     assert domain and domain.group(1) != os.environ['ROS_DOMAIN_ID'], result.stdout

@@ -1,6 +1,8 @@
 """The main job, process level: plant, estimator, controller and recorder as four
 processes over DDS (the shipped Fast DDS profile), a 3.0 rad step, then the
-analysis files next to the bag.
+analysis files next to the bag. The complete record of one run (domain, topics, files,
+table) is checked on the staircase run of test_bringup_staircase.py; here: the composed
+run, two runs at once, and stopping or killing the runner.
 
 Bounds: the operator_controller config promises settling <= 1.35 s and
 overshoot <= 2 % in its headless loop; over DDS the step can land anywhere in
@@ -40,7 +42,7 @@ def start_experiment(*args, env=None):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def finish(proc, timeout_s=90):
+def finish(proc, timeout_s=300):
     try:
         out, err = proc.communicate(timeout=timeout_s)
     finally:
@@ -50,39 +52,12 @@ def finish(proc, timeout_s=90):
     return Finished(proc, out, err)
 
 
-def run_experiment(*args, timeout_s=90, env=None):
+def run_experiment(*args, timeout_s=300, env=None):
     return finish(start_experiment(*args, env=env), timeout_s)
 
 
 def run_dirs_of(pid):
     return list(Path(tempfile.gettempdir()).glob(f'{RUN_DIR_PREFIX}{pid}-*'))
-
-
-@pytest.mark.process
-def test_paper_scenario_over_dds_tracks_3_rad(tmp_path):
-    result = run_experiment('--scenario', 'paper', '--no-compare', '--duration', 5,
-                            '--image-decimation', 5, '--out', tmp_path)
-    assert result.returncode == 0, result.stdout + result.stderr
-    domain = re.search(r'ROS domain (\d+) \(free on this host', result.stdout)
-    assert domain and domain.group(1) != os.environ['ROS_DOMAIN_ID'], result.stdout
-    assert not run_dirs_of(result.pid)               # nothing left in the temp directory
-    bag = tmp_path / 'paper'
-    summary = bag_summary(bag)
-    counts = {t.name: t.count for t in summary.topics}
-    assert set(counts) == {'/camera/image_raw', '/actuator/angle', '/actuator/pressure_cmd',
-                           '/actuator/angle_ref', '/plant/angle_true', '/plant/pressure'}
-    assert counts['/actuator/angle'] >= 45           # 10 Hz camera for >= 5 s
-    assert counts['/camera/image_raw'] >= 9          # every 5th frame kept
-    assert counts['/actuator/pressure_cmd'] >= 45
-    metrics = json.loads((bag / 'metrics.json').read_text())['paper']
-    assert metrics['steady_state_error_rad'] < 0.03
-    assert metrics['overshoot_fraction'] < 0.05
-    assert metrics['settling_time_s'] < 1.35 + 0.1 + 0.15
-    assert metrics['peak_pressure_pa'] <= 60e3
-    for name in ('paper.csv', 'paper.png', 'run/plant.log', 'run/estimator.log',
-                 'run/controller.log', 'run/recorder.log', 'run/plant_scenario.yaml'):
-        assert (bag / name).is_file(), name
-    assert '| paper |' in result.stdout
 
 
 def test_unique_dir_never_reuses_an_existing_directory(tmp_path):

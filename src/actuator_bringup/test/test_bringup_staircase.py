@@ -28,6 +28,7 @@ periods.
 
 import json
 import math
+import pathlib
 import subprocess
 
 import pytest
@@ -76,9 +77,17 @@ def staircase_run(tmp_path_factory):
                             staircase={'levels': LEVELS, 'dwell_s': DWELL_S})
     path = tmp / 'scenario_short_staircase.yaml'
     path.write_text(yaml.safe_dump(data))
-    result = subprocess.run([resolve_executable('actuator_bringup', 'experiment'),
+    proc = subprocess.Popen([resolve_executable('actuator_bringup', 'experiment'),
                              '--scenario', str(path), '--out', str(tmp)],
-                            capture_output=True, text=True, timeout=600)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        out, err = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    result = subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+    result.pid = proc.pid
     assert result.returncode == 0, result.stdout + result.stderr
     scenario = load_scenario(str(path))
     params = loop_parameters(scenario)
@@ -88,6 +97,34 @@ def staircase_run(tmp_path_factory):
     schedule = sa.recorded_schedule(signals, plan.schedule)
     steps = sa.run_steps(signals, schedule, plan.reach.top_rad)
     return result, bag, params, plan, signals, schedule, steps
+
+
+@pytest.mark.process
+def test_the_run_leaves_a_complete_record_from_a_domain_of_its_own(staircase_run):
+    """The runner's own domain (not the session's), nothing left in the temp directory, the
+    six topics recorded (frames decimated), the files next to the bag, the table printed."""
+    import os
+    import re
+    import tempfile
+
+    from actuator_bags.bag_reader import bag_summary
+    from actuator_bringup.cleanup import RUN_DIR_PREFIX
+    result, bag, _params, _plan, _signals, _schedule, _steps = staircase_run
+    domain = re.search(r'ROS domain (\d+) \(free on this host', result.stdout)
+    assert domain and domain.group(1) != os.environ['ROS_DOMAIN_ID'], result.stdout
+    assert not list(pathlib.Path(tempfile.gettempdir()).glob(f'{RUN_DIR_PREFIX}{result.pid}-*'))
+    counts = {t.name: t.count for t in bag_summary(bag).topics}
+    assert set(counts) == {'/camera/image_raw', '/actuator/angle', '/actuator/pressure_cmd',
+                           '/actuator/angle_ref', '/plant/angle_true', '/plant/pressure'}
+    run_s = len(LEVELS) * DWELL_S
+    assert counts['/actuator/angle'] >= 9 * run_s                   # 10 Hz camera
+    assert counts['/actuator/pressure_cmd'] >= 9 * run_s
+    assert 0.8 * run_s <= counts['/camera/image_raw'] <= 0.2 * counts['/actuator/angle']
+    for name in ('short_staircase.csv', 'short_staircase.png', 'run/plant.log',
+                 'run/estimator.log', 'run/controller.log', 'run/recorder.log',
+                 'run/plant_scenario.yaml'):
+        assert (bag / name).is_file(), name
+    assert f'bag, CSV, metrics.json and plot in {bag}' in result.stdout, result.stdout
 
 
 @pytest.mark.process
