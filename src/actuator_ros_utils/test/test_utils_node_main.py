@@ -23,7 +23,7 @@ def start(*ros_args, executor=None, **kwargs):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
-@pytest.mark.parametrize('args, words', [
+STARTUP_ERRORS = [
     (['--params-file', '{tmp}/broken.yaml'], 'is not valid YAML at line 2'),
     (['--params-file', '{tmp}/list.yaml'], 'must be a mapping of node names'),
     (['--params-file', '{tmp}/missing.yaml'], 'does not exist'),
@@ -32,11 +32,31 @@ def start(*ros_args, executor=None, **kwargs):
     (['-p', 'levl:=1.0'], "unknown parameter for node /safe_stop: 'levl' (did you mean level?)"),
     (['-p', 'level:=11.0'], 'level'),
     (['-p', 'fail_on_start:=true'], 'asked to fail'),
-])
-def test_start_up_errors_are_one_line_and_exit_code_2(tmp_path, args, words):
-    (tmp_path / 'broken.yaml').write_text('a: [1\n')
-    (tmp_path / 'list.yaml').write_text('- 1\n')
-    proc = start(*[a.format(tmp=tmp_path) for a in args])
+]
+
+
+@pytest.fixture(scope='module')
+def startup_errors(tmp_path_factory):
+    """Every start-up error case started at once (each is an interpreter importing rclpy:
+    side by side they overlap): index -> the Popen, its output read by the test."""
+    tmp = tmp_path_factory.mktemp('startup')
+    (tmp / 'broken.yaml').write_text('a: [1\n')
+    (tmp / 'list.yaml').write_text('- 1\n')
+    procs = [start(*[a.format(tmp=tmp) for a in args]) for args, _ in STARTUP_ERRORS]
+    try:
+        yield procs
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+            proc.communicate(timeout=10)
+
+
+@pytest.mark.parametrize('case', range(len(STARTUP_ERRORS)),
+                         ids=[words for _, words in STARTUP_ERRORS])
+def test_start_up_errors_are_one_line_and_exit_code_2(startup_errors, case):
+    words = STARTUP_ERRORS[case][1]
+    proc = startup_errors[case]
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 2, err
     lines = [line for line in err.splitlines() if line.strip()]
@@ -53,56 +73,85 @@ def test_an_unknown_executor_is_refused_in_one_line():
                            'single'), err
 
 
-def _peer(ros_context):
+SHUTDOWN_CASES = [(sig, executor) for executor in ('events', 'single')
+                  for sig in (signal.SIGINT, signal.SIGTERM)]
+ERROR_CASES = ['events', 'single']
+
+
+@pytest.fixture(scope='module')
+def nodes():
+    """Every running node these tests stop, started at once (each in a namespace of its own,
+    so their start-up and discovery overlap instead of adding up), and the test's peer
+    recording each one's `value`: key -> SimpleNamespace(proc, got, fail)."""
+    from types import SimpleNamespace
+
     import rclpy
+    from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64
-    context, executor, spin_until = ros_context
+
+    import testkit
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
     peer = rclpy.create_node('safe_stop_peer', context=context)
     executor.add_node(peer)
-    got = []
-    peer.create_subscription(Float64, 'value', lambda m: got.append(m.data), 10)
-    return got, spin_until
-
-
-@pytest.mark.parametrize('executor', ['events', 'single'])
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
-def test_on_shutdown_publishes_before_the_node_goes(ros_context, sig, executor):
-    got, spin_until = _peer(ros_context)
-    proc = start(executor=executor)
+    keys = [(sig.name, ex) for sig, ex in SHUTDOWN_CASES] + [('error', ex) for ex in ERROR_CASES]
+    running = {}
     try:
-        assert spin_until(lambda: len(got) >= 3, 30.0), 'the node never published'
-        proc.send_signal(sig)
-        assert spin_until(lambda: got[-1] == 0.0, 10.0), got[-5:]
-        assert proc.wait(timeout=10) == 0
+        for key in keys:
+            namespace = '/' + '_'.join(key).lower()
+            got = []
+            peer.create_subscription(Float64, f'{namespace}/value',
+                                     lambda m, got=got: got.append(m.data), 10)
+            fail = peer.create_publisher(Float64, f'{namespace}/fail', 10)
+            running[key] = SimpleNamespace(
+                proc=start('-r', f'__ns:={namespace}', executor=key[1]), got=got, fail=fail)
+        yield SimpleNamespace(running=running,
+                              spin_until=lambda c, t: testkit.spin_until(executor, c, t))
     finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.communicate(timeout=10)
+        for node in running.values():
+            if node.proc.poll() is None:
+                node.proc.kill()
+            node.proc.communicate(timeout=10)
+        executor.shutdown()
+        peer.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize('sig, executor', SHUTDOWN_CASES,
+                         ids=[f'{sig.name}-{ex}' for sig, ex in SHUTDOWN_CASES])
+def test_on_shutdown_publishes_before_the_node_goes(nodes, sig, executor):
+    node = nodes.running[(sig.name, executor)]
+    got, spin_until = node.got, nodes.spin_until
+    try:
+        assert spin_until(lambda: len(got) >= 3, 60.0), 'the node never published'
+        node.proc.send_signal(sig)
+        assert spin_until(lambda: got[-1] == 0.0, 30.0), got[-5:]
+        assert node.proc.wait(timeout=30) == 0
+    finally:
+        if node.proc.poll() is None:
+            node.proc.kill()
+        node.proc.communicate(timeout=10)
     assert set(got[:-1]) == {5.0}
 
 
-@pytest.mark.parametrize('executor', ['events', 'single'])
-def test_an_error_in_a_callback_stops_the_node_safely(ros_context, executor):
+@pytest.mark.parametrize('executor', ERROR_CASES)
+def test_an_error_in_a_callback_stops_the_node_safely(nodes, executor):
     """Exit code 1 with the error in one line, and on_shutdown's 0.0 as the last value."""
-    import rclpy
     from std_msgs.msg import Float64
-    got, spin_until = _peer(ros_context)
-    context, ros_executor, _spin = ros_context
-    breaker = rclpy.create_node('safe_stop_breaker', context=context)
-    ros_executor.add_node(breaker)  # the fixture destroys it
-    fail = breaker.create_publisher(Float64, 'fail', 10)
-    proc = start(executor=executor)
+    node = nodes.running[('error', executor)]
+    got, spin_until = node.got, nodes.spin_until
     try:
-        assert spin_until(lambda: len(got) >= 3, 30.0), 'the node never published'
+        assert spin_until(lambda: len(got) >= 3, 60.0), 'the node never published'
 
         def stopped():
-            fail.publish(Float64(data=1.0))  # until it matched and arrived
+            node.fail.publish(Float64(data=1.0))  # until it matched and arrived
             return got[-1] == 0.0
         assert spin_until(stopped, 30.0), got[-5:]
-        assert proc.wait(timeout=10) == 1
+        assert node.proc.wait(timeout=30) == 1
     finally:
-        if proc.poll() is None:
-            proc.kill()
-        _out, err = proc.communicate(timeout=10)
+        if node.proc.poll() is None:
+            node.proc.kill()
+        _out, err = node.proc.communicate(timeout=10)
     assert set(got[:-1]) == {5.0}
     assert 'safe_stop: stopped by an error: RuntimeError: asked to fail while running' in err
