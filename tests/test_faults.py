@@ -337,26 +337,32 @@ GRACE_S = 5.0
 def test_a_controller_that_never_gets_an_angle_sends_0_pa_once_after_its_grace(probe,
                                                                               tmp_path):
     """No estimator: nothing for startup_grace_s, then one 0 Pa and a warning. Timed from
-    the start of the controller's process (its start-up included)."""
-    topic = f'/grace/{topics.PRESSURE_CMD}'
-    controller = NodeProcess('controller_grace', node_argv(
-        'operator_controller', 'controller', '-r', '__ns:=/grace', '-p',
-        f'startup_grace_s:={GRACE_S}', '-p', 'reference:=3.0'), tmp_path)
-    with _stopped([controller]), probe.scope():
-        commands = probe.record(Float64, topic)
-        controller.start()
-        assert probe.spin_until(lambda: commands.subscription.get_publisher_count()
-                                or not controller.alive, 30.0), controller.output()
-        matched_s = time.monotonic() - controller.started_s
-        assert matched_s < GRACE_S, f'discovery took {matched_s:.1f} s: longer than the grace'
-        assert probe.spin_until(lambda: commands or not controller.alive, GRACE_S + 30.0), \
-            controller.output()
-        first_s = commands[0][0] - controller.started_s
-        probe.spin_for(1.0)                 # and nothing after it
+    the start of the controller's process (its start-up included). If the probe matched only
+    after the grace (a loaded machine: start-up and discovery), the 0 Pa may have gone out
+    unseen: then again, in a namespace of its own, with twice the grace (up to 4 times)."""
+    for attempt, grace_s in enumerate((GRACE_S, 2 * GRACE_S, 4 * GRACE_S)):
+        topic = f'/grace{attempt}/{topics.PRESSURE_CMD}'
+        controller = NodeProcess(f'controller_grace{attempt}', node_argv(
+            'operator_controller', 'controller', '-r', f'__ns:=/grace{attempt}', '-p',
+            f'startup_grace_s:={grace_s}', '-p', 'reference:=3.0'), tmp_path)
+        with _stopped([controller]), probe.scope():
+            commands = probe.record(Float64, topic)
+            controller.start()
+            assert probe.spin_until(lambda: commands.subscription.get_publisher_count()
+                                    or not controller.alive, 30.0), controller.output()
+            matched_s = time.monotonic() - controller.started_s
+            if matched_s >= grace_s:
+                continue
+            assert probe.spin_until(lambda: commands or not controller.alive, grace_s + 30.0), \
+                controller.output()
+            first_s = commands[0][0] - controller.started_s
+            probe.spin_for(1.0)                 # and nothing after it
+        break
+    assert matched_s < grace_s, f'discovery took {matched_s:.1f} s: longer than the grace'
     print(f'no angle: 0 Pa {first_s:.3f} s after the controller process started (grace '
-          f'{GRACE_S:g} s; the probe matched after {matched_s:.2f} s)', file=sys.stderr)
+          f'{grace_s:g} s; the probe matched after {matched_s:.2f} s)', file=sys.stderr)
     assert commands.values() == [0.0]
-    assert GRACE_S <= first_s <= GRACE_S + CHECK_PERIOD_S + LOAD_SLACK_S
+    assert grace_s <= first_s <= grace_s + CHECK_PERIOD_S + LOAD_SLACK_S
     assert 'is the estimator running' in controller.output()
     assert controller.process.returncode == 0
 
