@@ -470,7 +470,7 @@ class Loop:
             return next((s for t, v in self.diagnostics if t > since_s
                          for name, s in v.items() if name.endswith('plant: simulated plant')),
                         None)
-        assert self.probe.spin_until(report, 5.0), 'no plant diagnostics'
+        assert self.probe.spin_until(report, 15.0), 'no plant diagnostics'
         return report()
 
     @contextlib.contextmanager

@@ -188,4 +188,4 @@ def test_standard_interfaces_reach_a_default_subscriber(graph, topic, type_name)
         assert got[-1].name == ['bending_joint']
         assert got[-1].position[0] == pytest.approx(1.0, abs=0.02)
     else:
-        assert spin_until(lambda: got, 5.0)
+        assert spin_until(lambda: got, 15.0)

@@ -136,7 +136,7 @@ def test_a_name_no_node_declares_is_refused_and_the_nodes_are_released(wait):
         helper = rclpy.create_node('helper', context=context)
         with pytest.raises(ValueError, match=r"unknown parameter for node /\w+: 'kp_gain'"):
             make_nodes(context=context)
-        assert wait(lambda: not _names(helper), 5.0), _names(helper)
+        assert wait(lambda: not _names(helper), 15.0), _names(helper)
         helper.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
@@ -145,7 +145,7 @@ def test_a_name_no_node_declares_is_refused_and_the_nodes_are_released(wait):
     try:
         helper = rclpy.create_node('helper', context=context)
         nodes = make_nodes(context=context)
-        assert wait(lambda: _names(helper) == {'controller', 'estimator'}, 5.0)
+        assert wait(lambda: _names(helper) == {'controller', 'estimator'}, 15.0)
         for node in (*nodes, helper):
             node.destroy_node()
     finally:

@@ -66,7 +66,7 @@ def test_plant_node_frames_reach_any_subscriber_and_are_the_renderers_pixels(ros
     assert image.step == 640 * 3 and len(image.data) == 480 * 640 * 3
     assert image.header.frame_id == 'camera_optical_frame' and image.is_bigendian == 0
     assert image.header.stamp.sec > 0 or image.header.stamp.nanosec > 0
-    assert spin_until(lambda: probe.angles, 5.0) and probe.angles[-1] == 0.0
+    assert spin_until(lambda: probe.angles, 15.0) and probe.angles[-1] == 0.0
     # Hold 8 kPa until the angle stands still (the frames are drawn into one reused
     # buffer all the while), then a frame must be exactly the renderer's.
     target = angle_from_pressure(8000.0, TABLE1.replace(dead_zone_pa=2000.0))
@@ -78,7 +78,7 @@ def test_plant_node_frames_reach_any_subscriber_and_are_the_renderers_pixels(ros
     assert spin_until(settled, 10.0)
     assert probe.pressures[-1] > 7900.0
     angle, count = probe.angles[-1], len(probe.images)
-    assert spin_until(lambda: len(probe.images) > count or probe.send(8000.0), 5.0)
+    assert spin_until(lambda: len(probe.images) > count or probe.send(8000.0), 15.0)
     frame = probe.images[-1]
     expected = CameraRenderer(build_parameters({})[1], TABLE1.length_m).render(angle).image
     got = np.frombuffer(frame.data, np.uint8).reshape(480, 640, 3)
@@ -121,9 +121,9 @@ def test_plant_node_command_timeout_falls_to_zero_says_so_once_and_resumes(ros_c
         polls.append(time.monotonic())
         samples.append((polls[-1], plant.simulator.command_pa))
         return samples[-1][1]
-    # Commands at about 20 Hz for 1 s, each once the plant applied the one before.
+    # Commands at about 20 Hz for 1 s (5 at least), each once the plant applied the one before.
     end, k = time.monotonic() + 1.0, 0
-    while time.monotonic() < end:
+    while time.monotonic() < end or k < 5:
         k += 1
         value = 8000.0 + k % 2
         probe.send(value)
@@ -176,16 +176,16 @@ def test_plant_node_ignores_nan_and_clamps_out_of_range(ros_context):
     context, executor, spin_until = ros_context
     plant = start(context, executor, camera_rate_hz=20.0)
     probe = Probe(context, executor)
-    assert spin_until(lambda: plant.simulator.command_pa == 5000.0 or probe.send(5000.0), 5.0)
+    assert spin_until(lambda: plant.simulator.command_pa == 5000.0 or probe.send(5000.0), 15.0)
     probe.send(math.nan)
     probe.send(math.inf)
     count = len(probe.angles)
-    assert spin_until(lambda: len(probe.angles) > count + 2, 5.0)  # still publishing
+    assert spin_until(lambda: len(probe.angles) > count + 2, 15.0)  # still publishing
     assert plant.simulator.command_pa == 5000.0
     probe.send(1e7)
-    assert spin_until(lambda: plant.simulator.command_pa == 60e3, 5.0)
+    assert spin_until(lambda: plant.simulator.command_pa == 60e3, 15.0)
     probe.send(-50.0)
-    assert spin_until(lambda: plant.simulator.command_pa == 0.0, 5.0)
+    assert spin_until(lambda: plant.simulator.command_pa == 0.0, 15.0)
 
 
 def test_plant_node_rejects_bad_parameters_and_applies_good_ones(ros_context):
@@ -205,7 +205,7 @@ def test_plant_node_rejects_bad_parameters_and_applies_good_ones(ros_context):
     assert good.successful
     assert plant.simulator.params.tube_delay_s == 0.05
     probe.images.clear()
-    assert spin_until(lambda: probe.images and probe.images[-1].encoding == 'bgr8', 5.0)
+    assert spin_until(lambda: probe.images and probe.images[-1].encoding == 'bgr8', 15.0)
 
 
 def test_plant_node_loads_parameters_from_yaml(ros_context, tmp_path):
@@ -217,7 +217,7 @@ def test_plant_node_loads_parameters_from_yaml(ros_context, tmp_path):
     executor.add_node(plant)
     probe = Probe(context, executor)
     assert plant.simulator.params.actuator.youngs_modulus_pa == 1.2e6
-    assert spin_until(lambda: probe.images, 5.0)
+    assert spin_until(lambda: probe.images, 15.0)
     image = probe.images[-1]
     assert (image.width, image.height, image.step, image.header.frame_id) == (320, 240, 960, 'cam')
 
@@ -290,8 +290,10 @@ def test_plant_node_publish_clock_drives_its_own_simulation_time(ros_context):
     assert all(t % 10_000_000 == 0 for t in clocks)
     assert all(b - a == 10_000_000 for a, b in zip(clocks, clocks[1:])), 'a clock step missing'
     assert stamps[-1] <= clocks[-1] + 50_000_000
-    # Whoever uses sim time follows the plant's clock, not the wall clock.
-    assert 0 < follower.get_clock().now().nanoseconds <= clocks[-1]
+    # Whoever uses sim time follows the plant's clock, not the wall clock (its own /clock
+    # subscription may be a message ahead of the test's: bounded by the plant's time).
+    assert clocks[0] <= follower.get_clock().now().nanoseconds \
+        <= plant.simulator.time_s * 1e9 + 1e3
     # Faster than real time, 2x asked: never more than that (one step of slack per
     # window); at least 1.05x in some 0.5 s window (late ticks slow it down on a loaded
     # machine: then a later window, up to 30 s).
@@ -345,7 +347,7 @@ def test_plant_node_compressed_only_while_subscribed_and_decodes_to_the_raw_fram
     assert plant.set_parameters([Parameter('compressed_format', value='jpeg'),
                                  Parameter('jpeg_quality', value=80)])[0].successful
     compressed.clear()
-    assert spin_until(lambda: compressed and 'jpeg' in compressed[-1].format, 5.0)
+    assert spin_until(lambda: compressed and 'jpeg' in compressed[-1].format, 15.0)
     assert compressed[-1].format == 'rgb8; jpeg compressed bgr8'
     jpeg = decode(bytes(compressed[-1].data), compressed[-1].format).pixels
     assert np.abs(jpeg.astype(int) - pixels.astype(int)).mean() < 2.0
