@@ -179,15 +179,34 @@ def test_share_files_installed(pkg_dir):
         assert (share / 'config' / config.name).is_file(), f'{config.name} not installed'
 
 
+@pytest.fixture(scope='module')
+def help_runs():
+    """`<executable> --help` of every console script, four at a time (each is an interpreter
+    importing its package: side by side they take a fraction of the time):
+    (package, executable) -> (path, future of its CompletedProcess)."""
+    import concurrent.futures
+
+    from actuator_ros_utils.executables import resolve_executable
+
+    def run(path):
+        return subprocess.run([path, '--help'], capture_output=True, text=True, timeout=120,
+                              stdin=subprocess.DEVNULL)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=4) as pool:
+        runs = {}
+        for package, executable, _ in ALL_SCRIPTS:
+            path = resolve_executable(package, executable)
+            runs[(package, executable)] = (path, pool.submit(run, path))
+        concurrent.futures.wait([future for _, future in runs.values()])
+    return runs
+
+
 @pytest.mark.process
 @pytest.mark.parametrize('package, executable, target', ALL_SCRIPTS,
                          ids=[f'{p}/{e}' for p, e, _ in ALL_SCRIPTS])
-def test_executable_resolves_and_answers_help(package, executable, target):
-    from actuator_ros_utils.executables import resolve_executable
-    path = resolve_executable(package, executable)
+def test_executable_resolves_and_answers_help(help_runs, package, executable, target):
+    path, future = help_runs[(package, executable)]
     assert path.endswith(os.path.join('lib', package, executable)) and os.access(path, os.X_OK)
-    result = subprocess.run([path, '--help'], capture_output=True, text=True, timeout=60,
-                            stdin=subprocess.DEVNULL)
+    result = future.result()
     assert result.returncode == 0, result.stderr[-2000:]
     assert re.search(r'usage', result.stdout + result.stderr, re.IGNORECASE)
 
