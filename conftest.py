@@ -32,6 +32,7 @@ if str(WORKSPACE / 'tests') not in sys.path:
 import testkit  # noqa: E402
 from testkit import wait_for  # noqa: E402,F401  (kept importable from conftest)
 
+testkit.clean_dead_shm()
 _DOMAIN_ID, _DOMAIN_RESERVATION = testkit.reserve_domain()
 testkit.isolate_dds(os.environ, _DOMAIN_ID)
 

@@ -97,6 +97,17 @@ def reserve_domain():
     return str(domain_id), reservation
 
 
+def clean_dead_shm() -> int:
+    """Remove the Fast DDS shared-memory files of dead participants (what every runner
+    start does: actuator_bringup.cleanup, files of living participants are kept), so a
+    session does not start among stale, locked ports; how many files went (0 without it)."""
+    try:
+        from actuator_bringup.cleanup import clean_shm
+        return len(clean_shm().removed)
+    except Exception:  # noqa: BLE001 - best effort: a bare checkout, another OS
+        return 0
+
+
 def isolate_dds(environ, domain_id: str) -> None:
     """Put `environ` (os.environ for the session) on `domain_id`, localhost discovery only,
     with the shared-memory Fast DDS profile that carries camera frames between processes."""
