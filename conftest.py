@@ -70,10 +70,19 @@ def _is_project_child(executable, args) -> bool:
 
 
 def _audit(event, args):
-    if event == 'subprocess.Popen' and _unmarked() is not None:
+    if _unmarked() is None:
+        return
+    if event == 'subprocess.Popen':
         executable, argv = args[0], args[1]
         if _is_project_child(executable, argv):
             _refuse(f'starts {argv!r}')
+    elif event == 'os.system':
+        command = os.fsdecode(args[0])
+        if _is_project_child(None, command.split()):
+            _refuse(f'runs {command!r}')
+    elif event == 'os.posix_spawn':
+        if _is_project_child(args[0], args[1]):
+            _refuse(f'spawns {args[1]!r}')
 
 
 def _guard_rclpy():

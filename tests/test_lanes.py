@@ -33,6 +33,12 @@ def test_an_unmarked_test_cannot_start_a_project_process(guarded, argv):
         subprocess.run(argv, capture_output=True, timeout=30)
 
 
+def test_an_unmarked_test_cannot_run_one_through_the_shell_either(guarded):
+    import os
+    with pytest.raises(conftest.MissingProcessMarker, match='pytest.mark.process'):
+        os.system(f'{sys.executable} -c pass')
+
+
 def test_an_unmarked_test_cannot_initialise_rclpy(guarded):
     rclpy = pytest.importorskip('rclpy')
     with pytest.raises(conftest.MissingProcessMarker, match='initialises rclpy'):
