@@ -27,7 +27,7 @@ from std_msgs.msg import Bool, Float64
 from actuator_model import TABLE1
 from actuator_model.grip import head_on_disc
 from actuator_ros_utils.executables import resolve_executable
-from actuator_ros_utils.processes import stop_process
+from testkit import stop_process
 from actuator_ros_utils.qos import REFERENCE_PUB_QOS, STATE_PUB_QOS, STATE_SUB_QOS
 
 pytestmark = pytest.mark.process
