@@ -42,7 +42,7 @@ def graph():
                       parameter_overrides=[Parameter('camera_rate_hz', value=20.0)])
     estimator = EstimatorNode(context=context, namespace='est_side')
     controller = ControllerNode(context=context, namespace='ctrl_side', parameter_overrides=[
-        Parameter('watchdog_timeout_s', value=60.0)])
+        Parameter('watchdog_timeout_s', value=5.0)])
     nodes = [plant, estimator, controller]
     for node in nodes:
         executor.add_node(node)

@@ -19,7 +19,9 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple, Optional
 
-from actuator_ros_utils.command_timeout import CommandTimeout
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
+from actuator_ros_utils.command_timeout import (MAX_TIMEOUT_REASON, MAX_TIMEOUT_S,
+                                               CommandTimeout)
 from actuator_ros_utils.param_spec import ParamSpec
 
 from .backends import BackendOptions, available_backends
@@ -40,9 +42,11 @@ SPECS = (
     ParamSpec('ack_timeout_s', _B.ack_timeout_s, 'Longest wait for the firmware\'s reply', 's',
               0.001, 5.0, read_only=True),
     ParamSpec('firmware_watchdog_ms', _B.watchdog_ms, 'Firmware falls to 0 counts by itself '
-              'when no SET arrives for this long (0 = off)', 'ms', 0, 60_000, read_only=True),
-    ParamSpec('command_timeout_s', 0.5, 'No actuator/pressure_cmd for this long -> 0 Pa', 's',
-              0.05, 10.0, read_only=True),
+              'when no SET arrives for this long: it covers the driver killed or the cable '
+              'gone, so it cannot be off; ' + MAX_TIMEOUT_REASON, 'ms', 1,
+              int(1000 * MAX_TIMEOUT_S), read_only=True),
+    ParamSpec('command_timeout_s', 0.5, 'No actuator/pressure_cmd for this long -> 0 Pa; '
+              + MAX_TIMEOUT_REASON, 's', 0.05, MAX_TIMEOUT_S, read_only=True),
     ParamSpec('resend_period_s', 0.1, 'The setpoint is re-sent this often (keeps the firmware '
               'watchdog fed)', 's', 0.01, 1.0, read_only=True),
     ParamSpec('retry_initial_s', 0.5, 'First delay before reopening a failed backend', 's',
@@ -51,8 +55,10 @@ SPECS = (
               600.0, read_only=True),
     ParamSpec('rated_max_pa', _C.rated_max_pa, 'Top of the regulator\'s rated set pressure '
               'range (ITV0010: 0.1 MPa)', 'Pa', 1e3, 1e7, read_only=True),
-    ParamSpec('safety_cap_pa', _C.safety_cap_pa, 'Commands are clamped to [0, min(this, '
-              'rated_max_pa)]', 'Pa', 1e3, SAFETY_CAP_PA, read_only=True),
+    ParamSpec('safety_cap_pa', NOMINAL_RATED_PRESSURE_PA, 'The pressure limit: commands are '
+              'clamped to [0, min(this, rated_max_pa)]. Set at start-up only; default the '
+              'nominal actuator\'s rated limit p_dead + 0.95 p_crit; at most the 60 kPa of the '
+              'safety regulator', 'Pa', 1e3, SAFETY_CAP_PA, read_only=True),
     ParamSpec('signal_unit', _C.signal_unit, 'Unit of the regulator input signal',
               choices=SIGNAL_UNITS, read_only=True),
     ParamSpec('signal_offset', _C.signal_offset, 'Input signal for 0 Pa (eq. 1 of '

@@ -15,7 +15,9 @@
     retry_max_s: 10.0
     # pressure -> signal: signal = signal_offset + signal_gain_per_pa * p   (0-5 V over 0-100 kPa)
     rated_max_pa: 100000.0
-    safety_cap_pa: 60000.0     # commands are clamped to [0, min(safety_cap_pa, rated_max_pa)]
+    # The pressure limit, read-only, at most 60 kPa; here the nominal actuator's rated limit
+    # p_dead + 0.95 p_crit (docs/safety.md): commands are clamped to [0, min(it, rated_max_pa)]
+    safety_cap_pa: 15902.561110357656
     signal_unit: 'V'
     signal_offset: 0.0
     signal_gain_per_pa: 5.0e-05

@@ -8,6 +8,7 @@ import yaml
 from actuator_drivers.camera_driver import CAMERA_SPECS, build_camera_config
 from actuator_drivers.camera_node import SPECS as CAMERA_NODE_SPECS
 from actuator_drivers.regulator import SPECS as REGULATOR_SPECS, build_regulator_config
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 
 CONFIG = pathlib.Path(__file__).resolve().parents[1] / 'config'
 
@@ -26,4 +27,4 @@ def test_config_file_matches_the_declared_defaults(filename, specs):
 def test_the_defaults_build():
     build_camera_config({spec.name: spec.default for spec in CAMERA_SPECS})
     config = build_regulator_config({spec.name: spec.default for spec in REGULATOR_SPECS})
-    assert config.calibration.max_pressure_pa == 60e3
+    assert config.calibration.max_pressure_pa == NOMINAL_RATED_PRESSURE_PA  # the rated limit

@@ -94,14 +94,14 @@ def test_regulator_falls_to_zero_on_a_silent_firmware_says_it_once_and_recovers(
             return spin_until(condition, 0.05)
         return spin_until(once, 10.0)
 
-    assert commanded(25e3, lambda: 'SET 1024' in firmware.received())
-    assert spin_until(lambda: out and abs(out[-1] - 1024 / 4095 * 100e3) < 1e-6, 5.0)
+    assert commanded(12.5e3, lambda: 'SET 512' in firmware.received())
+    assert spin_until(lambda: out and abs(out[-1] - 512 / 4095 * 100e3) < 1e-6, 5.0)
     firmware.mode = 'silent'
     assert spin_until(lambda: out and out[-1] == 0.0, 10.0)  # fault: 0 Pa reported
     hellos = firmware.received().count('HELLO')
     assert spin_until(lambda: firmware.received().count('HELLO') >= hellos + 3, 10.0)  # retries
     firmware.mode = 'ok'
-    assert commanded(25e3, lambda: firmware.received()[-1:] == ['SET 1024'])
+    assert commanded(12.5e3, lambda: firmware.received()[-1:] == ['SET 512'])
     node.on_shutdown()
     assert firmware.received()[-1] == 'SET 0'
     assert spin_until(lambda: out[-1] == 0.0, 5.0)

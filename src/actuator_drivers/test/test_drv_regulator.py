@@ -6,6 +6,7 @@ import pytest
 
 from actuator_drivers.regulator import (SPECS, RegulatorLogic, build_regulator_config)
 from actuator_drivers.calibration import RegulatorCalibration
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 
 DEFAULTS = {spec.name: spec.default for spec in SPECS}
 CAL = RegulatorCalibration()
@@ -18,7 +19,8 @@ def logic(timeout_s=0.5, resend_s=0.1):
 def test_defaults_are_the_itv0010_and_a_dry_run():
     config = build_regulator_config(DEFAULTS)
     assert config.backend == 'dry_run'
-    assert config.calibration == CAL
+    # The ITV0010 calibration with the node's pressure limit: the nominal rated one.
+    assert config.calibration == CAL.replace(safety_cap_pa=NOMINAL_RATED_PRESSURE_PA)
     assert config.command_timeout_s == 0.5 and config.tick_s == pytest.approx(0.1)
     assert config.options.watchdog_ms == 500
 

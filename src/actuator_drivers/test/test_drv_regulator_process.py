@@ -17,6 +17,8 @@ import rclpy
 from std_msgs.msg import Float64
 
 from actuator_ros_utils.executables import resolve_executable
+from actuator_drivers.calibration import RegulatorCalibration
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_ros_utils.processes import stop_process
 from actuator_ros_utils.qos import STATE_PUB_QOS, STATE_SUB_QOS
 from actuator_ros_utils.topics import PRESSURE_CMD, PRESSURE_MEASURED, PRESSURE_OUT
@@ -26,8 +28,15 @@ pytestmark = pytest.mark.process
 TIMEOUT_S = 0.5
 
 
+#: The driver's default pressure limit: the nominal actuator's rated one (docs/safety.md).
+CAP_PA = NOMINAL_RATED_PRESSURE_PA
+CAL = RegulatorCalibration().replace(safety_cap_pa=CAP_PA)
+
+
 def expected_counts(pressure_pa):
-    return round(min(max(pressure_pa, 0.0), 60e3) / 100e3 * 4095)
+    if pressure_pa >= CAP_PA:
+        return CAL.setpoint(CAP_PA).counts   # rounded down: never above the limit
+    return round(max(pressure_pa, 0.0) / 100e3 * 4095)
 
 
 @contextlib.contextmanager
@@ -98,18 +107,21 @@ def test_wire_follows_the_calibration_clamps_times_out_and_zeroes_on_sigint(
     graph = Graph(*ros_context)
     with regulator_process(firmware.port, tmp_path) as (process, output):
         run_until_ready(firmware, process, graph)
-        for pressure, counts in ((30e3, 1228), (90e3, 2457), (-5e3, 0), (12.5e3, 512)):
+        for pressure, counts in ((10e3, 410), (90e3, CAL.setpoint(CAP_PA).counts), (-5e3, 0),
+                                 (12.5e3, 512)):
             assert counts == expected_counts(pressure)
             assert graph.command_until(pressure, wire_shows(firmware, counts)), \
                 (pressure, firmware.received()[-5:])
-        # What it sent (the clamped 60 kPa) and what the firmware's ADC read back.
-        assert graph.spin_until(lambda: any(abs(p - 60e3) < 1e-6 for p in graph.out), 5.0)
+        # What it sent (clamped to the limit) and what the firmware's ADC read back.
+        sent_pa = CAL.setpoint(90e3).sent_pa
+        assert sent_pa <= CAP_PA
+        assert graph.spin_until(lambda: any(abs(p - sent_pa) < 1e-6 for p in graph.out), 5.0)
         measured_pa = 512 * 1023 // 4095 * 100e3 / 1023
         assert graph.spin_until(lambda: any(abs(p - measured_pa) < 1e-6
                                             for p in graph.measured), 5.0), graph.measured[-3:]
 
         # Commands stop: 0 Pa on the wire after command_timeout_s, re-sends until then.
-        assert graph.command_until(40e3, wire_shows(firmware, expected_counts(40e3)))
+        assert graph.command_until(8e3, wire_shows(firmware, expected_counts(8e3)))
         last_command_s = graph.last_command_s
         assert graph.spin_until(wire_shows(firmware, 0, after_s=last_command_s), 10.0)
         zero_s = min(t for t, line in firmware.timed() if t >= last_command_s
@@ -119,13 +131,13 @@ def test_wire_follows_the_calibration_clamps_times_out_and_zeroes_on_sigint(
               'last command')
         assert TIMEOUT_S - 0.05 <= reaction_s <= TIMEOUT_S + 1.0
         between = [line for t, line in firmware.timed() if last_command_s <= t < zero_s]
-        assert set(between) <= {f'SET {expected_counts(40e3)}'}  # only re-sends
+        assert set(between) <= {f'SET {expected_counts(8e3)}'}  # only re-sends
 
         # Resume, then SIGINT: the last line on the wire is 0 Pa.
-        assert graph.command_until(20e3, wire_shows(firmware, expected_counts(20e3)))
+        assert graph.command_until(11e3, wire_shows(firmware, expected_counts(11e3)))
         stop_and_check_zero(process, firmware, signal.SIGINT)
     assert output[0].count('falling to 0 Pa') == 1, output[0]  # the timeout is said once
-    assert 'clamped to 60000 Pa' in output[0]
+    assert f'clamped to {CAP_PA:.6g} Pa' in output[0]
 
 
 def test_sigterm_zeroes_the_wire(ros_context, firmware, tmp_path):

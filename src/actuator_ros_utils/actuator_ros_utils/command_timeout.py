@@ -11,6 +11,17 @@ command nothing times out: the caller starts in its safe state anyway.
 
 import math
 
+#: Longest timeout any node of the contract may be given [s]: the controller's watchdog,
+#: the plant's and the regulator driver's command timeouts. Ten times the shipped 0.5 s: a
+#: loop whose commands or angles stop leaves the actuator pressurised (at most at its
+#: pressure limit) for no longer than this, whatever a parameter file or `ros2 param set`
+#: says.
+MAX_TIMEOUT_S = 5.0
+#: The reason, for the parameters' descriptions.
+MAX_TIMEOUT_REASON = (f'at most {MAX_TIMEOUT_S:g} s, so that the actuator is never held '
+                      'pressurised longer than that once commands or angles stop '
+                      '(docs/safety.md)')
+
 
 class CommandTimeout:
     """State machine: waiting (no command yet) -> active -> timed out -> active ..."""

@@ -15,7 +15,7 @@
     reference: 0.0
     sample_period_s: 0.1
     p_min_pa: 0.0
-    p_max_pa: 0.0
+    # p_max_pa: the pressure limit, read-only; default the nominal rated limit (15.90 kPa)
     pressure_margin: 0.05
     watchdog_timeout_s: 0.5
     youngs_modulus_pa: 960000.0

@@ -27,6 +27,7 @@ from actuator_ros_utils import topics
 from actuator_ros_utils.qos import (REFERENCE_LATCHED_SUB_QOS, REFERENCE_SUB_QOS,
                                    STATE_PUB_QOS, STATE_SUB_QOS)
 
+from .applied import BACK, LOST, STEP, AppliedMonitor
 from .controller import check_reference, make_controller, state_values
 from .node_parameters import SPECS, build_parameters, load_actuator_file, plausible_angle_limit_rad
 from .rest_levels import RestLevels, robustness_values
@@ -38,6 +39,22 @@ SUMMARY = ('Operator-based nonlinear controller (robust right coprime factorizat
            'Sudani et al. 2018, Fig. 6), the paper loop or a baseline PI: actuator/angle + '
            'actuator/angle_ref -> actuator/pressure_cmd.')
 THROTTLE_S = 2.0
+#: Where appliers report the pressure they apply (the plant, a regulator driver).
+APPLIED_TOPICS = (topics.PRESSURE_TRUE, topics.PRESSURE_OUT, topics.PRESSURE_MEASURED)
+
+
+def applied_monitor(params, period_s: float) -> AppliedMonitor:
+    """The AppliedMonitor for the nominal lag of `params` and the sample period [s].
+
+    Settled: tube delay, five regulator time constants and the bending's
+    4 / (zeta omega_n); stale: three sample periods (plant/pressure comes with
+    the frames) and at least MIN_STALE_S.
+    """
+    lag = params.lag
+    settle_s = (lag.tube_delay_s + 5.0 * lag.regulator_time_constant_s
+                + 4.0 / (lag.damping_ratio * lag.natural_frequency_rad_s))
+    return AppliedMonitor(lag.regulator_time_constant_s, lag.tube_delay_s, settle_s,
+                          stale_s=3.0 * period_s, immediate_topics=(topics.PRESSURE_OUT,))
 
 
 class ControllerNode(Node):
@@ -65,6 +82,10 @@ class ControllerNode(Node):
         self.rest = RestLevels()
         self._pub = self.create_publisher(Float64, topics.PRESSURE_CMD, STATE_PUB_QOS)
         self._command_msg = Float64()
+        self.applied = applied_monitor(self._params, values['sample_period_s'])
+        for topic in APPLIED_TOPICS:
+            self.create_subscription(Float64, topic, self._applied_callback(topic),
+                                     STATE_SUB_QOS)
         if subscribe_angle:
             self.create_subscription(Float64, topics.ANGLE, self._on_angle, STATE_SUB_QOS)
         # Two subscriptions: one matches any publisher, one gets a latched reference. A
@@ -136,6 +157,27 @@ class ControllerNode(Node):
             self.get_logger().warning(f'{exc}; keeping {self._reference:g} rad',
                                       throttle_duration_sec=THROTTLE_S)
 
+    def _applied_callback(self, topic):
+        def callback(msg: Float64):
+            self.applied.reported(topic, msg.data, self._now_s())
+        return callback
+
+    def _commands_applied(self, now_s: float) -> str:
+        """The AppliedMonitor's verdict for this sample (graph counts refreshed), logged."""
+        monitor = self.applied
+        monitor.graph(self._pub.get_subscription_count(),
+                      {topic: self.count_publishers(topic) for topic in APPLIED_TOPICS})
+        verdict = monitor.check(now_s)
+        if verdict == LOST:
+            self.get_logger().warning(
+                f'pressure commands not applied ({monitor.reason}): control frozen (no '
+                f'integration, no estimation), command set to the safe pressure '
+                f'{SAFE_PRESSURE_PA:g} Pa until an applier follows again')
+        elif verdict == BACK:
+            self.get_logger().info('pressure commands applied again: control resumed from the '
+                                   'applied pressure')
+        return verdict
+
     def _on_angle(self, msg: Float64):
         self.angle_sample(msg.data)
 
@@ -155,11 +197,20 @@ class ControllerNode(Node):
         dt_s, message = self.timing.arrive(t_s)
         self._log_period(message)
         self._last_angle = y
+        applied = self._commands_applied(self._now_s())
+        if applied not in (STEP, BACK):
+            # Frozen: nobody applies the commands, so stepping would only wind up.
+            self._publish(SAFE_PRESSURE_PA)
+            return
         try:
-            if verdict == RESUME:
-                # Bumpless resume: start from the safe pressure that is applied now.
-                self._controller.track(SAFE_PRESSURE_PA, y, self._reference)
-                self.get_logger().info('plausible angles are back: control resumed')
+            if verdict == RESUME or applied == BACK:
+                # Bumpless resume: start from the pressure that is applied now (the safe one
+                # after the watchdog; what the applier reports after a freeze).
+                start_pa = SAFE_PRESSURE_PA if verdict == RESUME else \
+                    min(max(self.applied.applied_pa() or 0.0, 0.0), self._params.max_pressure_pa)
+                self._controller.track(start_pa, y, self._reference)
+                if verdict == RESUME:
+                    self.get_logger().info('plausible angles are back: control resumed')
             command_pa = float(self._controller.update(y, self._reference, dt_s))
             if not math.isfinite(command_pa):
                 raise ArithmeticError(f'command {command_pa!r} Pa')
@@ -215,16 +266,20 @@ class ControllerNode(Node):
         self._last_command = pressure_pa
         self._command_msg.data = pressure_pa   # one message, reused: no constructor per command
         self._pub.publish(self._command_msg)
+        self.applied.commanded(pressure_pa, self._now_s())
 
     def _diagnostics(self):
         sup, timing, reference = self.supervisor, self.timing, self._reference
         level, message = sup.level(), sup.reason
         if level == 'OK' and timing.watch.outside:
             level, message = 'WARN', 'measured sample period outside the range of this controller'
+        if level == 'OK' and self.applied.state != 'applied':
+            level, message = 'WARN', f'control frozen: {self.applied.reason}'
         values = dict(state_values(self._controller, reference), reference_rad=reference,
                       last_command_pa=self._last_command,
                       rejected_references=self.rejected_references, **sup.values(),
                       **timing.values(self._values['sample_period_s']),
+                      **self.applied.values(self._now_s()),
                       **robustness_values(self.rest, self._controller))
         return level, message, values
 

@@ -21,7 +21,10 @@ import math
 from typing import Mapping, Optional
 
 from actuator_model import ActuatorParameters, critical_angle_rad
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_model.overrides import ACTUATOR_YAML, resolve_actuator
+from actuator_model.rig import NOMINAL_DEAD_ZONE_PA
+from actuator_ros_utils.command_timeout import MAX_TIMEOUT_REASON, MAX_TIMEOUT_S
 from actuator_ros_utils.param_spec import ParamSpec
 
 from .models import DESIGN_MODELS
@@ -102,12 +105,20 @@ SPECS = (
     _spec('sample_period_s', 'Sample period assumed until the angle samples give a measured '
           'one (median of the last 16 arrival intervals), which then schedules the controller',
           's', 1e-3, 10.0),
-    _spec('p_min_pa', 'Lowest pressure command', 'Pa', 0.0, SAFETY_CAP_PA),
-    ParamSpec('p_max_pa', 0.0, 'Highest pressure command; 0 = min(60 kPa, p_dead + '
-              '(1 - pressure_margin) p_crit) of the nominal model', 'Pa', 0.0, SAFETY_CAP_PA),
-    _spec('pressure_margin', 'Margin below p_crit for the default p_max', '1', 0.0, 0.5),
+    _spec('p_min_pa', 'Lowest pressure command while controlling (stops still send 0 Pa); at '
+          'most the nominal dead zone, so that the lowest command leaves the actuator straight',
+          'Pa', 0.0, NOMINAL_DEAD_ZONE_PA),
+    ParamSpec('p_max_pa', NOMINAL_RATED_PRESSURE_PA, 'The pressure limit: no command is ever '
+              'above it, whatever the model, gains or dead zone in force (they can only lower '
+              'the clamp, to p_dead + (1 - pressure_margin) p_crit of the model). Set at '
+              'start-up only; default the nominal actuator\'s rated limit p_dead + 0.95 p_crit;'
+              ' at most the 60 kPa of the safety regulator', 'Pa', 1e3, SAFETY_CAP_PA,
+              read_only=True),
+    _spec('pressure_margin', 'Margin below p_crit of the model in force: the clamp is '
+          'min(p_max_pa, p_dead + (1 - margin) p_crit); it can only lower the clamp', '1',
+          0.0, 0.5),
     ParamSpec('watchdog_timeout_s', 0.5, 'No plausible angle for this long after the first '
-              'one -> 0 Pa', 's', 0.01, 60.0),
+              'one -> 0 Pa; ' + MAX_TIMEOUT_REASON, 's', 0.01, MAX_TIMEOUT_S),
     ParamSpec('startup_grace_s', 10.0, 'No plausible angle this long after start -> 0 Pa and a '
               'warning (the watchdog counts from the first angle)', 's', 0.01, 600.0),
     ParamSpec('angle_margin_rad', 0.5, 'Angles outside [-theta_crit - margin, theta_crit + '
@@ -137,14 +148,14 @@ def build_parameters(values: Mapping,
     parameter file) works. The actuator follows actuator_model.overrides'
     rule (actuator_yaml, then youngs_modulus_pa / dead_zone_pa when not at
     their defaults); `file_actuator` is the loaded actuator_yaml, if any.
-    K = 0 means scheduled, p_max_pa = 0 the default clamp. The reference
+    K = 0 means scheduled; p_max_pa is the node's limit (read-only). The reference
     must pass check_reference for the result.
     """
     values = {**DEFAULT_VALUES, **values}
     params = ControllerParameters(
         actuator=resolve_actuator(values, file_actuator),
         lag=LagModel(**{name: values[name] for name in LAG_FIELDS}),
-        k_m2_per_pa=values['K'] or None, p_max_pa=values['p_max_pa'] or None,
+        k_m2_per_pa=values['K'] or None, p_max_pa=values['p_max_pa'],
         **{field: values[name] for name, field in FIELDS.items()})
     check_reference(params, values['reference'])
     return params

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 from actuator_model import ActuatorParameters, critical_angle_rad, critical_pressure_pa
+from actuator_model.limits import rated_pressure_pa
 from actuator_model.overrides import resolve_actuator
 from actuator_model.rig import SAFETY_CAP_PA
 from actuator_ros_utils.param_spec import is_finite_real
@@ -73,9 +74,10 @@ class ControllerParameters:
         K = k_ratio / D'(N^-1(r)).
     pi_kp_pa_per_rad, pi_ki_pa_per_rad_s: the baseline PI's gains.
     period_s: sample period T (the camera period).
-    p_min_pa, p_max_pa: command clamp; p_max_pa=None means
-        min(60 kPa, p_dead + (1 - pressure_margin) p_crit) of the nominal
-        bellows model, for every mode and design model (the rig's limit).
+    p_min_pa, p_max_pa: command clamp [p_min_pa, max_pressure_pa]:
+        min(p_max_pa, p_dead + (1 - pressure_margin) p_crit of the nominal
+        bellows model), for every mode and design model; p_max_pa=None
+        leaves the model term alone (the node always gives its limit).
     """
 
     mode: str = 'operator'
@@ -142,14 +144,11 @@ class ControllerParameters:
             raise ValueError(f'pressure_margin must be in [0, 1), got {self.pressure_margin!r}')
         if self.p_min_pa < 0.0:
             raise ValueError(f'p_min_pa must be >= 0, got {self.p_min_pa!r} Pa')
-        limit = self.model_limit_pa
         if self.p_max_pa is not None:
             value = self.p_max_pa
-            if not is_finite_real(value):
-                raise ValueError(f'p_max_pa must be a finite number or None, got {value!r}')
-            if value > limit:
-                raise ValueError(f'p_max_pa = {value:g} Pa is above min(60 kPa, p_dead + p_crit) '
-                                 f'= {limit:g} Pa of the nominal model')
+            if not is_finite_real(value) or not 0.0 < value <= SAFETY_CAP_PA:
+                raise ValueError(f'p_max_pa must be a number in (0, {SAFETY_CAP_PA:g}] Pa (the '
+                                 f'safety regulator) or None, got {value!r}')
         if self.max_pressure_pa <= self.p_min_pa:
             raise ValueError(f'p_max ({self.max_pressure_pa:g} Pa) must be > p_min '
                              f'({self.p_min_pa:g} Pa)')
@@ -161,11 +160,15 @@ class ControllerParameters:
 
     @property
     def max_pressure_pa(self) -> float:
-        """The upper clamp in force [Pa]."""
-        if self.p_max_pa is not None:
-            return float(self.p_max_pa)
-        return min(SAFETY_CAP_PA, self.actuator.dead_zone_pa
-                   + (1.0 - self.pressure_margin) * critical_pressure_pa(self.actuator))
+        """The upper clamp in force [Pa]: min(p_max_pa, p_dead + (1 - pressure_margin) p_crit).
+
+        p_max_pa is the node's limit, fixed at start-up; the model term can
+        only lower the clamp (a more compliant model has a lower p_crit), so
+        no model or margin makes a command exceed p_max_pa. None: the model
+        term alone (at most 60 kPa), for the analysis of a model.
+        """
+        model = rated_pressure_pa(self.actuator, self.pressure_margin)
+        return model if self.p_max_pa is None else min(float(self.p_max_pa), model)
 
     def design(self):
         """The static design model (models.py) of these parameters (built once)."""

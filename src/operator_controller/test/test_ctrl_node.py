@@ -49,7 +49,7 @@ def rig(ros_context):
 
 @pytest.mark.node
 def test_angle_in_bounded_pressure_out_and_nan_ignored(rig):
-    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=30.0)
+    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=5.0)
     p_max = node.controller.params.max_pressure_pa
     for value in (0.0, 0.5, 1.5):
         answer(angle, commands, spin_until, value)
@@ -64,7 +64,7 @@ def test_angle_in_bounded_pressure_out_and_nan_ignored(rig):
 
 @pytest.mark.node
 def test_reference_topic_out_of_range_is_rejected(rig):
-    node, commands, angle, ref, spin_until = rig(reference=1.0, watchdog_timeout_s=30.0)
+    node, commands, angle, ref, spin_until = rig(reference=1.0, watchdog_timeout_s=5.0)
     ref.publish(Float64(data=7.0))
     ref.publish(Float64(data=-0.5))
     assert spin_until(lambda: node.rejected_references == 2, 5.0)
@@ -75,12 +75,12 @@ def test_reference_topic_out_of_range_is_rejected(rig):
 
 @pytest.mark.node
 def test_invalid_parameter_updates_are_rejected_and_change_nothing(rig):
-    node, *_ = rig(watchdog_timeout_s=30.0)
+    node, *_ = rig(watchdog_timeout_s=5.0)
     before = node.controller
     for name, value, reason in [
             ('K', 0.5, 'out of range'), ('kp', -1.0, 'out of range'),
             ('reference', 4.44, 'above the reachable maximum 4.4397 rad'),
-            ('mode', 'pid', 'one of'), ('p_max_pa', 59e3, 'above'),
+            ('mode', 'pid', 'one of'), ('p_max_pa', 12e3, 'read-only'),
             ('k_ratio', 0.5, 'k_ratio must be > 0.5')]:
         result = node.set_parameters([Parameter(name, value=value)])[0]
         assert not result.successful and reason in result.reason, (name, result.reason)
@@ -198,7 +198,7 @@ class _BrokenController:
 
 @pytest.mark.node
 def test_published_command_stays_in_range_whatever_the_controller_computes(rig):
-    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=30.0)
+    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=5.0)
     p_max = node.controller.params.max_pressure_pa
     node._controller = _BrokenController([1e9, -5e3, math.nan, ZeroDivisionError('x'), 1000.0])
     for _ in range(5):
@@ -261,7 +261,7 @@ def test_a_late_controller_gets_the_latched_reference(ros_context):
 
 @pytest.mark.node
 def test_on_shutdown_publishes_the_safe_pressure(rig):
-    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=30.0)
+    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=5.0)
     assert answer(angle, commands, spin_until, 0.5) > 1000.0
     node.on_shutdown()
     assert spin_until(lambda: commands[-1] == 0.0, 5.0)
@@ -271,7 +271,7 @@ def test_on_shutdown_publishes_the_safe_pressure(rig):
 @pytest.mark.node
 def test_diagnostics_report_state_counters_estimate_and_the_measured_period(rig):
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=30.0,
+    node, commands, angle, ref, spin_until = rig(reference=3.0, watchdog_timeout_s=5.0,
                                                  sample_period_s=1.0)
     statuses = []
     rig.peer.create_subscription(DiagnosticArray, '/diagnostics',
@@ -319,7 +319,7 @@ def test_diagnostics_report_state_counters_estimate_and_the_measured_period(rig)
 @pytest.mark.node
 def test_a_parameter_update_keeps_the_measured_period(rig):
     import time
-    node, commands, angle, ref, spin_until = rig(reference=1.0, watchdog_timeout_s=30.0)
+    node, commands, angle, ref, spin_until = rig(reference=1.0, watchdog_timeout_s=5.0)
     state = {'next': 0.0, 'sent': 0}
 
     def camera():  # about 50 Hz, inside every mode's range

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from actuator_model import TABLE1
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_model.overrides import OVERRIDE_DEFAULTS
 from actuator_ros_utils.param_spec import check_value
 from operator_controller import ControllerParameters, LagModel
@@ -24,7 +25,7 @@ NOT_FIELDS = {'watchdog_timeout_s', 'startup_grace_s', 'angle_margin_rad', 'refe
 DATACLASS_EDGES = {
     ('k_ratio', 'min'): 'open', ('kp', 'min'): 'closed', ('ki', 'min'): 'closed',
     ('pi_kp', 'min'): 'closed', ('pi_ki', 'min'): 'closed', ('p_min_pa', 'min'): 'closed',
-    ('p_min_pa', 'max'): 'open', ('p_max_pa', 'min'): 'closed', ('p_max_pa', 'max'): 'closed',
+    ('p_max_pa', 'max'): 'closed',
     ('pressure_margin', 'min'): 'closed', ('assumed_latency_s', 'min'): 'closed',
     ('initial_stiffness_ratio', 'min'): 'closed', ('initial_stiffness_ratio', 'max'): 'closed',
     ('stiffness_prior_std', 'min'): 'closed', ('angle_noise_std_rad', 'min'): 'closed',
@@ -47,8 +48,12 @@ def test_every_default_comes_from_the_dataclass():
         assert BY_NAME[name].default == default == getattr(DEFAULTS.actuator, name), name
     assert BY_NAME['pi_kp'].default == 250.0 and BY_NAME['pi_ki'].default == 6000.0
     assert BY_NAME['K'].default == 0.0 and DEFAULTS.k_m2_per_pa is None  # 0 = scheduled
-    assert BY_NAME['p_max_pa'].default == 0.0 and DEFAULTS.p_max_pa is None  # 0 = default
-    assert build_parameters({}) == DEFAULTS
+    # The node's limit: the nominal rated one, fixed at start-up (the dataclass's None leaves
+    # the model term alone, for the analysis of a model).
+    assert BY_NAME['p_max_pa'].default == NOMINAL_RATED_PRESSURE_PA and DEFAULTS.p_max_pa is None
+    assert BY_NAME['p_max_pa'].read_only and BY_NAME['p_max_pa'].max_value == 60e3
+    assert build_parameters({}) == DEFAULTS.replace(p_max_pa=NOMINAL_RATED_PRESSURE_PA)
+    assert build_parameters({}).max_pressure_pa == DEFAULTS.max_pressure_pa
     mapped = set(FIELDS) | set(LAG_FIELDS) | set(OVERRIDE_DEFAULTS) | {'K', 'p_max_pa',
                                                                         'actuator_yaml'}
     assert set(BY_NAME) == mapped | NOT_FIELDS  # every parameter is accounted for
@@ -131,4 +136,6 @@ def test_build_parameters_maps_every_field_and_the_special_values():
     assert params.k_m2_per_pa == -1e-9 and params.p_max_pa == 12e3 and params.ki_per_s == 3.0
     assert params.lag.tube_delay_s == 0.03 and params.design_model == 'hooke_fit'
     assert params.actuator == TABLE1.replace(youngs_modulus_pa=1.1e6, dead_zone_pa=2000.0)
-    assert build_parameters({'K': 0.0, 'p_max_pa': 0.0}).k_m2_per_pa is None
+    assert build_parameters({'K': 0.0}).k_m2_per_pa is None
+    with pytest.raises(ValueError, match='p_max_pa'):   # 0 no longer means "from the model"
+        build_parameters({'p_max_pa': 0.0})

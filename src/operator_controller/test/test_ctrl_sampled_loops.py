@@ -30,8 +30,11 @@ def test_default_clamp_is_below_critical_pressure_with_margin():
     p_crit = critical_pressure_pa(DEAD)
     assert OP.max_pressure_pa == pytest.approx(2000.0 + 0.95 * p_crit)
     assert OP.max_pressure_pa < 60e3 and OP.p_min_pa == 0.0
-    with pytest.raises(ValueError, match='above min\\(60 kPa'):
-        OP.replace(p_max_pa=2000.0 + 1.01 * p_crit)
+    # A limit above the model's only leaves the model's clamp; none is above 60 kPa.
+    assert OP.replace(p_max_pa=2000.0 + 1.01 * p_crit).max_pressure_pa == OP.max_pressure_pa
+    assert OP.replace(p_max_pa=12000.0).max_pressure_pa == 12000.0
+    with pytest.raises(ValueError, match='p_max_pa must be a number in'):
+        OP.replace(p_max_pa=60001.0)
     with pytest.raises(ValueError, match='must be > p_min'):
         OP.replace(p_min_pa=5000.0, p_max_pa=4000.0)
 

@@ -9,7 +9,9 @@
     tube_delay_s: 0.02
     regulator_min_pa: 0.0
     regulator_max_pa: 100000.0
-    safety_cap_pa: 60000.0
+    # The pressure limit, read-only, at most 60 kPa; here the nominal actuator's rated limit
+    # p_dead + 0.95 p_crit (docs/safety.md)
+    safety_cap_pa: 15902.561110357656
     static_model: 'bellows'
     natural_frequency_rad_s: 30.0
     damping_ratio: 0.7

@@ -24,8 +24,11 @@ from dataclasses import dataclass, fields
 from typing import Mapping, Optional
 
 from actuator_model import ActuatorParameters
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_model.overrides import ACTUATOR_YAML, OVERRIDE_DEFAULTS, resolve_actuator
+from actuator_model.rig import NOMINAL_DEAD_ZONE_PA, SAFETY_CAP_PA
 from actuator_ros_utils import compressed_image
+from actuator_ros_utils.command_timeout import MAX_TIMEOUT_REASON, MAX_TIMEOUT_S
 from actuator_ros_utils.param_spec import ParamSpec, is_finite_real
 
 from .camera import CameraParameters
@@ -33,8 +36,12 @@ from .dynamics import STATIC_MODELS, PlantParameters
 
 #: Frame rate limits [Hz]: 0.1 Hz for a slide show, 200 Hz beyond any camera of the setup.
 CAMERA_RATE_RANGE_HZ = (0.1, 200.0)
-#: Command timeout limits [s]: above one command period at 100 Hz; a minute at most.
-COMMAND_TIMEOUT_RANGE_S = (0.01, 60.0)
+#: Command timeout limits [s]: above one command period at 100 Hz; at most the contract's
+#: MAX_TIMEOUT_S (actuator_ros_utils.command_timeout).
+COMMAND_TIMEOUT_RANGE_S = (0.01, MAX_TIMEOUT_S)
+#: Highest regulator floor [Pa]: half the nominal dead zone, so that the pressure a command
+#: timeout falls to leaves the actuator straight.
+REGULATOR_MIN_MAX_PA = 0.5 * NOMINAL_DEAD_ZONE_PA
 #: /clock messages per simulated second; the clock's resolution is their inverse.
 CLOCK_RATE_RANGE_HZ = (1.0, 1000.0)
 #: Simulated seconds per wall-clock second. Message latencies grow with it in simulated
@@ -115,10 +122,15 @@ SPECS = (
               'Regulator first-order time constant', 's', 1e-4, 5.0),
     ParamSpec('tube_delay_s', _PLANT.tube_delay_s, 'Transport delay of the tube', 's', 0.0, 1.0),
     ParamSpec('regulator_min_pa', _PLANT.regulator_min_pa, 'Lowest regulator output (also what '
-              'a command timeout falls to if above 0)', 'Pa', 0.0, 30e3),
+              'a command timeout falls to if above 0); at most half the nominal dead zone, so '
+              'that a command timeout leaves the actuator straight', 'Pa', 0.0,
+              REGULATOR_MIN_MAX_PA),
     ParamSpec('regulator_max_pa', _PLANT.regulator_max_pa, 'Highest regulator output', 'Pa',
               1e3, 1e6),
-    ParamSpec('safety_cap_pa', _PLANT.safety_cap_pa, 'Safety regulator cap', 'Pa', 1e3, 60e3),
+    ParamSpec('safety_cap_pa', NOMINAL_RATED_PRESSURE_PA, 'The pressure limit: commands are '
+              'clamped to min(this, regulator_max_pa). Set at start-up only; default the '
+              'nominal actuator\'s rated limit p_dead + 0.95 p_crit; at most the 60 kPa of the '
+              'safety regulator', 'Pa', 1e3, SAFETY_CAP_PA, read_only=True),
     ParamSpec('static_model', _PLANT.static_model, 'True static pressure-angle law: bellows = '
               'eq. (10), exact = exact moment balance of eqs. (5)-(9), held at 2 pi',
               choices=STATIC_MODELS),
@@ -154,8 +166,8 @@ SPECS = (
     ParamSpec('seed', _CAMERA.seed, 'Seed of the image noise and frame drops', '', 0, 2**31 - 1,
               read_only=True),
     ParamSpec('command_timeout_s', _NODE.command_timeout_s, 'No pressure command for this long '
-              '-> the setpoint falls to 0 Pa (said once; said once when commands are back)',
-              's', *COMMAND_TIMEOUT_RANGE_S),
+              '-> the setpoint falls to 0 Pa (said once; said once when commands are back); '
+              + MAX_TIMEOUT_REASON, 's', *COMMAND_TIMEOUT_RANGE_S),
     ParamSpec('publish_clock', _NODE.publish_clock, 'Publish /clock and run on simulation '
               'time of our own (other nodes: use_sim_time:=true)', read_only=True),
     ParamSpec('clock_rate_hz', _NODE.clock_rate_hz, '/clock messages per simulated second '
@@ -175,8 +187,8 @@ NARROWER = {
     ('regulator_time_constant_s', 'min'): 'below 0.1 ms the 1 ms step cannot resolve it anyway',
     ('regulator_time_constant_s', 'max'): 'a regulator slower than 5 s is broken',
     ('tube_delay_s', 'max'): 'a delay of 1 s is 340 m of tube',
-    ('regulator_min_pa', 'max'): 'a regulator floor above half the cap is not this setup; '
-                                 'PlantParameters also needs it below the cap and the maximum',
+    ('regulator_min_pa', 'max'): 'the contract: a command timeout must leave the actuator '
+                                 'straight (half the nominal dead zone)',
     ('regulator_max_pa', 'min'): 'a regulator of less than 1 kPa cannot move the actuator',
     ('regulator_max_pa', 'max'): 'the safety cap (<= 60 kPa) limits the output anyway',
     ('safety_cap_pa', 'min'): 'a cap below 1 kPa cannot move the actuator',

@@ -8,6 +8,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
 
 from actuator_model import TABLE1, angle_from_pressure
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from plant_sim.parameters import build_parameters
 from plant_sim.plant_node import PlantNode
 
@@ -119,7 +120,7 @@ def test_plant_node_command_timeout_falls_to_zero_says_so_once_and_resumes(ros_c
                       and d[2]['command_timed_out'] == 'true', 5.0)
     level, message, values = diagnostics_of(diagnostics)
     assert level == DiagnosticStatus.WARN and 'no command for 0.3 s' in message
-    assert values['setpoint_pa'] == '0' and values['safety_cap_pa'] == '60000'
+    assert values['setpoint_pa'] == '0' and values['safety_cap_pa'] == f'{NOMINAL_RATED_PRESSURE_PA:.6g}'
     assert spin_until(lambda: plant.simulator.command_pa == 5000.0 or probe.send(5000.0), 5.0)
     diagnostics.clear()
     assert spin_until(lambda: (d := diagnostics_of(diagnostics)) is not None
@@ -145,7 +146,7 @@ def test_plant_node_ignores_nan_and_clamps_out_of_range(ros_context):
     assert spin_until(lambda: len(probe.angles) > count + 2, 5.0)  # still publishing
     assert plant.simulator.command_pa == 5000.0
     probe.send(1e7)
-    assert spin_until(lambda: plant.simulator.command_pa == 60e3, 5.0)
+    assert spin_until(lambda: plant.simulator.command_pa == NOMINAL_RATED_PRESSURE_PA, 5.0)
     probe.send(-50.0)
     assert spin_until(lambda: plant.simulator.command_pa == 0.0, 5.0)
 
@@ -157,9 +158,9 @@ def test_plant_node_rejects_bad_parameters_and_applies_good_ones(ros_context):
     before = plant.simulator.params
     bad = plant.set_parameters([Parameter('damping_ratio', value=-1.0)])[0]
     assert not bad.successful and bad.reason
-    cross = plant.set_parameters_atomically([Parameter('regulator_min_pa', value=20e3),
-                                              Parameter('safety_cap_pa', value=10e3)])
-    assert not cross.successful and 'safety_cap_pa' in cross.reason
+    cross = plant.set_parameters_atomically([Parameter('regulator_min_pa', value=1e3),
+                                              Parameter('regulator_max_pa', value=1e3)])
+    assert not cross.successful and 'regulator_max_pa' in cross.reason
     assert plant.get_parameter('regulator_min_pa').value == 0.0
     assert plant.simulator.params == before
     good = plant.set_parameters([Parameter('encoding', value='bgr8'),

@@ -10,6 +10,7 @@ from actuator_model.overrides import NOMINAL_DEAD_ZONE_PA
 from actuator_ros_utils.param_spec import check_value
 from plant_sim.camera import CameraParameters
 from plant_sim.dynamics import PlantParameters
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from plant_sim.parameters import (DEFAULTS, NARROWER, SPECS, NodeSettings, build_parameters,
                                   node_settings)
 
@@ -38,8 +39,10 @@ def beyond(spec, side):
 
 def test_plant_parameters_defaults_are_the_dataclass_defaults():
     plant, camera = build_parameters(DEFAULTS)
-    # The one deliberate difference: the node's nominal dead zone (docs/plant_sim.md).
-    assert plant == PlantParameters(actuator=TABLE1.replace(dead_zone_pa=NOMINAL_DEAD_ZONE_PA))
+    # The deliberate differences: the node's nominal dead zone (docs/plant_sim.md) and its
+    # pressure limit, the nominal actuator's rated one (docs/safety.md).
+    assert plant == PlantParameters(actuator=TABLE1.replace(dead_zone_pa=NOMINAL_DEAD_ZONE_PA),
+                                    safety_cap_pa=NOMINAL_RATED_PRESSURE_PA)
     assert camera == CameraParameters()
     assert node_settings(DEFAULTS) == NodeSettings()
     assert build_parameters({}) == (plant, camera)  # missing names take their defaults

@@ -1,0 +1,274 @@
+"""Safety limits that no parameter, restart or tool can lift (docs/safety.md, section 6).
+
+Two closed loops over real processes, each in a namespace of its own:
+
+- `sim`: plant, estimator and controller with their defaults.
+- `bench`: the same with the regulator driver (dry_run) between controller and plant, as on
+  the bench: the plant takes what the regulator sends (actuator/pressure_out) as its command.
+
+The probe publishes the 3.0 rad reference as the experiment runner does and records what the
+nodes publish. The figures measured are printed (pytest -s).
+"""
+
+import contextlib
+import pathlib
+import signal
+import sys
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from std_msgs.msg import Float64
+
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
+from actuator_ros_utils import topics
+from actuator_ros_utils.qos import REFERENCE_PUB_QOS, STATE_PUB_QOS
+
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from fault_graph import PROBE_QOS, NodeProcess, Probe, node_argv, stop_all  # noqa: E402
+
+pytestmark = pytest.mark.process
+
+REFERENCE_RAD = 3.0
+REFERENCE_REPEAT_S = 0.5
+TRACK_BAND_RAD = 0.05
+TRACK_SAMPLES = 10
+#: the issue's acceptance: the peak angle after a restart within 5 % of the reference
+PEAK_FRACTION = 1.05
+
+
+def _statuses(msg):
+    return {s.name: {kv.key: kv.value for kv in s.values} for s in msg.status}
+
+
+class Loop:
+    """A closed loop in namespace `ns`; nodes -> (package, executable, extra ROS arguments)."""
+
+    def __init__(self, probe, log_dir, ns, nodes):
+        self.probe, self.ns = probe, ns
+        record = probe.record
+        self.truth = record(Float64, f'{ns}/{topics.ANGLE_TRUE}')
+        self.chamber = record(Float64, f'{ns}/{topics.PRESSURE_TRUE}')
+        self.commands = record(Float64, f'{ns}/{topics.PRESSURE_CMD}')
+        self.diagnostics = record(DiagnosticArray, topics.DIAGNOSTICS, value=_statuses)
+        reference = probe.publisher(Float64, f'{ns}/{topics.ANGLE_REF}', REFERENCE_PUB_QOS)
+        self.reference_rad = REFERENCE_RAD
+
+        def send_reference():
+            reference.publish(Float64(data=self.reference_rad))
+        send_reference()
+        probe.timer(REFERENCE_REPEAT_S, send_reference)
+        self.nodes = {name: NodeProcess(f'{ns.strip("/")}_{name}',
+                                        node_argv(package, exe, '-r', f'__ns:={ns}', *extra),
+                                        log_dir)
+                      for name, (package, exe, extra) in nodes.items()}
+
+    def tracking(self) -> bool:
+        started_s = max(n.started_s for n in self.nodes.values())
+        recent = self.truth[-TRACK_SAMPLES:]
+        return (len(recent) == TRACK_SAMPLES and recent[0][0] > started_s
+                and all(abs(v - self.reference_rad) <= TRACK_BAND_RAD for _, v in recent)
+                and bool(self.commands) and self.commands[-1][0] > recent[-1][0] - 0.5)
+
+    def ensure_tracking(self, timeout_s=60.0) -> None:
+        for node in self.nodes.values():
+            if not node.alive:
+                node.start()
+        assert self.probe.spin_until(lambda: self.tracking() or not all(
+            n.alive for n in self.nodes.values()), timeout_s) and self.tracking(), (
+            f'no tracking: truth {self.truth.values()[-5:]}, commands '
+            f'{self.commands.values()[-5:]}; ' + self.outputs())
+
+    def status(self, node: str, since_s: float) -> dict:
+        """The first /diagnostics status of `node` that arrived after since_s."""
+        suffix = f'{self.ns}/{node}: '
+
+        def find():
+            return next((s for t, v in self.diagnostics if t > since_s
+                         for name, s in v.items() if name.startswith(suffix)), None)
+        assert self.probe.spin_until(find, 5.0), f'no diagnostics of {node}'
+        return find()
+
+    def set_parameters(self, node: str, **values) -> dict:
+        """Each parameter set on its own through the node's service: name -> (ok, reason)."""
+        client = AsyncParameterClient(self.probe.node, f'{self.ns}/{node}')
+        assert self.probe.spin_until(client.services_are_ready, 30.0), f'no parameters: {node}'
+        results = {}
+        for name, value in values.items():
+            future = client.set_parameters([Parameter(name, value=value)])
+            assert self.probe.spin_until(future.done, 20.0), f'set {name} on {node} timed out'
+            result = future.result().results[0]
+            results[name] = (result.successful, result.reason)
+        return results
+
+    def outputs(self) -> str:
+        return '\n'.join(f'--- {n.name}:\n{n.output()[-2000:]}' for n in self.nodes.values())
+
+
+SIM_NODES = {'plant': ('plant_sim', 'plant', ()),
+             'estimator': ('angle_estimator', 'estimator', ()),
+             'controller': ('operator_controller', 'controller', ())}
+#: The plant takes its commands through the probe's relay (actuator/pressure_relayed), which
+#: the test can hold shut: a restarted plant whose frames flow before its command subscription
+#: matches (0.65 s seen on the machine of the issue), made deterministic.
+RELAYED = 'actuator/pressure_relayed'
+RELAY_NODES = {'plant': ('plant_sim', 'plant', ('-r', f'{topics.PRESSURE_CMD}:={RELAYED}')),
+               'estimator': ('angle_estimator', 'estimator', ()),
+               'controller': ('operator_controller', 'controller', ())}
+#: How long the relay stays shut after the restarted plant's first frame [s].
+LATE_MATCH_S = 1.0
+BENCH_NODES = {'plant': ('plant_sim', 'plant',
+                         ('-r', f'{topics.PRESSURE_CMD}:={topics.PRESSURE_OUT}')),
+               'regulator': ('actuator_drivers', 'regulator', ()),
+               'estimator': ('angle_estimator', 'estimator', ()),
+               'controller': ('operator_controller', 'controller', ())}
+
+
+@pytest.fixture(scope='module')
+def probe():
+    probe = Probe('safety_probe')
+    try:
+        yield probe
+    finally:
+        probe.close()
+
+
+@contextlib.contextmanager
+def _loop(probe, log_dir, ns, nodes):
+    with probe.scope():
+        loop = Loop(probe, log_dir, ns, nodes)
+        try:
+            yield loop
+        finally:
+            stop_all(loop.nodes.values())
+    for node in loop.nodes.values():
+        assert 'Traceback' not in node.output(), node.output()
+
+
+@pytest.fixture(scope='module')
+def sim(probe, tmp_path_factory):
+    with _loop(probe, tmp_path_factory.mktemp('sim'), '/safety_sim', SIM_NODES) as loop:
+        yield loop
+
+
+@pytest.fixture(scope='module')
+def relay(probe, tmp_path_factory):
+    with _loop(probe, tmp_path_factory.mktemp('relay'), '/safety_relay', RELAY_NODES) as loop:
+        out = probe.publisher(Float64, f'{loop.ns}/{RELAYED}', STATE_PUB_QOS)
+        loop.relay_open = True
+
+        def forward(msg):
+            if loop.relay_open:
+                out.publish(msg)
+        sub = probe.node.create_subscription(Float64, f'{loop.ns}/{topics.PRESSURE_CMD}',
+                                             forward, PROBE_QOS)
+        try:
+            yield loop
+        finally:
+            probe.node.destroy_subscription(sub)
+
+
+@pytest.fixture(scope='module')
+def bench(probe, tmp_path_factory):
+    with _loop(probe, tmp_path_factory.mktemp('bench'), '/safety_bench', BENCH_NODES) as loop:
+        yield loop
+
+
+#: Run-time updates an operator could try on a limit-bearing parameter: node -> {name:
+#: (value, refused?)}. The refused ones must say why; none may raise a command above the
+#: start-up limit.
+ATTEMPTS = {
+    'controller': {'dead_zone_pa': (30e3, True), 'youngs_modulus_pa': (2.88e6, True),
+                   'p_max_pa': (59e3, True), 'p_min_pa': (30e3, True),
+                   'watchdog_timeout_s': (60.0, True), 'pressure_margin': (0.0, False)},
+    'plant': {'safety_cap_pa': (60e3, True), 'regulator_min_pa': (30e3, True),
+              'command_timeout_s': (60.0, True), 'regulator_max_pa': (1e6, False)},
+}
+#: What the accepted ones go back to.
+RESTORE = {'controller': {'pressure_margin': 0.05}, 'plant': {'regulator_max_pa': 100e3}}
+
+
+def test_no_run_time_update_lifts_a_pressure_limit(sim):
+    sim.ensure_tracking()
+    start_s = time.monotonic()
+    report = []
+    try:
+        for node, attempts in ATTEMPTS.items():
+            results = sim.set_parameters(node, **{k: v for k, (v, _) in attempts.items()})
+            for name, (value, refused) in attempts.items():
+                ok, reason = results[name]
+                report.append(f'{node} {name}={value:g}: '
+                              + ('accepted' if ok else f'refused ({reason})'))
+                assert ok != refused, report[-1]
+                if refused:
+                    assert reason, report[-1]
+        sim.probe.spin_for(3.0)     # the loop under whatever was accepted
+    finally:
+        for node, values in RESTORE.items():
+            sim.set_parameters(node, **values)
+    highest_cmd = max(sim.commands.values(start_s))
+    highest_chamber = max(sim.chamber.values(start_s))
+    print('run-time updates at 3.0 rad:\n  ' + '\n  '.join(report)
+          + f'\n  highest command {highest_cmd:.1f} Pa, chamber {highest_chamber:.1f} Pa '
+          f'(limit {NOMINAL_RATED_PRESSURE_PA:.1f} Pa)', file=sys.stderr)
+    assert highest_cmd <= NOMINAL_RATED_PRESSURE_PA * (1 + 1e-12)
+    assert highest_chamber <= NOMINAL_RATED_PRESSURE_PA * (1 + 1e-9)
+    assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in sim.truth.values(start_s + 1.0))
+
+
+def _restart_peak(loop, name, after_start=lambda: None):
+    """Kill `name` with SIGKILL once the loop tracks, wait until the loop has noticed (the
+    plant: the controller's watchdog sends 0 Pa; the regulator: the plant's timeout empties the
+    actuator), start it again; the peak true angle after the restart, and when."""
+    loop.ensure_tracking()
+    held_pa = loop.chamber.last()
+    killed_s = loop.nodes[name].send(signal.SIGKILL)
+    if name == 'plant':
+        def noticed():
+            return loop.commands[-1][0] > killed_s and loop.commands.last() == 0.0
+    else:
+        def noticed():
+            return (loop.chamber[-1][0] > killed_s and loop.chamber.last() < 0.01 * held_pa
+                    and abs(loop.truth.last()) < 0.05)
+    assert loop.probe.spin_until(noticed, 20.0), (loop.commands.values()[-3:], loop.outputs())
+    # As long again as it took to empty: the gap in which a controller would wind up.
+    loop.probe.spin_for(1.0)
+    restarted_s = loop.nodes[name].start().started_s
+    after_start()
+    loop.ensure_tracking()
+    loop.probe.spin_for(2.0)      # past any overshoot
+    return max(loop.truth.values(restarted_s)), restarted_s
+
+
+def test_a_restarted_plant_does_not_wind_up_the_controller(relay):
+    """Its frames reach the estimator LATE_MATCH_S before its commands reach it."""
+    def late_match():
+        relay.relay_open = False
+        first = relay.probe.spin_until(lambda: relay.truth.first_time(
+            lambda _a: True, relay.nodes['plant'].started_s), 30.0)
+        assert first, relay.outputs()
+        relay.probe.spin_until(lambda: time.monotonic() > first + LATE_MATCH_S, 5.0)
+        relay.relay_open = True
+    try:
+        peak, restarted_s = _restart_peak(relay, 'plant', late_match)
+    finally:
+        relay.relay_open = True
+    status = relay.status('controller', time.monotonic())
+    print(f'plant SIGKILL and restart at {REFERENCE_RAD} rad, its commands {LATE_MATCH_S:g} s '
+          f'after its frames: peak angle {peak:.4f} rad; controller: '
+          f'{status.get("commands_lost_events")} freezes', file=sys.stderr)
+    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak,
+                                                   relay.nodes['controller'].output()[-3000:])
+
+
+def test_a_restarted_regulator_driver_does_not_wind_up_the_controller(bench):
+    peak, restarted_s = _restart_peak(bench, 'regulator')
+    status = bench.status('controller', time.monotonic())
+    print(f'regulator SIGKILL and restart at {REFERENCE_RAD} rad: peak angle {peak:.4f} rad; '
+          f'controller: {status.get("commands_lost_events")} freezes', file=sys.stderr)
+    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak,
+                                                   bench.nodes['controller'].output()[-3000:])
