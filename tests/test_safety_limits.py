@@ -20,11 +20,12 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from std_msgs.msg import Float64
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float64, UInt64
 
 from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_ros_utils import topics
-from actuator_ros_utils.qos import REFERENCE_PUB_QOS, STATE_PUB_QOS
+from actuator_ros_utils.qos import IMAGE_PUB_QOS, REFERENCE_PUB_QOS, STATE_PUB_QOS
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -272,3 +273,38 @@ def test_a_restarted_regulator_driver_does_not_wind_up_the_controller(bench):
           f'controller: {status.get("commands_lost_events")} freezes', file=sys.stderr)
     assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak,
                                                    bench.nodes['controller'].output()[-3000:])
+
+
+def test_the_estimators_warn_period_changed_while_frames_are_rejected_does_not_kill_it(
+        probe, tmp_path):
+    """rclpy's log throttle raises when a call site's period changes; ours does not."""
+    ns = '/safety_est'
+    with probe.scope():
+        rejected = probe.record(UInt64, f'{ns}/angle_estimator/rejected_frames')
+        frames = probe.publisher(Image, f'{ns}/{topics.IMAGE}', IMAGE_PUB_QOS)
+        bad = Image(height=16, width=16, encoding='rgb16', step=96, data=bytes(16 * 96))
+        probe.timer(0.05, lambda: frames.publish(bad))
+        estimator = NodeProcess('safety_estimator', node_argv(
+            'angle_estimator', 'estimator', '-r', f'__ns:={ns}'), tmp_path).start()
+        loop = Loop.__new__(Loop)       # only its parameter helper, on this namespace
+        loop.probe, loop.ns = probe, ns
+        try:
+            assert probe.spin_until(lambda: rejected.last(0) > 0, 30.0), estimator.output()
+            changes = []
+            for period_s in (5.0, 1.0, 0.2, 5.0, 1.0):
+                since = rejected.last(0)
+                results = loop.set_parameters('estimator', warn_period_s=period_s)
+                assert results['warn_period_s'][0], results
+                # Still alive and still rejecting (and warning) after the change.
+                assert probe.spin_until(lambda: rejected.last(0) >= since + 5
+                                        or not estimator.alive, 10.0)
+                assert estimator.alive, estimator.output()
+                changes.append(period_s)
+        finally:
+            stop_all([estimator])
+    output = estimator.output()
+    print(f'estimator warn_period_s changed to {changes} while rejecting: alive, '
+          f'{int(rejected.last(0))} frames rejected, '
+          f'{output.count("frame rejected")} warnings', file=sys.stderr)
+    assert 'Traceback' not in output and 'ValueError' not in output, output
+    assert estimator.process.returncode == 0

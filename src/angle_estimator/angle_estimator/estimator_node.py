@@ -37,6 +37,7 @@ from actuator_ros_utils.diagnostics import DiagnosticsPublisher
 from actuator_ros_utils.node_main import run_node
 from actuator_ros_utils.parameters import declare_parameters, make_set_parameters_callback
 from actuator_ros_utils.qos import IMAGE_SUB_QOS, STATE_PUB_QOS
+from actuator_ros_utils.throttle import Throttle, log_throttled
 
 from .frame_stream import FrameStream, Measurement
 from .node_parameters import ESTIMATOR_NAMES, ESTIMATOR_SPECS, NODE_SPECS, SPECS, \
@@ -75,6 +76,7 @@ class EstimatorNode(Node):
             self.destroy_node()  # refused: release the node (and its name's /rosout) now
             raise
         self._stream = FrameStream(params)
+        self._throttle = Throttle(self._settings.warn_period_s)
         self._angle_pub = self.create_publisher(Float64, topics.ANGLE, STATE_PUB_QOS)
         self._angle_msg = Float64()
         self._joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, STATE_PUB_QOS)
@@ -143,17 +145,16 @@ class EstimatorNode(Node):
             if warning:
                 self.get_logger().warning(warning)
         except Exception as exc:  # noqa: BLE001 -- a callback must never raise
-            self.get_logger().error(f'frame handling failed: {type(exc).__name__}: {exc}',
-                                    throttle_duration_sec=self._settings.warn_period_s)
+            self._warn('handling', self.get_logger().error,
+                       f'frame handling failed: {type(exc).__name__}: {exc}')
 
     def _publish(self, result: Measurement) -> None:
         if self._angle_listener is not None:
             try:  # an in-process controller: its command goes out before the angle
                 self._angle_listener(result.angle_rad)
             except Exception as exc:  # noqa: BLE001 -- the angle is published regardless
-                self.get_logger().error(
-                    f'in-process angle listener failed: {type(exc).__name__}: {exc}',
-                    throttle_duration_sec=self._settings.warn_period_s)
+                self._warn('listener', self.get_logger().error,
+                           f'in-process angle listener failed: {type(exc).__name__}: {exc}')
         self._angle_msg.data = result.angle_rad   # one message, reused
         self._angle_pub.publish(self._angle_msg)  # first: the controller waits
         joint = JointState(name=[self._settings.joint_name], position=[result.angle_rad])
@@ -168,8 +169,13 @@ class EstimatorNode(Node):
     def _rejected(self, reason: str) -> None:
         count = self.rejected_frames
         self._rejected_pub.publish(UInt64(data=count))
-        self.get_logger().warning(f'frame rejected ({count} so far): {reason}',
-                                  throttle_duration_sec=self._settings.warn_period_s)
+        self._warn('rejected', self.get_logger().warning,
+                   f'frame rejected ({count} so far): {reason}')
+
+    def _warn(self, key, log, text: str) -> None:
+        # Our own throttle: rclpy's raises when warn_period_s changes for a call site.
+        self._throttle.period_s = self._settings.warn_period_s
+        log_throttled(log, self._throttle, key, text)
 
     def _fill(self):
         level, message, values = self._stream.diagnostics(time.monotonic())
