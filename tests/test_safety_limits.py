@@ -11,21 +11,25 @@ nodes publish. The figures measured are printed (pytest -s).
 """
 
 import contextlib
+import math
 import pathlib
 import signal
 import sys
 import time
 
 import pytest
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64, UInt64
 
 from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_ros_utils import topics
-from actuator_ros_utils.qos import IMAGE_PUB_QOS, REFERENCE_PUB_QOS, STATE_PUB_QOS
+from actuator_ros_utils.qos import (CLOCK_PUB_QOS, IMAGE_PUB_QOS, REFERENCE_PUB_QOS,
+                                   STATE_PUB_QOS)
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -308,3 +312,80 @@ def test_the_estimators_warn_period_changed_while_frames_are_rejected_does_not_k
           f'{output.count("frame rejected")} warnings', file=sys.stderr)
     assert 'Traceback' not in output and 'ValueError' not in output, output
     assert estimator.process.returncode == 0
+
+
+#: Every node of a graph, on simulation time; the controller's commands are what the test
+#: watches for the 0 Pa.
+STOP_NODES = {'plant': ('plant_sim', 'plant', ('-p', 'use_sim_time:=true')),
+              'estimator': ('angle_estimator', 'estimator', ('-p', 'use_sim_time:=true')),
+              'controller': ('operator_controller', 'controller', ('-p', 'use_sim_time:=true')),
+              'regulator': ('actuator_drivers', 'regulator', ('-p', 'use_sim_time:=true'))}
+STOP_WITHIN_S = 1.0
+
+
+class ForeignTraffic:
+    """What other graphs in the domain send: their /clock (other times, jumping back and forth),
+    frames, angles and commands on the root namespace's topics, at their rates."""
+
+    def __init__(self, probe):
+        self.clock = probe.publisher(Clock, topics.CLOCK, CLOCK_PUB_QOS)
+        self.frames = probe.publisher(Image, topics.IMAGE, IMAGE_PUB_QOS)
+        self.angles = probe.publisher(Float64, topics.ANGLE, STATE_PUB_QOS)
+        self.commands = probe.publisher(Float64, topics.PRESSURE_CMD, STATE_PUB_QOS)
+        self.frame = Image(height=480, width=640, encoding='rgb8', step=1920,
+                           data=bytes(480 * 1920))
+        self.k = 0
+        probe.timer(0.01, self.tick)
+
+    def tick(self):
+        self.k += 1
+        sec = 1_000 + (self.k % 7) * 100 if self.k % 2 else 5   # jumps back and forth
+        self.clock.publish(Clock(clock=Time(sec=sec)))
+        self.angles.publish(Float64(data=1.0))
+        self.commands.publish(Float64(data=5000.0))
+        if self.k % 10 == 0:
+            self.frames.publish(self.frame)
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tmp_path, sig):
+    """The graph runs on the probe's /clock (100 Hz) in a namespace while another graph's
+    traffic (its /clock too) fills the domain; the signal goes to every node at once."""
+    ns = '/safety_stop'
+    with probe.scope():
+        clock = probe.publisher(Clock, f'{ns}/clock', CLOCK_PUB_QOS)
+        sim_ns = {'t': 1_000_000_000}
+
+        def tick():
+            sim_ns['t'] += 10_000_000
+            clock.publish(Clock(clock=Time(sec=sim_ns['t'] // 10**9,
+                                           nanosec=sim_ns['t'] % 10**9)))
+        probe.timer(0.01, tick)
+        ForeignTraffic(probe)
+        loop = Loop(probe, tmp_path, ns, {
+            name: (pkg, exe, (*extra, '-r', f'/clock:={ns}/clock'))
+            for name, (pkg, exe, extra) in STOP_NODES.items()})
+        try:
+            loop.ensure_tracking()
+            sent = {name: node.send(sig) for name, node in loop.nodes.items()}
+            stopped = {}
+
+            def all_stopped():
+                for n, node in loop.nodes.items():
+                    if n not in stopped and not node.alive:
+                        stopped[n] = time.monotonic()
+                return len(stopped) == len(loop.nodes)
+            probe.spin_until(all_stopped, 10.0)
+            probe.spin_for(0.2)
+        finally:
+            stop_all(loop.nodes.values())
+    times = {n: stopped.get(n, math.inf) - sent[n] for n in loop.nodes}
+    zero_s = loop.commands.first_time(lambda p: p == 0.0, sent['controller'])
+    print(f'{signal.Signals(sig).name} on sim time with foreign traffic: exits '
+          + ', '.join(f'{n} {t:.3f} s' for n, t in times.items())
+          + f'; the controller\'s 0 Pa {zero_s - sent["controller"]:.3f} s after the signal'
+          if zero_s else '; no 0 Pa', file=sys.stderr)
+    codes = {n: node.process.returncode for n, node in loop.nodes.items()}
+    assert all(t <= STOP_WITHIN_S for t in times.values()), (times, loop.outputs())
+    assert codes == {n: 0 for n in codes}, (codes, loop.outputs())
+    assert zero_s is not None and loop.commands.values(sent['controller'])[-1] == 0.0

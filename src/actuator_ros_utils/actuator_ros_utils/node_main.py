@@ -17,7 +17,15 @@ best-effort reader (the plant) never asks again. Measured on the loaded
 stops per executor: without the linger 5 (single-threaded) and 1 (events)
 final values were lost, with 0.2 s none of 80. The spin loop wakes at least
 every `STOP_POLL_S` to notice a signal (Python runs signal handlers between
-bytecodes, not inside rcl_wait).
+bytecodes, not inside rcl_wait). A signal does not depend on that wake-up:
+its C-level byte (`signal.set_wakeup_fd`) wakes a thread of ours, which sets
+the stop and wakes the executor, and a process still there STOP_DEADLINE_S
+after the signal is ended by faulthandler's C thread with the stacks of
+every thread (exit 1). After a stop by a signal the process ends at once
+once DDS is released (`_end_process`): the interpreter's own teardown took
+0.6-1.0 s per process with four nodes stopping together under a /clock and
+foreign traffic, so that the nodes took 1.1-2.3 s to exit; now 0.08-0.31 s
+(tests/test_safety_limits.py).
 
 Executor: rclpy's EventsExecutor (`rclpy.experimental`, its C++ executor)
 where this rclpy has it, else the SingleThreadedExecutor. The
@@ -45,6 +53,8 @@ pages in again for the next frame (measured in benchmarks/bench_image_cdr.py).
 """
 
 import contextlib
+import faulthandler
+import gc
 import os
 import signal
 import sys
@@ -61,6 +71,8 @@ from .parameters import exit_if_help
 from .ros_args import check_ros_arguments, rcl_error_text
 
 STOP_POLL_S = 0.1
+#: A process still there this long after SIGINT/SIGTERM is ended by faulthandler [s].
+STOP_DEADLINE_S = 2.0
 #: After on_shutdown, before the node goes [s] (the module docstring says why).
 STOP_LINGER_S = 0.2
 #: Environment variable naming the executor of a node process (EXECUTORS).
@@ -111,18 +123,73 @@ def _refuse(program: str, reason: str) -> int:
     return EXIT_START
 
 
-def _install_stop_handlers(stop: threading.Event) -> dict:
-    previous = {}
+class _StopSignals:
+    """SIGINT/SIGTERM end the spin loop, whatever the main thread is doing.
 
-    def handler(signum, _frame):
-        stop.set()
+    A Python signal handler only runs when the main thread executes bytecode:
+    while it waits inside an executor's C code (a wait, a middleware call, a
+    sim-time timer), the handler is deferred and the node cannot stop. The C
+    level of the signal (`signal.set_wakeup_fd`) writes a byte at once, so a
+    thread blocked on that byte (no GIL held while it waits) sets the stop
+    event, wakes the executor and arms the stop deadline: if the process has
+    not ended STOP_DEADLINE_S after the signal, faulthandler's own C thread
+    prints where every thread waits and ends it (exit code 1).
+    """
 
-    for sig in (signal.SIGINT, signal.SIGTERM):
+    def __init__(self, stop: threading.Event):
+        self.stop = stop
+        self.executor = None
+        self.received = None
+        self._previous = {}
+        self._wakeup = None
+        self._read_fd = self._write_fd = None
+
+    def install(self) -> None:
         try:
-            previous[sig] = signal.signal(sig, handler)
+            self._read_fd, self._write_fd = os.pipe()
+            os.set_blocking(self._write_fd, False)
+            self._wakeup = signal.set_wakeup_fd(self._write_fd, warn_on_full_buffer=False)
         except ValueError:  # not the main thread (tests): the caller stops us
-            pass
-    return previous
+            self._close_pipe()
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._previous[sig] = signal.signal(sig, self._handler)
+        threading.Thread(target=self._watch, name='stop-signals', daemon=True).start()
+
+    def _handler(self, signum, _frame):
+        self._stopping(signum)
+
+    def _watch(self) -> None:
+        try:
+            data = os.read(self._read_fd, 1)
+        except OSError:
+            return
+        if data:
+            self._stopping(data[0])
+
+    def _stopping(self, signum) -> None:
+        if self.received is None:
+            self.received = signum
+            faulthandler.dump_traceback_later(STOP_DEADLINE_S, exit=True)
+        self.stop.set()
+        executor = self.executor
+        if executor is not None:
+            with contextlib.suppress(Exception):   # already shut down: nothing to wake
+                executor.wake()
+
+    def restore(self) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        if self._wakeup is not None:
+            signal.set_wakeup_fd(self._wakeup)
+        self._close_pipe()
+
+    def _close_pipe(self) -> None:
+        for fd in (self._write_fd,):   # the watcher's read end ends with the process
+            if fd is not None:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        self._write_fd = None
 
 
 def executor_choice(environ=None) -> str:
@@ -173,6 +240,9 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
         return _refuse(program, str(exc))
     # Frames cross rclpy as frame-sized buffers: keep freed ones mapped (image_cdr explains).
     tune_malloc_for_frames()
+    stop = threading.Event()
+    signals = _StopSignals(stop)
+    signals.install()   # before rclpy and the nodes: a signal during start-up stops too
     try:
         with _stderr_held() as drop:
             try:
@@ -181,9 +251,8 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
                 drop.append(True)
                 raise
     except Exception as exc:  # noqa: BLE001 - RCLError, UnknownROSArgsError, ...
+        signals.restore()
         return _refuse(program, rcl_error_text(exc))
-    stop = threading.Event()
-    previous = _install_stop_handlers(stop)
     nodes, executor = [], None
     code = EXIT_OK
     try:
@@ -196,6 +265,7 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
         executor = make_executor(choice)
         for node in nodes:
             executor.add_node(node)
+        signals.executor = executor
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=STOP_POLL_S)
     except KeyboardInterrupt:
@@ -209,14 +279,36 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
         stopped = [_safe_stop(node, program) for node in nodes]  # in the factory's order
         if any(stopped):
             time.sleep(STOP_LINGER_S)  # not spinning: no callback may publish after the safe value
+        signals.executor = None
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        signals.restore()
+    if signals.received is not None:
+        _end_process(code)
+    faulthandler.cancel_dump_traceback_later()
     return code
+
+
+def _end_process(code: int) -> None:
+    """After a stop by a signal: release DDS now, then end without the interpreter's teardown.
+
+    The participant goes with the default context (announced to the others,
+    as in any clean exit); what the interpreter would do after that (module
+    teardown, the middleware's static destructors) took 0.6-1.0 s per
+    process with four nodes stopping at once on the loaded 2-core machine,
+    most of a 1 s stop budget, and keeps nothing that matters: the safe value
+    was sent and acknowledged by the linger, logs are flushed here.
+    """
+    with contextlib.suppress(Exception):
+        rclpy.get_default_context().destroy()
+    gc.collect()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(code)
 
 
 def _safe_stop(node, program: str) -> bool:
