@@ -20,7 +20,7 @@ import time
 import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.parameter import Parameter
+from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
@@ -389,3 +389,46 @@ def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tm
     assert all(t <= STOP_WITHIN_S for t in times.values()), (times, loop.outputs())
     assert codes == {n: 0 for n in codes}, (codes, loop.outputs())
     assert zero_s is not None and loop.commands.values(sent['controller'])[-1] == 0.0
+
+
+def _dump_and_load(loop, node: str):
+    """`ros2 param dump` then `ros2 param load` through the parameter services: get every
+    parameter, set every one back; the names refused and whether each refused one is
+    read-only."""
+    client = AsyncParameterClient(loop.probe.node, f'{loop.ns}/{node}')
+    assert loop.probe.spin_until(client.services_are_ready, 30.0), f'no parameters: {node}'
+
+    def call(future):
+        assert loop.probe.spin_until(future.done, 20.0), f'{node}: a parameter call timed out'
+        return future.result()
+    names = list(call(client.list_parameters([], 0)).result.names)
+    values = call(client.get_parameters(names)).values
+    dump = {n: parameter_value_to_python(v) for n, v in zip(names, values)}
+    results = call(client.set_parameters([Parameter(n, value=v) for n, v in dump.items()]))
+    refused = [n for n, r in zip(dump, results.results) if not r.successful]
+    read_only = {d.name: d.read_only for d in call(client.describe_parameters(refused)).descriptors}
+    return dump, refused, read_only
+
+
+def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
+    sim.ensure_tracking()
+    before = sim.status('controller', time.monotonic())
+    start_s = time.monotonic()
+    report = []
+    for node in ('plant', 'estimator', 'controller'):
+        dump, refused, read_only = _dump_and_load(sim, node)
+        report.append(f'{node}: {len(dump)} set back, refused (read-only) {refused}')
+        assert all(read_only.get(n) for n in refused), (node, refused, read_only)
+        if node == 'controller':
+            # The parameter says what the loop tracks (the topic's reference).
+            assert dump['reference'] == REFERENCE_RAD, dump['reference']
+    sim.probe.spin_for(3.0)
+    after = sim.status('controller', time.monotonic())
+    truth = sim.truth.values(start_s)
+    commands = sim.commands.values(start_s)
+    print('dump and load at 3.0 rad: ' + '; '.join(report) + f'; then the angle in '
+          f'[{min(truth):.4f}, {max(truth):.4f}] rad, commands in [{min(commands):.0f}, '
+          f'{max(commands):.0f}] Pa; stiffness estimate {before.get("stiffness_ratio")} -> '
+          f'{after.get("stiffness_ratio")}', file=sys.stderr)
+    assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in truth)
+    assert min(commands) > 0.5 * max(commands)            # no 0 Pa, no new start

@@ -117,6 +117,18 @@ def make_set_parameters_callback(specs, apply):
     return callback
 
 
+def changed(updates: dict, values: dict) -> dict:
+    """The updates whose value differs from the one in force (`values`).
+
+    A node's `apply` starts with this: setting a parameter to the value it
+    has (`ros2 param load` of the node's own `ros2 param dump`) changes
+    nothing, not even the state a re-configuration would reset.
+    """
+    return {name: value for name, value in updates.items()
+            if name not in values or values[name] != value
+            or type(values[name]) is not type(value)}
+
+
 def exit_if_help(argv, program: str, summary: str, specs) -> None:
     """Print usage and exit 0 when argv asks for --help/-h (before any ROS start-up)."""
     args = list(sys.argv if argv is None else argv)

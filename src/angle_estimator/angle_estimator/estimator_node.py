@@ -35,7 +35,8 @@ from std_msgs.msg import Float64, UInt64
 from actuator_ros_utils import topics
 from actuator_ros_utils.diagnostics import DiagnosticsPublisher
 from actuator_ros_utils.node_main import run_node
-from actuator_ros_utils.parameters import declare_parameters, make_set_parameters_callback
+from actuator_ros_utils.parameters import (changed, declare_parameters,
+                                           make_set_parameters_callback)
 from actuator_ros_utils.qos import IMAGE_SUB_QOS, STATE_PUB_QOS
 from actuator_ros_utils.throttle import Throttle, log_throttled
 
@@ -70,8 +71,8 @@ class EstimatorNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self._angle_listener = angle_listener
         try:
-            params, self._settings = build_parameters(
-                declare_parameters(self, SPECS, reject_unknown=reject_unknown))
+            self._values = declare_parameters(self, SPECS, reject_unknown=reject_unknown)
+            params, self._settings = build_parameters(self._values)
         except Exception:
             self.destroy_node()  # refused: release the node (and its name's /rosout) now
             raise
@@ -119,10 +120,14 @@ class EstimatorNode(Node):
     # ---- parameters ------------------------------------------------------------------------
     def _apply(self, updates):
         """Accept an update only if the whole new set is consistent (ValueError: refused)."""
+        updates = changed(updates, self._values)
+        if not updates:
+            return None   # the values in force (a dump loaded back): nothing to do
         params, settings = build_parameters(updates, self._stream.params, self._settings)
         if ESTIMATOR_NAMES & set(updates):
             self._stream.set_parameters(params)
         self._settings = settings
+        self._values = dict(self._values, **updates)
         return None
 
     # ---- frames ------------------------------------------------------------------------------

@@ -17,11 +17,13 @@ import time
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from std_msgs.msg import Float64
 
 from actuator_model.overrides import refused_update
 from actuator_ros_utils.diagnostics import DiagnosticsPublisher
-from actuator_ros_utils.parameters import declare_parameters, make_set_parameters_callback
+from actuator_ros_utils.parameters import (changed, declare_parameters,
+                                           make_set_parameters_callback)
 from actuator_ros_utils.node_main import run_node
 from actuator_ros_utils import topics
 from actuator_ros_utils.qos import (REFERENCE_LATCHED_SUB_QOS, REFERENCE_SUB_QOS,
@@ -128,6 +130,14 @@ class ControllerNode(Node):
         self._timer = self.create_timer(period_s, self._check, clock=self._steady)
 
     def _apply(self, updates: dict):
+        updates = changed(updates, self._values)
+        if not updates:
+            return None   # the values in force (a dump loaded back): nothing to do
+        if set(updates) == {'reference'}:
+            # What actuator/angle_ref does: the controller carries on, no rebuild.
+            self._reference = check_reference(self._params, updates['reference'])
+            self._values = dict(self._values, reference=self._reference)
+            return None
         values = dict(self._values, **updates)
         params = build_parameters(values, self._file_actuator)  # ValueError -> rejected
         refused = refused_update(updates, params.actuator)
@@ -156,6 +166,11 @@ class ControllerNode(Node):
             self.rejected_references += 1
             self.get_logger().warning(f'{exc}; keeping {self._reference:g} rad',
                                       throttle_duration_sec=THROTTLE_S)
+            return
+        if self._reference != self._values['reference']:
+            # The parameter follows the topic: `ros2 param get` shows the reference in
+            # force, and loading a dump of it sets what the loop tracks already.
+            self.set_parameters([Parameter('reference', value=self._reference)])
 
     def _applied_callback(self, topic):
         def callback(msg: Float64):

@@ -99,8 +99,10 @@ SPECS = (
     _spec('pi_kp', 'pi: proportional gain', 'Pa/rad', 0.0, 1e6),
     _spec('pi_ki', 'pi: integral gain', 'Pa/(rad s)', 0.0, 1e7),
     # --- every mode -------------------------------------------------------------------------
-    ParamSpec('reference', 0.0, 'Angle reference until actuator/angle_ref says otherwise; '
-              'at most the reachable maximum of the design model under the clamp', 'rad',
+    ParamSpec('reference', 0.0, 'Angle reference in force: the start-up value until '
+              'actuator/angle_ref says otherwise, then the last accepted one (the parameter '
+              'follows the topic); at most the reachable maximum of the design model under the '
+              'clamp', 'rad',
               0.0, 2 * math.pi),
     _spec('sample_period_s', 'Sample period assumed until the angle samples give a measured '
           'one (median of the last 16 arrival intervals), which then schedules the controller',

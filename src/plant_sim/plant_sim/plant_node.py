@@ -22,7 +22,8 @@ from actuator_ros_utils import topics
 from actuator_ros_utils.command_timeout import CommandTimeout
 from actuator_ros_utils.diagnostics import DiagnosticsPublisher
 from actuator_ros_utils.node_main import run_node
-from actuator_ros_utils.parameters import declare_parameters, make_set_parameters_callback
+from actuator_ros_utils.parameters import (changed, declare_parameters,
+                                           make_set_parameters_callback)
 from actuator_ros_utils.qos import STATE_PUB_QOS, STATE_SUB_QOS
 
 from .camera import CameraRenderer
@@ -106,6 +107,9 @@ class PlantNode(Node):
                                                 lambda: self._check_timeout(self._catch_up()))
 
     def _apply(self, updates: dict):
+        updates = changed(updates, self._values)
+        if not updates:
+            return None   # the values in force (a dump loaded back): nothing to do
         values = dict(self._values, **updates)
         plant_params, camera_params = build_parameters(values, self._file_actuator)
         settings = node_settings(values)  # ValueError -> rejected, nothing changed
