@@ -432,3 +432,54 @@ def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
           f'{after.get("stiffness_ratio")}', file=sys.stderr)
     assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in truth)
     assert min(commands) > 0.5 * max(commands)            # no 0 Pa, no new start
+
+
+def test_diagnostics_name_their_hardware_and_string_choices_are_constraints(sim):
+    """Every node's /diagnostics has a hardware_id; a string parameter's choices are in its
+    descriptor's additional_constraints (what `ros2 param describe` shows)."""
+    sim.ensure_tracking()
+    since = time.monotonic()
+    ids = {node: None for node in ('plant', 'estimator', 'controller')}
+
+    def all_seen():
+        return all(v is not None for v in ids.values())
+    sub = sim.probe.node.create_subscription(
+        DiagnosticArray, topics.DIAGNOSTICS, lambda msg: [
+            ids.__setitem__(s.name.split(': ')[0].rsplit('/', 1)[1], s.hardware_id)
+            for s in msg.status if s.name.startswith(f'{sim.ns}/')
+            and s.name.split(': ')[0].rsplit('/', 1)[1] in ids], PROBE_QOS)
+    try:
+        assert sim.probe.spin_until(all_seen, 10.0), ids
+    finally:
+        sim.probe.node.destroy_subscription(sub)
+    client = AsyncParameterClient(sim.probe.node, f'{sim.ns}/controller')
+    assert sim.probe.spin_until(client.services_are_ready, 30.0)
+    future = client.describe_parameters(['mode', 'design_model'])
+    assert sim.probe.spin_until(future.done, 20.0)
+    constraints = {d.name: d.additional_constraints for d in future.result().descriptors}
+    print(f'hardware_id: {ids}; constraints: {constraints} ({time.monotonic() - since:.1f} s)',
+          file=sys.stderr)
+    assert all(ids.values()), ids
+    assert constraints['mode'] == 'one of: operator, paper_loop, pi', constraints
+    assert constraints['design_model'].startswith('one of: bellows'), constraints
+
+
+@pytest.mark.parametrize('compressed', [False, True])
+def test_the_compressed_topic_is_advertised_only_when_enabled(probe, tmp_path, compressed):
+    ns = f'/safety_cmp_{str(compressed).lower()}'
+    plant = NodeProcess(f'plant_{compressed}', node_argv(
+        'plant_sim', 'plant', '-r', f'__ns:={ns}', '-p', f'compressed:={str(compressed).lower()}'),
+        tmp_path).start()
+    node = probe.node
+    try:
+        # Discovery: the raw topic of the same node is seen first (or with it).
+        assert probe.spin_until(lambda: node.get_publishers_info_by_topic(
+            f'{ns}/{topics.IMAGE}'), 30.0), plant.output()
+        probe.spin_until(lambda: node.get_publishers_info_by_topic(
+            f'{ns}/{topics.IMAGE_COMPRESSED}'), 3.0)
+        advertised = bool(node.get_publishers_info_by_topic(f'{ns}/{topics.IMAGE_COMPRESSED}'))
+    finally:
+        stop_all([plant])
+    print(f'compressed:={compressed}: camera/image_raw/compressed advertised {advertised}',
+          file=sys.stderr)
+    assert advertised == compressed

@@ -42,14 +42,19 @@ class DiagnosticsPublisher:
     """Publishes `fill()` -> (level, message, {key: value}) every period_s on /diagnostics.
 
     A `fill` that raises is reported as an ERROR status with the exception,
-    never taken out on the node.
+    never taken out on the node. `hardware_id` names what the status is
+    about (diagnostic_aggregator and rqt_robot_monitor group by it); it must
+    not be empty.
     """
 
-    def __init__(self, node, task: str, fill, period_s: float = 1.0, hardware_id: str = ''):
+    def __init__(self, node, task: str, fill, hardware_id: str, period_s: float = 1.0):
+        if not str(hardware_id).strip():
+            raise ValueError('hardware_id must name what the status is about, got '
+                             f'{hardware_id!r}')
         self._node = node
         self._fill = fill
         self.name = f'{node.get_fully_qualified_name()}: {task}'
-        self.hardware_id = hardware_id
+        self.hardware_id = str(hardware_id)
         self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, DIAGNOSTICS_QOS)
         self._timer = node.create_timer(period_s, self.publish)
 

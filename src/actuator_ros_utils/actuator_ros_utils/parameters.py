@@ -15,6 +15,9 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     if spec.range_text:
         text += f'; {spec.range_text}'
     desc = ParameterDescriptor(description=text, read_only=spec.read_only)
+    if spec.choices:
+        # Where ros2 param describe and parameter UIs show a string's allowed values.
+        desc.additional_constraints = 'one of: ' + ', '.join(spec.choices)
     default = spec.default
     has_range = spec.min_value is not None or spec.max_value is not None
     if has_range and isinstance(default, float):

@@ -89,7 +89,11 @@ class EstimatorNode(Node):
             # Serialized frames: no CDR -> Python message conversion (issue 10).
             self.create_subscription(Image, topics.IMAGE, self._on_raw, IMAGE_SUB_QOS,
                                      raw=True)
-        self._diagnostics = DiagnosticsPublisher(self, 'angle estimation', self._fill)
+        camera = topics.IMAGE_COMPRESSED if self._settings.image_transport == 'compressed' \
+            else topics.IMAGE
+        self._diagnostics = DiagnosticsPublisher(
+            self, 'angle estimation', self._fill,
+            hardware_id=f'camera on {self.resolve_topic_name(camera)}')
         self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
 
     # ---- what tests and tools read -------------------------------------------------------

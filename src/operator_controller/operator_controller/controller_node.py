@@ -101,7 +101,9 @@ class ControllerNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = None
         self._restart_timer()
-        self.diagnostics = DiagnosticsPublisher(self, 'control loop', self._diagnostics)
+        self.diagnostics = DiagnosticsPublisher(
+            self, 'control loop', self._diagnostics,
+            hardware_id=f'actuator on {self.resolve_topic_name(topics.PRESSURE_CMD)}')
         self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
         self.get_logger().info(
             f'controller: mode {self._params.mode}, commands in [{self._params.p_min_pa:g}, '

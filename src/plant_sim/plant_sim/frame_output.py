@@ -8,8 +8,9 @@ copied once, into the `bytes` that Publisher.publish takes. No Python Image
 message is built and rclpy does not serialize one.
 
 With `compressed` on, camera/image_raw/compressed (sensor_msgs/CompressedImage,
-`format` as image_transport's compressed plugin writes it) is encoded from
-the same pixels, only while someone subscribes to it.
+`format` as image_transport's compressed plugin writes it) is advertised and
+encoded from the same pixels, only while someone subscribes to it; with it
+off the topic is not advertised at all (the publisher goes with the setting).
 """
 
 import time
@@ -27,9 +28,9 @@ class FrameOutput:
     """Publishers of camera/image_raw and camera/image_raw/compressed for one node."""
 
     def __init__(self, node):
+        self._node = node
         self._raw = node.create_publisher(Image, topics.IMAGE, IMAGE_PUB_QOS)
-        self._compressed = node.create_publisher(CompressedImage, topics.IMAGE_COMPRESSED,
-                                                 IMAGE_PUB_QOS)
+        self._compressed = None   # advertised only with `compressed` on
         self._writer = None
         self._codec = None
         self._stamp = (0, 0)
@@ -48,6 +49,12 @@ class FrameOutput:
                 *shape, camera_params.encoding, frame_id):
             self._writer = ImageCdrWriter(*shape, camera_params.encoding, frame_id=frame_id)
         self._codec = settings if settings.compressed else None
+        if settings.compressed and self._compressed is None:
+            self._compressed = self._node.create_publisher(
+                CompressedImage, topics.IMAGE_COMPRESSED, IMAGE_PUB_QOS)
+        elif not settings.compressed and self._compressed is not None:
+            self._node.destroy_publisher(self._compressed)
+            self._compressed = None
 
     @property
     def pixels(self):
@@ -64,7 +71,8 @@ class FrameOutput:
         """The same frame on /compressed if asked for and subscribed: (size [B], encoding
         time [s]), else None. Call after publish() (and after anything more urgent: a
         JPEG takes milliseconds, see docs/plant_sim.md)."""
-        if self._codec is None or self._compressed.get_subscription_count() == 0:
+        if self._codec is None or self._compressed is None \
+                or self._compressed.get_subscription_count() == 0:
             return None
         return self._publish_compressed(*self._stamp)
 

@@ -72,7 +72,8 @@ class PlantNode(Node):
             self._follower = ClockFollower(self.get_clock().now().nanoseconds * 1e-9,
                                            MAX_CATCH_UP_S)
             self._start_timers()
-        DiagnosticsPublisher(self, 'simulated plant', self._diagnostics)
+        DiagnosticsPublisher(self, 'simulated plant', self._diagnostics, hardware_id=(
+            f'simulated actuator on {self.resolve_topic_name(topics.PRESSURE_CMD)}'))
         self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
         self.get_logger().info(
             f'plant: E = {plant_params.actuator.youngs_modulus_pa:.4g} Pa, p_dead = '
