@@ -38,6 +38,7 @@ from std_msgs.msg import Float64, UInt64
 
 from actuator_model import TABLE1
 from actuator_ros_utils import topics
+from actuator_ros_utils.command_timeout import MAX_TIMEOUT_S
 from actuator_ros_utils.image_cdr import decode_image
 from actuator_ros_utils.qos import IMAGE_PUB_QOS, REFERENCE_PUB_QOS, STATE_PUB_QOS
 from operator_controller.node_parameters import DEFAULT_VALUES as CONTROLLER_DEFAULTS
@@ -389,9 +390,9 @@ TRACK_SAMPLES = 10            # ... for this many samples in a row (1 s at the 1
 RESUME_WITHIN_FRAMES = 3
 ACCURACY_RAD = 0.05
 #: the plant's command timeout while the chamber must empty on the controller's 0 Pa alone:
-#: longer than any wait of the test
-LONG_TIMEOUT_S = 30.0
-ROGUE_PA = 90e3               # above the plant's 60 kPa safety cap
+#: the longest the contract allows (MAX_TIMEOUT_S), longer than the waits it matters for
+LONG_TIMEOUT_S = MAX_TIMEOUT_S
+ROGUE_PA = 90e3               # above the plant's pressure limit (and the 60 kPa safety cap)
 ROGUE_PERIOD_S = 0.05
 
 
