@@ -249,6 +249,14 @@ def _restart_peak(loop, name, after_start=lambda: None):
     return max(loop.truth.values(restarted_s)), restarted_s
 
 
+def _trace(loop, since_s):
+    """For a failure: commands and true angles after since_s, times relative to it."""
+    return {'commands': [(round(t - since_s, 3), round(v)) for t, v in loop.commands
+                         if t > since_s][:60],
+            'truth': [(round(t - since_s, 3), round(v, 3)) for t, v in loop.truth
+                      if t > since_s][:60]}
+
+
 def test_a_restarted_plant_does_not_wind_up_the_controller(relay):
     """Its frames reach the estimator LATE_MATCH_S before its commands reach it."""
     def late_match():
@@ -266,7 +274,7 @@ def test_a_restarted_plant_does_not_wind_up_the_controller(relay):
     print(f'plant SIGKILL and restart at {REFERENCE_RAD} rad, its commands {LATE_MATCH_S:g} s '
           f'after its frames: peak angle {peak:.4f} rad; controller: '
           f'{status.get("commands_lost_events")} freezes', file=sys.stderr)
-    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak,
+    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak, _trace(relay, restarted_s),
                                                    relay.nodes['controller'].output()[-3000:])
 
 
@@ -275,7 +283,7 @@ def test_a_restarted_regulator_driver_does_not_wind_up_the_controller(bench):
     status = bench.status('controller', time.monotonic())
     print(f'regulator SIGKILL and restart at {REFERENCE_RAD} rad: peak angle {peak:.4f} rad; '
           f'controller: {status.get("commands_lost_events")} freezes', file=sys.stderr)
-    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak,
+    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak, _trace(bench, restarted_s),
                                                    bench.nodes['controller'].output()[-3000:])
 
 
@@ -432,6 +440,8 @@ def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
           f'{after.get("stiffness_ratio")}', file=sys.stderr)
     assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in truth)
     assert min(commands) > 0.5 * max(commands)            # no 0 Pa, no new start
+    # The loop was never frozen: its commands were applied all along (no false alarm).
+    assert after['commands_applied'] == 'true' and after['commands_lost_events'] == '0', after
 
 
 def test_diagnostics_name_their_hardware_and_string_choices_are_constraints(sim):

@@ -21,7 +21,8 @@ The commands count as applied when
   follows the commands: it lies within `tolerance` of what the commands
   sent give through the nominal regulator (first-order lag
   `time_constant_s` after the tube delay `delay_s`), anywhere in the last
-  `REPORT_SLACK_S` (a report is sampled a little before it arrives). A
+  `REPORT_SLACK_S` (a report is sampled before it arrives, an applier may
+  take a command late). A
   driver's report of what it sent (actuator/pressure_out, an
   `immediate_topics` one) is compared with the commands themselves.
 
@@ -34,14 +35,25 @@ After a 'lost' the commands count as applied again only when they have been
 for `settle_s` without a break: the applier has followed the safe pressure
 long enough for the actuator to be at rest there, so `track` starts from a
 true pair (applied pressure, angle).
+
+A loss is seen one to three reports after it happened (the reports lag the
+commands); steps in between would integrate against an applier that does
+not follow. The node therefore (1) starts its controller afresh after a
+loss, and (2) after every start (first angle, watchdog resume, 'back')
+makes one step and then holds that first command, without stepping, until
+`holds(command)` has been true for `settle_s`: the applier is at the command
+and the actuator at rest, so `track(command, angle)` is a true pair and the
+integration that follows is against an applier that is known to apply.
 """
 
 import math
 from collections import deque
 from typing import Mapping, Optional
 
-#: A report is compared with the expected pressure over this window before its arrival [s].
-REPORT_SLACK_S = 0.05
+#: A report is compared with the expected pressure over this window before its arrival [s]:
+#: an applier may take the commands this much later than the nominal tube delay (a loaded
+#: machine, a relay) without being taken for one that does not follow.
+REPORT_SLACK_S = 0.2
 #: Tolerance: this much [Pa] plus TOLERANCE_FRACTION of the expected pressure.
 TOLERANCE_PA = 1000.0
 TOLERANCE_FRACTION = 0.1
@@ -143,6 +155,26 @@ class AppliedMonitor:
             return WAITING
         self.state, self.reason = APPLIED, 'commands applied'
         return BACK
+
+    def reporting(self) -> bool:
+        """Some applier reports what it applies (a topic with a publisher that has reported)."""
+        return any(count > 0 and topic in self._reports
+                   for topic, count in self._publishers.items())
+
+    def holds(self, pressure_pa: float, now_s: float) -> bool:
+        """Every applier that reports is fresh and at pressure_pa [Pa] (within tolerance).
+
+        True where nobody reports: then nothing better is known.
+        """
+        target, now = float(pressure_pa), float(now_s)
+        tolerance = TOLERANCE_PA + TOLERANCE_FRACTION * abs(target)
+        for topic, count in self._publishers.items():
+            report = self._reports.get(topic)
+            if count <= 0 or report is None:
+                continue
+            if now - report[0] > self.stale_s or not abs(report[1] - target) <= tolerance:
+                return False
+        return True
 
     def applied_pa(self) -> Optional[float]:
         """The newest applied pressure any applier reported [Pa], or None."""

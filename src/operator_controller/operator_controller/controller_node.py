@@ -34,6 +34,7 @@ from .controller import check_reference, make_controller, state_values
 from .node_parameters import SPECS, build_parameters, load_actuator_file, plausible_angle_limit_rad
 from .rest_levels import RestLevels, robustness_values
 from .scheduling import SampleTiming
+from .supervisor import STEP as STEP_VERDICT
 from .supervisor import (IGNORED, IMPLAUSIBLE, NONFINITE, RESUME, RUNNING, SAFE_PRESSURE_PA,
                          Supervisor, reject_message)
 
@@ -85,6 +86,7 @@ class ControllerNode(Node):
         self._pub = self.create_publisher(Float64, topics.PRESSURE_CMD, STATE_PUB_QOS)
         self._command_msg = Float64()
         self.applied = applied_monitor(self._params, values['sample_period_s'])
+        self._probation = None   # [first command after a start, since when it is held] or None
         for topic in APPLIED_TOPICS:
             self.create_subscription(Float64, topic, self._applied_callback(topic),
                                      STATE_SUB_QOS)
@@ -214,17 +216,28 @@ class ControllerNode(Node):
         dt_s, message = self.timing.arrive(t_s)
         self._log_period(message)
         self._last_angle = y
-        applied = self._commands_applied(self._now_s())
+        now_s = self._now_s()
+        applied = self._commands_applied(now_s)
         if applied not in (STEP, BACK):
             # Frozen: nobody applies the commands, so stepping would only wind up.
+            self._probation = None
             self._publish(SAFE_PRESSURE_PA)
+            return
+        if applied == STEP and verdict != RESUME and self._probation is not None \
+                and self._on_probation(y, now_s):
             return
         try:
             if verdict == RESUME or applied == BACK:
                 # Bumpless resume: start from the pressure that is applied now (the safe one
                 # after the watchdog; what the applier reports after a freeze).
-                start_pa = SAFE_PRESSURE_PA if verdict == RESUME else \
-                    min(max(self.applied.applied_pa() or 0.0, 0.0), self._params.max_pressure_pa)
+                start_pa = SAFE_PRESSURE_PA
+                if applied == BACK:
+                    # The steps before the loss was seen (a report or two) integrated
+                    # against an applier that did not follow: start afresh, as after the
+                    # watchdog, from the pressure the applier holds.
+                    self._controller.reset()
+                    start_pa = min(max(self.applied.applied_pa() or 0.0, 0.0),
+                                   self._params.max_pressure_pa)
                 self._controller.track(start_pa, y, self._reference)
                 if verdict == RESUME:
                     self.get_logger().info('plausible angles are back: control resumed')
@@ -237,9 +250,31 @@ class ControllerNode(Node):
                                     f'{SAFE_PRESSURE_PA:g} Pa', throttle_duration_sec=THROTTLE_S)
             self._go_safe()
             return
+        if (verdict != STEP_VERDICT or applied == BACK) and self.applied.reporting():
+            # A start: hold this first command until an applier is known to apply it.
+            self._probation = [command_pa, None]
         self._publish(command_pa)
         sup.step_done()
         self.rest.add(t_s, self._reference, self._last_command, y)
+
+    def _on_probation(self, y: float, now_s: float) -> bool:
+        """While the first command after a start is not known to be applied: hold it (True).
+
+        Once every applier that reports has held it for the settling time, the
+        controller starts from that true pair (track) and steps again (False).
+        """
+        command_pa, since_s = self._probation
+        if self.applied.holds(command_pa, now_s):
+            since_s = now_s if since_s is None else since_s
+            if now_s - since_s >= self.applied.settle_s:
+                self._controller.track(command_pa, y, self._reference)
+                self._probation = None
+                return False
+        else:
+            since_s = None
+        self._probation = [command_pa, since_s]
+        self._publish(command_pa)
+        return True
 
     def _log_period(self, message):
         if message:
@@ -256,6 +291,7 @@ class ControllerNode(Node):
             self._go_safe()
 
     def _go_safe(self):
+        self._probation = None
         self._publish(SAFE_PRESSURE_PA)
         self.rest.interrupt()
         try:

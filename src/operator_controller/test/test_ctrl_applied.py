@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from operator_controller.applied import BACK, LOST, STEP, WAITING, AppliedMonitor
+from operator_controller.applied import (BACK, LOST, REPORT_SLACK_S, STEP, WAITING,
+                                         AppliedMonitor)
 
 TAU_S, DELAY_S, SETTLE_S = 0.05, 0.02, 0.46
 PLANT, OUT = 'plant/pressure', 'actuator/pressure_out'
@@ -31,15 +32,17 @@ def test_an_applier_that_follows_lets_the_controller_step():
     assert m.expected_pa(2.0) == pytest.approx(13e3)
 
 
-def test_a_plant_that_stays_at_0_pa_freezes_at_once_and_comes_back_after_settling():
+def test_a_plant_that_stays_at_0_pa_is_lost_within_the_slack_and_back_after_settling():
     m = monitor()
     m.reported(PLANT, 0.0, 0.0)
     assert m.check(0.0) == STEP              # at rest at 0 Pa, as commanded so far
     m.commanded(13e3, 0.01)
-    m.reported(PLANT, 0.0, 0.11)             # the first frame after the command: not followed
-    assert m.check(0.11) == LOST and '0 Pa where the commands give' in m.reason
+    m.reported(PLANT, 0.0, 0.11)             # within REPORT_SLACK_S: may be a late applier
+    assert m.check(0.11) == STEP
+    m.reported(PLANT, 0.0, 0.31)             # not followed, however late
+    assert m.check(0.31) == LOST and '0 Pa where the commands give' in m.reason
     assert m.lost_events == 1
-    t = 0.11
+    t = 0.31
     m.commanded(0.0, t)                      # the node sends the safe pressure meanwhile
     while True:
         t += 0.1
@@ -49,7 +52,7 @@ def test_a_plant_that_stays_at_0_pa_freezes_at_once_and_comes_back_after_settlin
             break
         m.commanded(0.0, t)
     assert verdict == BACK and m.check(t + 0.1) in (STEP, LOST)
-    assert SETTLE_S <= t - 0.11 <= SETTLE_S + 0.45   # waited to settle at 0 Pa, not longer
+    assert SETTLE_S <= t - 0.31 <= SETTLE_S + REPORT_SLACK_S + 0.35   # settled at 0 Pa
     assert m.applied_pa() == 0.0
 
 
@@ -77,8 +80,8 @@ def test_a_drivers_report_of_what_it_sent_is_compared_with_the_commands_themselv
     m.commanded(11e3, 1.0)
     m.reported(OUT, 11e3 - 20.0, 1.002)      # at once, DAC rounding below the command
     assert m.check(1.002) == STEP
-    m.reported(OUT, 0.0, 1.1)                # a restarted driver sending its own 0 Pa
-    assert m.check(1.1) == LOST
+    m.reported(OUT, 0.0, 1.3)                # a restarted driver sending its own 0 Pa
+    assert m.check(1.3) == LOST
 
 
 @pytest.mark.parametrize('name, value', [('time_constant_s', -1.0), ('settle_s', math.nan)])
@@ -87,3 +90,13 @@ def test_bad_configuration_raises_with_the_name(name, value):
     kwargs[name] = value
     with pytest.raises(ValueError, match=name):
         AppliedMonitor(**kwargs)
+
+
+def test_holds_says_whether_every_reporting_applier_is_at_a_pressure():
+    m = monitor()
+    assert not m.reporting() and m.holds(13e3, 0.0)   # nobody reports: nothing better known
+    m.reported(PLANT, 12.5e3, 1.0)
+    assert m.reporting()
+    assert m.holds(13e3, 1.0)                # within 1 kPa + 10 %
+    assert not m.holds(13e3 + 3e3, 1.0)
+    assert not m.holds(12.5e3, 1.6)          # stale
