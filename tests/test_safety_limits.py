@@ -440,8 +440,10 @@ def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
           f'{after.get("stiffness_ratio")}', file=sys.stderr)
     assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in truth)
     assert min(commands) > 0.5 * max(commands)            # no 0 Pa, no new start
-    # The loop was never frozen: its commands were applied all along (no false alarm).
-    assert after['commands_applied'] == 'true' and after['commands_lost_events'] == '0', after
+    # Not frozen meanwhile: its commands were applied all along (no false alarm; a freeze at
+    # start-up, before the plant's subscription matched, is a true one).
+    assert after['commands_applied'] == 'true', after
+    assert after['commands_lost_events'] == before['commands_lost_events'], (before, after)
 
 
 def test_diagnostics_name_their_hardware_and_string_choices_are_constraints(sim):
