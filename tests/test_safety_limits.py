@@ -99,19 +99,23 @@ class Loop:
         return find()
 
     def set_parameters(self, node: str, **values) -> dict:
-        """Each parameter set on its own through the node's service: name -> (ok, reason)."""
-        client = AsyncParameterClient(self.probe.node, f'{self.ns}/{node}')
-        assert self.probe.spin_until(client.services_are_ready, 30.0), f'no parameters: {node}'
-        results = {}
-        for name, value in values.items():
-            future = client.set_parameters([Parameter(name, value=value)])
-            assert self.probe.spin_until(future.done, 20.0), f'set {name} on {node} timed out'
-            result = future.result().results[0]
-            results[name] = (result.successful, result.reason)
-        return results
+        return set_each(self.probe, f'{self.ns}/{node}', **values)
 
     def outputs(self) -> str:
         return '\n'.join(f'--- {n.name}:\n{n.output()[-2000:]}' for n in self.nodes.values())
+
+
+def set_each(probe, node: str, **values) -> dict:
+    """Each parameter set on its own through the node's service: name -> (ok, reason)."""
+    client = AsyncParameterClient(probe.node, node)
+    assert probe.spin_until(client.services_are_ready, 30.0), f'no parameters: {node}'
+    results = {}
+    for name, value in values.items():
+        future = client.set_parameters([Parameter(name, value=value)])
+        assert probe.spin_until(future.done, 20.0), f'set {name} on {node} timed out'
+        result = future.result().results[0]
+        results[name] = (result.successful, result.reason)
+    return results
 
 
 SIM_NODES = {'plant': ('plant_sim', 'plant', ()),
@@ -298,14 +302,12 @@ def test_the_estimators_warn_period_changed_while_frames_are_rejected_does_not_k
         probe.timer(0.05, lambda: frames.publish(bad))
         estimator = NodeProcess('safety_estimator', node_argv(
             'angle_estimator', 'estimator', '-r', f'__ns:={ns}'), tmp_path).start()
-        loop = Loop.__new__(Loop)       # only its parameter helper, on this namespace
-        loop.probe, loop.ns = probe, ns
         try:
             assert probe.spin_until(lambda: rejected.last(0) > 0, 30.0), estimator.output()
             changes = []
             for period_s in (5.0, 1.0, 0.2, 5.0, 1.0):
                 since = rejected.last(0)
-                results = loop.set_parameters('estimator', warn_period_s=period_s)
+                results = set_each(probe, f'{ns}/estimator', warn_period_s=period_s)
                 assert results['warn_period_s'][0], results
                 # Still alive and still rejecting (and warning) after the change.
                 assert probe.spin_until(lambda: rejected.last(0) >= since + 5

@@ -24,7 +24,7 @@ after the signal is ended by faulthandler's C thread with the stacks of
 every thread (exit 1). After a stop by a signal the process ends at once
 once DDS is released (`_end_process`): the interpreter's own teardown took
 0.6-1.0 s per process with four nodes stopping together under a /clock and
-foreign traffic, so that the nodes took 0.4-2.3 s to exit; now 0.08-0.54 s
+foreign traffic, so that the nodes took 0.4-2.3 s to exit; now 0.08-0.76 s
 (tests/test_safety_limits.py).
 
 Executor: rclpy's EventsExecutor (`rclpy.experimental`, its C++ executor)

@@ -120,7 +120,8 @@ def test_plant_node_command_timeout_falls_to_zero_says_so_once_and_resumes(ros_c
                       and d[2]['command_timed_out'] == 'true', 5.0)
     level, message, values = diagnostics_of(diagnostics)
     assert level == DiagnosticStatus.WARN and 'no command for 0.3 s' in message
-    assert values['setpoint_pa'] == '0' and values['safety_cap_pa'] == f'{NOMINAL_RATED_PRESSURE_PA:.6g}'
+    assert values['setpoint_pa'] == '0'
+    assert values['safety_cap_pa'] == f'{NOMINAL_RATED_PRESSURE_PA:.6g}'
     assert spin_until(lambda: plant.simulator.command_pa == 5000.0 or probe.send(5000.0), 5.0)
     diagnostics.clear()
     assert spin_until(lambda: (d := diagnostics_of(diagnostics)) is not None
