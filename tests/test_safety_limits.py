@@ -24,7 +24,7 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
-from std_msgs.msg import Float64, UInt64
+from std_msgs.msg import Empty, Float64, UInt64
 
 from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_ros_utils import topics
@@ -497,3 +497,37 @@ def test_the_compressed_topic_is_advertised_only_when_enabled(probe, tmp_path, c
     print(f'compressed:={compressed}: camera/image_raw/compressed advertised {advertised}',
           file=sys.stderr)
     assert advertised == compressed
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(probe, tmp_path,
+                                                                             sig):
+    """The Python signal handler cannot run while the main thread waits in C (here a callback
+    that waits 30 s in rcl_wait): the signal thread stops the node."""
+    ns = f'/safety_blocked_{signal.Signals(sig).name.lower()}'
+    node = NodeProcess('blocking', [sys.executable, str(HERE / 'blocking_node.py'),
+                                    '--ros-args', '-r', f'__ns:={ns}'], tmp_path)
+    with probe.scope():
+        commands = probe.record(Float64, f'{ns}/{topics.PRESSURE_CMD}')
+        block = probe.publisher(Empty, f'{ns}/block', 10)
+        node.start()
+        try:
+            assert probe.spin_until(lambda: len(commands) >= 5 and block.get_subscription_count()
+                                    or not node.alive, 30.0), node.output()
+            block.publish(Empty())
+            # Blocked: no command for a while (the timer cannot run either).
+            assert probe.spin_until(lambda: commands[-1][0] < time.monotonic() - 0.5, 10.0)
+            sent_s = node.send(sig)
+            assert probe.spin_until(lambda: not node.alive, 10.0)
+            exit_s = time.monotonic() - sent_s
+            probe.spin_for(0.2)
+        finally:
+            stop_all([node])
+    zero_s = commands.first_time(lambda p: p == 0.0, sent_s)
+    output = node.output()
+    print(f'{signal.Signals(sig).name} to a node blocked in C: exit {node.process.returncode} '
+          f'{exit_s:.3f} s after the signal, 0 Pa '
+          + (f'{zero_s - sent_s:.3f} s' if zero_s else 'never'), file=sys.stderr)
+    assert exit_s <= STOP_WITHIN_S, output
+    assert zero_s is not None and commands.last() == 0.0, output
+    assert node.process.returncode == 1 and 'safe stop from the signal thread' in output

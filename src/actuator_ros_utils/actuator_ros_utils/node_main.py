@@ -19,9 +19,11 @@ final values were lost, with 0.2 s none of 80. The spin loop wakes at least
 every `STOP_POLL_S` to notice a signal (Python runs signal handlers between
 bytecodes, not inside rcl_wait). A signal does not depend on that wake-up:
 its C-level byte (`signal.set_wakeup_fd`) wakes a thread of ours, which sets
-the stop and wakes the executor, and a process still there STOP_DEADLINE_S
-after the signal is ended by faulthandler's C thread with the stacks of
-every thread (exit 1). After a stop by a signal the process ends at once
+the stop and wakes the executor; if the main thread has not begun its stop
+STOP_GRACE_S later (blocked in C code), that thread calls on_shutdown() itself
+(the 0 Pa), prints where every thread waits and ends the process (exit 1);
+and a process still there STOP_DEADLINE_S after the signal is ended by
+faulthandler's C thread (exit 1). After a stop by a signal the process ends at once
 once DDS is released (`_end_process`): the interpreter's own teardown took
 0.6-1.0 s per process with four nodes stopping together under a /clock and
 foreign traffic, so that the nodes took 0.4-2.3 s to exit; now 0.08-0.76 s
@@ -71,6 +73,9 @@ from .parameters import exit_if_help
 from .ros_args import check_ros_arguments, rcl_error_text
 
 STOP_POLL_S = 0.1
+#: A main thread that has not begun its stop this long after SIGINT/SIGTERM: the signal
+#: thread stops the nodes itself [s].
+STOP_GRACE_S = 0.3
 #: A process still there this long after SIGINT/SIGTERM is ended by faulthandler [s].
 STOP_DEADLINE_S = 2.0
 #: After on_shutdown, before the node goes [s] (the module docstring says why).
@@ -124,22 +129,28 @@ def _refuse(program: str, reason: str) -> int:
 
 
 class _StopSignals:
-    """SIGINT/SIGTERM end the spin loop, whatever the main thread is doing.
+    """SIGINT/SIGTERM end the node, whatever its main thread is doing.
 
     A Python signal handler only runs when the main thread executes bytecode:
-    while it waits inside an executor's C code (a wait, a middleware call, a
-    sim-time timer), the handler is deferred and the node cannot stop. The C
-    level of the signal (`signal.set_wakeup_fd`) writes a byte at once, so a
-    thread blocked on that byte (no GIL held while it waits) sets the stop
-    event, wakes the executor and arms the stop deadline: if the process has
-    not ended STOP_DEADLINE_S after the signal, faulthandler's own C thread
-    prints where every thread waits and ends it (exit code 1).
+    while it waits inside C code (a wait of an executor, a middleware call, a
+    callback blocked in a wait of its own), the handler is deferred and the
+    node cannot stop. The C level of the signal (`signal.set_wakeup_fd`) writes
+    a byte at once, so a thread blocked on that byte (no GIL held while it
+    waits) sets the stop event and wakes the executor. If the main thread has
+    not begun its stop STOP_GRACE_S later, that thread does the safe stop
+    itself: every node's on_shutdown() (the controller's 0 Pa), the linger,
+    the stacks of every thread and one line on stderr, exit 1. Last of all, a
+    process still there STOP_DEADLINE_S after the signal is ended by
+    faulthandler's own C thread (exit 1), which needs no GIL at all.
     """
 
-    def __init__(self, stop: threading.Event):
+    def __init__(self, stop: threading.Event, program: str):
         self.stop = stop
+        self.program = program
         self.executor = None
+        self.nodes = []
         self.received = None
+        self.main_stopping = threading.Event()
         self._previous = {}
         self._wakeup = None
         self._read_fd = self._write_fd = None
@@ -164,8 +175,11 @@ class _StopSignals:
             data = os.read(self._read_fd, 1)
         except OSError:
             return
-        if data:
-            self._stopping(data[0])
+        if not data:
+            return   # restored: the process goes on without us
+        self._stopping(data[0])
+        if not self.main_stopping.wait(STOP_GRACE_S):
+            self._stop_for_the_main_thread()
 
     def _stopping(self, signum) -> None:
         if self.received is None:
@@ -177,6 +191,19 @@ class _StopSignals:
             with contextlib.suppress(Exception):   # already shut down: nothing to wake
                 executor.wake()
 
+    def _stop_for_the_main_thread(self) -> None:
+        print(f'{self.program}: the main thread did not stop within {STOP_GRACE_S:g} s of the '
+              'signal (blocked in C code); safe stop from the signal thread; where each '
+              'thread waits:', file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(all_threads=True)
+        stopped = [_safe_stop(node, self.program) for node in list(self.nodes)]
+        if any(stopped):
+            time.sleep(STOP_LINGER_S)
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(EXIT_FAILED)
+
     def restore(self) -> None:
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
@@ -185,10 +212,9 @@ class _StopSignals:
         self._close_pipe()
 
     def _close_pipe(self) -> None:
-        for fd in (self._write_fd,):   # the watcher's read end ends with the process
-            if fd is not None:
-                with contextlib.suppress(OSError):
-                    os.close(fd)
+        if self._write_fd is not None:   # the watcher's read then ends (EOF)
+            with contextlib.suppress(OSError):
+                os.close(self._write_fd)
         self._write_fd = None
 
 
@@ -241,7 +267,7 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
     # Frames cross rclpy as frame-sized buffers: keep freed ones mapped (image_cdr explains).
     tune_malloc_for_frames()
     stop = threading.Event()
-    signals = _StopSignals(stop)
+    signals = _StopSignals(stop, program)
     signals.install()   # before rclpy and the nodes: a signal during start-up stops too
     try:
         with _stderr_held() as drop:
@@ -265,7 +291,7 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
         executor = make_executor(choice)
         for node in nodes:
             executor.add_node(node)
-        signals.executor = executor
+        signals.executor, signals.nodes = executor, nodes
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=STOP_POLL_S)
     except KeyboardInterrupt:
@@ -276,6 +302,7 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
                   file=sys.stderr, flush=True)
             code = EXIT_FAILED
     finally:
+        signals.main_stopping.set()
         stopped = [_safe_stop(node, program) for node in nodes]  # in the factory's order
         if any(stopped):
             time.sleep(STOP_LINGER_S)  # not spinning: no callback may publish after the safe value
@@ -311,14 +338,20 @@ def _end_process(code: int) -> None:
     os._exit(code)
 
 
+_STOP_LOCK = threading.Lock()
+
+
 def _safe_stop(node, program: str) -> bool:
-    """Call node.on_shutdown() while the context is valid (True if it ran); failures reported."""
+    """Call node.on_shutdown() once while the context is valid (True if it ran); failures
+    reported. The main thread and the signal thread may both ask: the first one does it."""
     on_shutdown = getattr(node, 'on_shutdown', None)
-    if on_shutdown is None or not rclpy.ok():
-        return False
-    try:
-        on_shutdown()
-    except Exception as exc:  # noqa: BLE001 - the stop itself must complete
-        print(f'{program}: on_shutdown failed: {type(exc).__name__}: {exc}', file=sys.stderr,
-              flush=True)
+    with _STOP_LOCK:
+        if on_shutdown is None or not rclpy.ok() or getattr(node, '_run_node_stopped', False):
+            return False
+        node._run_node_stopped = True
+        try:
+            on_shutdown()
+        except Exception as exc:  # noqa: BLE001 - the stop itself must complete
+            print(f'{program}: on_shutdown failed: {type(exc).__name__}: {exc}', file=sys.stderr,
+                  flush=True)
     return True

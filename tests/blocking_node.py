@@ -1,0 +1,40 @@
+"""A node for the stop tests: its callback blocks the main thread in C code.
+
+Publishes `level` (Pa) on actuator/pressure_cmd every 20 ms, as a controller would; a
+message on `block` makes its callback wait 30 s inside rcl_wait (an executor of its own with
+nothing to do: the GIL is released, no Python signal handler can run meanwhile). SIGINT or
+SIGTERM must still end it within 1 s with 0 Pa sent (docs/safety.md, section 6).
+"""
+
+import sys
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from std_msgs.msg import Empty, Float64
+
+from actuator_ros_utils import topics
+from actuator_ros_utils.node_main import run_node
+from actuator_ros_utils.qos import STATE_PUB_QOS
+
+LEVEL_PA = 5000.0
+BLOCK_S = 30.0
+
+
+class BlockingNode(Node):
+    def __init__(self):
+        super().__init__('blocking')
+        self._pub = self.create_publisher(Float64, topics.PRESSURE_CMD, STATE_PUB_QOS)
+        self.create_timer(0.02, lambda: self._pub.publish(Float64(data=LEVEL_PA)))
+        self.create_subscription(Empty, 'block', self._block, 10)
+
+    def _block(self, _msg):
+        inner = SingleThreadedExecutor(context=rclpy.get_default_context())
+        inner.spin_once(timeout_sec=BLOCK_S)   # nothing to do: waits in C for BLOCK_S
+
+    def on_shutdown(self):
+        self._pub.publish(Float64(data=0.0))
+
+
+if __name__ == '__main__':
+    sys.exit(run_node(BlockingNode, 'blocking', 'stop test node', ()))
