@@ -15,6 +15,9 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     if spec.range_text:
         text += f'; {spec.range_text}'
     desc = ParameterDescriptor(description=text, read_only=spec.read_only)
+    if spec.choices:
+        # Where ros2 param describe and parameter UIs show a string's allowed values.
+        desc.additional_constraints = 'one of: ' + ', '.join(spec.choices)
     default = spec.default
     has_range = spec.min_value is not None or spec.max_value is not None
     if has_range and isinstance(default, float):
@@ -115,6 +118,18 @@ def make_set_parameters_callback(specs, apply):
         return SetParametersResult(successful=True)
 
     return callback
+
+
+def changed(updates: dict, values: dict) -> dict:
+    """The updates whose value differs from the one in force (`values`).
+
+    A node's `apply` starts with this: setting a parameter to the value it
+    has (`ros2 param load` of the node's own `ros2 param dump`) changes
+    nothing, not even the state a re-configuration would reset.
+    """
+    return {name: value for name, value in updates.items()
+            if name not in values or values[name] != value
+            or type(values[name]) is not type(value)}
 
 
 def exit_if_help(argv, program: str, summary: str, specs) -> None:

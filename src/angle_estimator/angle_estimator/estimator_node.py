@@ -35,8 +35,10 @@ from std_msgs.msg import Float64, UInt64
 from actuator_ros_utils import topics
 from actuator_ros_utils.diagnostics import DiagnosticsPublisher
 from actuator_ros_utils.node_main import run_node
-from actuator_ros_utils.parameters import declare_parameters, make_set_parameters_callback
+from actuator_ros_utils.parameters import (changed, declare_parameters,
+                                           make_set_parameters_callback)
 from actuator_ros_utils.qos import IMAGE_SUB_QOS, STATE_PUB_QOS
+from actuator_ros_utils.throttle import Throttle, log_throttled
 
 from .frame_stream import FrameStream, Measurement
 from .node_parameters import ESTIMATOR_NAMES, ESTIMATOR_SPECS, NODE_SPECS, SPECS, \
@@ -69,12 +71,13 @@ class EstimatorNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self._angle_listener = angle_listener
         try:
-            params, self._settings = build_parameters(
-                declare_parameters(self, SPECS, reject_unknown=reject_unknown))
+            self._values = declare_parameters(self, SPECS, reject_unknown=reject_unknown)
+            params, self._settings = build_parameters(self._values)
         except Exception:
             self.destroy_node()  # refused: release the node (and its name's /rosout) now
             raise
         self._stream = FrameStream(params)
+        self._throttle = Throttle(self._settings.warn_period_s)
         self._angle_pub = self.create_publisher(Float64, topics.ANGLE, STATE_PUB_QOS)
         self._angle_msg = Float64()
         self._joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, STATE_PUB_QOS)
@@ -86,7 +89,11 @@ class EstimatorNode(Node):
             # Serialized frames: no CDR -> Python message conversion (issue 10).
             self.create_subscription(Image, topics.IMAGE, self._on_raw, IMAGE_SUB_QOS,
                                      raw=True)
-        self._diagnostics = DiagnosticsPublisher(self, 'angle estimation', self._fill)
+        camera = topics.IMAGE_COMPRESSED if self._settings.image_transport == 'compressed' \
+            else topics.IMAGE
+        self._diagnostics = DiagnosticsPublisher(
+            self, 'angle estimation', self._fill,
+            hardware_id=f'camera on {self.resolve_topic_name(camera)}')
         self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
 
     # ---- what tests and tools read -------------------------------------------------------
@@ -117,10 +124,14 @@ class EstimatorNode(Node):
     # ---- parameters ------------------------------------------------------------------------
     def _apply(self, updates):
         """Accept an update only if the whole new set is consistent (ValueError: refused)."""
+        updates = changed(updates, self._values)
+        if not updates:
+            return None   # the values in force (a dump loaded back): nothing to do
         params, settings = build_parameters(updates, self._stream.params, self._settings)
         if ESTIMATOR_NAMES & set(updates):
             self._stream.set_parameters(params)
         self._settings = settings
+        self._values = dict(self._values, **updates)
         return None
 
     # ---- frames ------------------------------------------------------------------------------
@@ -143,17 +154,16 @@ class EstimatorNode(Node):
             if warning:
                 self.get_logger().warning(warning)
         except Exception as exc:  # noqa: BLE001 -- a callback must never raise
-            self.get_logger().error(f'frame handling failed: {type(exc).__name__}: {exc}',
-                                    throttle_duration_sec=self._settings.warn_period_s)
+            self._warn('handling', self.get_logger().error,
+                       f'frame handling failed: {type(exc).__name__}: {exc}')
 
     def _publish(self, result: Measurement) -> None:
         if self._angle_listener is not None:
             try:  # an in-process controller: its command goes out before the angle
                 self._angle_listener(result.angle_rad)
             except Exception as exc:  # noqa: BLE001 -- the angle is published regardless
-                self.get_logger().error(
-                    f'in-process angle listener failed: {type(exc).__name__}: {exc}',
-                    throttle_duration_sec=self._settings.warn_period_s)
+                self._warn('listener', self.get_logger().error,
+                           f'in-process angle listener failed: {type(exc).__name__}: {exc}')
         self._angle_msg.data = result.angle_rad   # one message, reused
         self._angle_pub.publish(self._angle_msg)  # first: the controller waits
         joint = JointState(name=[self._settings.joint_name], position=[result.angle_rad])
@@ -168,8 +178,13 @@ class EstimatorNode(Node):
     def _rejected(self, reason: str) -> None:
         count = self.rejected_frames
         self._rejected_pub.publish(UInt64(data=count))
-        self.get_logger().warning(f'frame rejected ({count} so far): {reason}',
-                                  throttle_duration_sec=self._settings.warn_period_s)
+        self._warn('rejected', self.get_logger().warning,
+                   f'frame rejected ({count} so far): {reason}')
+
+    def _warn(self, key, log, text: str) -> None:
+        # Our own throttle: rclpy's raises when warn_period_s changes for a call site.
+        self._throttle.period_s = self._settings.warn_period_s
+        log_throttled(log, self._throttle, key, text)
 
     def _fill(self):
         level, message, values = self._stream.diagnostics(time.monotonic())

@@ -40,7 +40,9 @@ from dataclasses import dataclass, replace
 from typing import Callable, NamedTuple, Optional
 
 from actuator_model.grip import pressure_moment_per_pa_m3, tip_motion_m_per_rad
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_model.rig import SAFETY_CAP_PA
+from actuator_ros_utils.command_timeout import MAX_TIMEOUT_REASON, MAX_TIMEOUT_S
 from actuator_ros_utils.param_spec import ParamSpec, is_finite_real
 
 from .grip_estimator import GripForceEstimator
@@ -60,7 +62,7 @@ class GraspParameters:
     slip_angle_rad: float = 0.5
     released_below_rad: float = 0.2
     release_timeout_s: float = 2.0
-    max_pressure_pa: float = SAFETY_CAP_PA
+    max_pressure_pa: float = NOMINAL_RATED_PRESSURE_PA
 
     def __post_init__(self):
         for name in ('force_limit_n', 'approach_rate_rad_s', 'force_integral_time_s',
@@ -241,10 +243,12 @@ SPECS = (
               'rad', 0.01, 6.0),
     ParamSpec('release_timeout_s', _G.release_timeout_s, 'Release done after this long at the '
               'latest', 's', 0.1, 60.0),
-    ParamSpec('max_pressure_pa', _G.max_pressure_pa, 'Largest command (<= the 60 kPa safety cap)',
-              'Pa', 1e3, SAFETY_CAP_PA),
-    ParamSpec('watchdog_timeout_s', 0.5, 'No angle for this long -> 0 Pa until angles are back',
-              's', 0.05, 10.0),
+    ParamSpec('max_pressure_pa', _G.max_pressure_pa, 'The pressure limit: no command is ever '
+              'above it (nor above the angle controller\'s own clamp). Set at start-up only; '
+              'default the nominal actuator\'s rated limit; at most the 60 kPa safety cap',
+              'Pa', 1e3, SAFETY_CAP_PA, read_only=True),
+    ParamSpec('watchdog_timeout_s', 0.5, 'No angle for this long -> 0 Pa until angles are '
+              'back; ' + MAX_TIMEOUT_REASON, 's', 0.05, MAX_TIMEOUT_S),
 )
 
 

@@ -71,7 +71,8 @@ class GraspNode(Node):
                                  STATE_SUB_QOS)
         self.create_subscription(Bool, topics.GRASP, self._on_grasp, STATE_SUB_QOS)
         self.create_timer(0.02, self._watchdog)
-        DiagnosticsPublisher(self, 'grasp', self._diagnostics)
+        DiagnosticsPublisher(self, 'grasp', self._diagnostics, hardware_id=(
+            f'actuator on {self.resolve_topic_name(topics.PRESSURE_CMD)}'))
         self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
         self.get_logger().info(f"grasp: force limit {self._values['force_limit_n']:g} N, "
                                f"max pressure {self._values['max_pressure_pa']:g} Pa")

@@ -45,7 +45,8 @@ class GripEstimatorNode(Node):
         self.create_subscription(Float64, self._values['pressure_topic'], self._on_pressure,
                                  STATE_SUB_QOS)
         self.create_timer(0.02, self._expire)
-        DiagnosticsPublisher(self, 'grip force estimate', self._diagnostics)
+        DiagnosticsPublisher(self, 'grip force estimate', self._diagnostics, hardware_id=(
+            f'actuator on {self.resolve_topic_name(topics.ANGLE)}'))
         self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
         self.get_logger().info(f"grip estimator: pressure from {self._values['pressure_topic']}, "
                                f"contact on {self._values['contact_on_n']:g} N / off "

@@ -23,7 +23,8 @@ from actuator_ros_utils import topics
 from actuator_ros_utils.command_timeout import CommandTimeout
 from actuator_ros_utils.diagnostics import DiagnosticsPublisher
 from actuator_ros_utils.node_main import run_node
-from actuator_ros_utils.parameters import declare_parameters, make_set_parameters_callback
+from actuator_ros_utils.parameters import (changed, declare_parameters,
+                                           make_set_parameters_callback)
 from actuator_ros_utils.qos import STATE_PUB_QOS, STATE_SUB_QOS
 
 from .camera import CameraRenderer
@@ -74,7 +75,8 @@ class PlantNode(Node):
             self._follower = ClockFollower(self.get_clock().now().nanoseconds * 1e-9,
                                            MAX_CATCH_UP_S)
             self._start_timers()
-        DiagnosticsPublisher(self, 'simulated plant', self._diagnostics)
+        DiagnosticsPublisher(self, 'simulated plant', self._diagnostics, hardware_id=(
+            f'simulated actuator on {self.resolve_topic_name(topics.PRESSURE_CMD)}'))
         self.add_on_set_parameters_callback(make_set_parameters_callback(SPECS, self._apply))
         self.get_logger().info(
             f'plant: E = {plant_params.actuator.youngs_modulus_pa:.4g} Pa, p_dead = '
@@ -109,6 +111,9 @@ class PlantNode(Node):
                                                 lambda: self._check_timeout(self._catch_up()))
 
     def _apply(self, updates: dict):
+        updates = changed(updates, self._values)
+        if not updates:
+            return None   # the values in force (a dump loaded back): nothing to do
         values = dict(self._values, **updates)
         plant_params, camera_params = build_parameters(values, self._file_actuator)
         settings = node_settings(values)  # ValueError -> rejected, nothing changed

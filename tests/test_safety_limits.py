@@ -1,0 +1,533 @@
+"""Safety limits that no parameter, restart or tool can lift (docs/safety.md, section 6).
+
+Two closed loops over real processes, each in a namespace of its own:
+
+- `sim`: plant, estimator and controller with their defaults.
+- `bench`: the same with the regulator driver (dry_run) between controller and plant, as on
+  the bench: the plant takes what the regulator sends (actuator/pressure_out) as its command.
+
+The probe publishes the 3.0 rad reference as the experiment runner does and records what the
+nodes publish. The figures measured are printed (pytest -s).
+"""
+
+import contextlib
+import math
+import pathlib
+import signal
+import sys
+import time
+
+import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image
+from std_msgs.msg import Empty, Float64, UInt64
+
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
+from actuator_ros_utils import topics
+from actuator_ros_utils.qos import (CLOCK_PUB_QOS, IMAGE_PUB_QOS, REFERENCE_PUB_QOS,
+                                   STATE_PUB_QOS)
+
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from fault_graph import PROBE_QOS, NodeProcess, Probe, node_argv, stop_all  # noqa: E402
+
+pytestmark = pytest.mark.process
+
+REFERENCE_RAD = 3.0
+REFERENCE_REPEAT_S = 0.5
+TRACK_BAND_RAD = 0.05
+TRACK_SAMPLES = 10
+#: the issue's acceptance: the peak angle after a restart within 5 % of the reference
+PEAK_FRACTION = 1.05
+
+
+def _statuses(msg):
+    return {s.name: {kv.key: kv.value for kv in s.values} for s in msg.status}
+
+
+class Loop:
+    """A closed loop in namespace `ns`; nodes -> (package, executable, extra ROS arguments)."""
+
+    def __init__(self, probe, log_dir, ns, nodes):
+        self.probe, self.ns = probe, ns
+        record = probe.record
+        self.truth = record(Float64, f'{ns}/{topics.ANGLE_TRUE}')
+        self.chamber = record(Float64, f'{ns}/{topics.PRESSURE_TRUE}')
+        self.commands = record(Float64, f'{ns}/{topics.PRESSURE_CMD}')
+        self.diagnostics = record(DiagnosticArray, topics.DIAGNOSTICS, value=_statuses)
+        reference = probe.publisher(Float64, f'{ns}/{topics.ANGLE_REF}', REFERENCE_PUB_QOS)
+        self.reference_rad = REFERENCE_RAD
+
+        def send_reference():
+            reference.publish(Float64(data=self.reference_rad))
+        send_reference()
+        probe.timer(REFERENCE_REPEAT_S, send_reference)
+        self.nodes = {name: NodeProcess(f'{ns.strip("/")}_{name}',
+                                        node_argv(package, exe, '-r', f'__ns:={ns}', *extra),
+                                        log_dir)
+                      for name, (package, exe, extra) in nodes.items()}
+
+    def tracking(self) -> bool:
+        started_s = max(n.started_s for n in self.nodes.values())
+        recent = self.truth[-TRACK_SAMPLES:]
+        return (len(recent) == TRACK_SAMPLES and recent[0][0] > started_s
+                and all(abs(v - self.reference_rad) <= TRACK_BAND_RAD for _, v in recent)
+                and bool(self.commands) and self.commands[-1][0] > recent[-1][0] - 0.5)
+
+    def ensure_tracking(self, timeout_s=60.0) -> None:
+        for node in self.nodes.values():
+            if not node.alive:
+                node.start()
+        assert self.probe.spin_until(lambda: self.tracking() or not all(
+            n.alive for n in self.nodes.values()), timeout_s) and self.tracking(), (
+            f'no tracking: truth {self.truth.values()[-5:]}, commands '
+            f'{self.commands.values()[-5:]}; ' + self.outputs())
+
+    def status(self, node: str, since_s: float) -> dict:
+        """The first /diagnostics status of `node` that arrived after since_s."""
+        suffix = f'{self.ns}/{node}: '
+
+        def find():
+            return next((s for t, v in self.diagnostics if t > since_s
+                         for name, s in v.items() if name.startswith(suffix)), None)
+        assert self.probe.spin_until(find, 5.0), f'no diagnostics of {node}'
+        return find()
+
+    def set_parameters(self, node: str, **values) -> dict:
+        return set_each(self.probe, f'{self.ns}/{node}', **values)
+
+    def outputs(self) -> str:
+        return '\n'.join(f'--- {n.name}:\n{n.output()[-2000:]}' for n in self.nodes.values())
+
+
+def set_each(probe, node: str, **values) -> dict:
+    """Each parameter set on its own through the node's service: name -> (ok, reason)."""
+    client = AsyncParameterClient(probe.node, node)
+    assert probe.spin_until(client.services_are_ready, 30.0), f'no parameters: {node}'
+    results = {}
+    for name, value in values.items():
+        future = client.set_parameters([Parameter(name, value=value)])
+        assert probe.spin_until(future.done, 20.0), f'set {name} on {node} timed out'
+        result = future.result().results[0]
+        results[name] = (result.successful, result.reason)
+    return results
+
+
+SIM_NODES = {'plant': ('plant_sim', 'plant', ()),
+             'estimator': ('angle_estimator', 'estimator', ()),
+             'controller': ('operator_controller', 'controller', ())}
+#: The plant takes its commands through the probe's relay (actuator/pressure_relayed), which
+#: the test can hold shut: a restarted plant whose frames flow before its command subscription
+#: matches (0.65 s seen on the machine of the issue), made deterministic.
+RELAYED = 'actuator/pressure_relayed'
+RELAY_NODES = {'plant': ('plant_sim', 'plant', ('-r', f'{topics.PRESSURE_CMD}:={RELAYED}')),
+               'estimator': ('angle_estimator', 'estimator', ()),
+               'controller': ('operator_controller', 'controller', ())}
+#: How long the relay stays shut after the restarted plant's first frame [s].
+LATE_MATCH_S = 1.0
+BENCH_NODES = {'plant': ('plant_sim', 'plant',
+                         ('-r', f'{topics.PRESSURE_CMD}:={topics.PRESSURE_OUT}')),
+               'regulator': ('actuator_drivers', 'regulator', ()),
+               'estimator': ('angle_estimator', 'estimator', ()),
+               'controller': ('operator_controller', 'controller', ())}
+
+
+@pytest.fixture(scope='module')
+def probe():
+    probe = Probe('safety_probe')
+    try:
+        yield probe
+    finally:
+        probe.close()
+
+
+@contextlib.contextmanager
+def _loop(probe, log_dir, ns, nodes):
+    with probe.scope():
+        loop = Loop(probe, log_dir, ns, nodes)
+        try:
+            yield loop
+        finally:
+            stop_all(loop.nodes.values())
+    for node in loop.nodes.values():
+        assert 'Traceback' not in node.output(), node.output()
+
+
+@pytest.fixture(scope='module')
+def sim(probe, tmp_path_factory):
+    with _loop(probe, tmp_path_factory.mktemp('sim'), '/safety_sim', SIM_NODES) as loop:
+        yield loop
+
+
+@pytest.fixture(scope='module')
+def relay(probe, tmp_path_factory):
+    with _loop(probe, tmp_path_factory.mktemp('relay'), '/safety_relay', RELAY_NODES) as loop:
+        out = probe.publisher(Float64, f'{loop.ns}/{RELAYED}', STATE_PUB_QOS)
+        loop.relay_open = True
+
+        def forward(msg):
+            if loop.relay_open:
+                out.publish(msg)
+        sub = probe.node.create_subscription(Float64, f'{loop.ns}/{topics.PRESSURE_CMD}',
+                                             forward, PROBE_QOS)
+        try:
+            yield loop
+        finally:
+            probe.node.destroy_subscription(sub)
+
+
+@pytest.fixture(scope='module')
+def bench(probe, tmp_path_factory):
+    with _loop(probe, tmp_path_factory.mktemp('bench'), '/safety_bench', BENCH_NODES) as loop:
+        yield loop
+
+
+#: Run-time updates an operator could try on a limit-bearing parameter: node -> {name:
+#: (value, refused?)}. The refused ones must say why; none may raise a command above the
+#: start-up limit.
+ATTEMPTS = {
+    'controller': {'dead_zone_pa': (30e3, True), 'youngs_modulus_pa': (2.88e6, True),
+                   'p_max_pa': (59e3, True), 'p_min_pa': (30e3, True),
+                   'watchdog_timeout_s': (60.0, True), 'pressure_margin': (0.0, False)},
+    'plant': {'safety_cap_pa': (60e3, True), 'regulator_min_pa': (30e3, True),
+              'command_timeout_s': (60.0, True), 'regulator_max_pa': (1e6, False)},
+}
+#: What the accepted ones go back to.
+RESTORE = {'controller': {'pressure_margin': 0.05}, 'plant': {'regulator_max_pa': 100e3}}
+
+
+def test_no_run_time_update_lifts_a_pressure_limit(sim):
+    sim.ensure_tracking()
+    start_s = time.monotonic()
+    report = []
+    try:
+        for node, attempts in ATTEMPTS.items():
+            results = sim.set_parameters(node, **{k: v for k, (v, _) in attempts.items()})
+            for name, (value, refused) in attempts.items():
+                ok, reason = results[name]
+                report.append(f'{node} {name}={value:g}: '
+                              + ('accepted' if ok else f'refused ({reason})'))
+                assert ok != refused, report[-1]
+                if refused:
+                    assert reason, report[-1]
+        sim.probe.spin_for(3.0)     # the loop under whatever was accepted
+    finally:
+        for node, values in RESTORE.items():
+            sim.set_parameters(node, **values)
+    highest_cmd = max(sim.commands.values(start_s))
+    highest_chamber = max(sim.chamber.values(start_s))
+    print('run-time updates at 3.0 rad:\n  ' + '\n  '.join(report)
+          + f'\n  highest command {highest_cmd:.1f} Pa, chamber {highest_chamber:.1f} Pa '
+          f'(limit {NOMINAL_RATED_PRESSURE_PA:.1f} Pa)', file=sys.stderr)
+    assert highest_cmd <= NOMINAL_RATED_PRESSURE_PA * (1 + 1e-12)
+    assert highest_chamber <= NOMINAL_RATED_PRESSURE_PA * (1 + 1e-9)
+    assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in sim.truth.values(start_s + 1.0))
+
+
+def _restart_peak(loop, name, after_start=lambda: None):
+    """Kill `name` with SIGKILL once the loop tracks, wait until the loop has noticed (the
+    plant: the controller's watchdog sends 0 Pa; the regulator: the plant's timeout empties the
+    actuator), start it again; the peak true angle after the restart, and when."""
+    loop.ensure_tracking()
+    held_pa = loop.chamber.last()
+    killed_s = loop.nodes[name].send(signal.SIGKILL)
+    if name == 'plant':
+        def noticed():
+            return loop.commands[-1][0] > killed_s and loop.commands.last() == 0.0
+    else:
+        def noticed():
+            return (loop.chamber[-1][0] > killed_s and loop.chamber.last() < 0.01 * held_pa
+                    and abs(loop.truth.last()) < 0.05)
+    assert loop.probe.spin_until(noticed, 20.0), (loop.commands.values()[-3:], loop.outputs())
+    # As long again as it took to empty: the gap in which a controller would wind up.
+    loop.probe.spin_for(1.0)
+    restarted_s = loop.nodes[name].start().started_s
+    after_start()
+    loop.ensure_tracking()
+    loop.probe.spin_for(2.0)      # past any overshoot
+    return max(loop.truth.values(restarted_s)), restarted_s
+
+
+def _trace(loop, since_s):
+    """For a failure: commands and true angles after since_s, times relative to it."""
+    return {'commands': [(round(t - since_s, 3), round(v)) for t, v in loop.commands
+                         if t > since_s][:60],
+            'truth': [(round(t - since_s, 3), round(v, 3)) for t, v in loop.truth
+                      if t > since_s][:60]}
+
+
+def test_a_restarted_plant_does_not_wind_up_the_controller(relay):
+    """Its frames reach the estimator LATE_MATCH_S before its commands reach it."""
+    def late_match():
+        relay.relay_open = False
+        first = relay.probe.spin_until(lambda: relay.truth.first_time(
+            lambda _a: True, relay.nodes['plant'].started_s), 30.0)
+        assert first, relay.outputs()
+        relay.probe.spin_until(lambda: time.monotonic() > first + LATE_MATCH_S, 5.0)
+        relay.relay_open = True
+    try:
+        peak, restarted_s = _restart_peak(relay, 'plant', late_match)
+    finally:
+        relay.relay_open = True
+    status = relay.status('controller', time.monotonic())
+    print(f'plant SIGKILL and restart at {REFERENCE_RAD} rad, its commands {LATE_MATCH_S:g} s '
+          f'after its frames: peak angle {peak:.4f} rad; controller: '
+          f'{status.get("commands_lost_events")} freezes', file=sys.stderr)
+    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak, _trace(relay, restarted_s),
+                                                   relay.nodes['controller'].output()[-3000:])
+
+
+def test_a_restarted_regulator_driver_does_not_wind_up_the_controller(bench):
+    peak, restarted_s = _restart_peak(bench, 'regulator')
+    status = bench.status('controller', time.monotonic())
+    print(f'regulator SIGKILL and restart at {REFERENCE_RAD} rad: peak angle {peak:.4f} rad; '
+          f'controller: {status.get("commands_lost_events")} freezes', file=sys.stderr)
+    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak, _trace(bench, restarted_s),
+                                                   bench.nodes['controller'].output()[-3000:])
+
+
+def test_the_estimators_warn_period_changed_while_frames_are_rejected_does_not_kill_it(
+        probe, tmp_path):
+    """rclpy's log throttle raises when a call site's period changes; ours does not."""
+    ns = '/safety_est'
+    with probe.scope():
+        rejected = probe.record(UInt64, f'{ns}/angle_estimator/rejected_frames')
+        frames = probe.publisher(Image, f'{ns}/{topics.IMAGE}', IMAGE_PUB_QOS)
+        bad = Image(height=16, width=16, encoding='rgb16', step=96, data=bytes(16 * 96))
+        probe.timer(0.05, lambda: frames.publish(bad))
+        estimator = NodeProcess('safety_estimator', node_argv(
+            'angle_estimator', 'estimator', '-r', f'__ns:={ns}'), tmp_path).start()
+        try:
+            assert probe.spin_until(lambda: rejected.last(0) > 0, 30.0), estimator.output()
+            changes = []
+            for period_s in (5.0, 1.0, 0.2, 5.0, 1.0):
+                since = rejected.last(0)
+                results = set_each(probe, f'{ns}/estimator', warn_period_s=period_s)
+                assert results['warn_period_s'][0], results
+                # Still alive and still rejecting (and warning) after the change.
+                assert probe.spin_until(lambda: rejected.last(0) >= since + 5
+                                        or not estimator.alive, 10.0)
+                assert estimator.alive, estimator.output()
+                changes.append(period_s)
+        finally:
+            stop_all([estimator])
+    output = estimator.output()
+    print(f'estimator warn_period_s changed to {changes} while rejecting: alive, '
+          f'{int(rejected.last(0))} frames rejected, '
+          f'{output.count("frame rejected")} warnings', file=sys.stderr)
+    assert 'Traceback' not in output and 'ValueError' not in output, output
+    assert estimator.process.returncode == 0
+
+
+#: Every node of a graph, on simulation time; the controller's commands are what the test
+#: watches for the 0 Pa.
+STOP_NODES = {'plant': ('plant_sim', 'plant', ('-p', 'use_sim_time:=true')),
+              'estimator': ('angle_estimator', 'estimator', ('-p', 'use_sim_time:=true')),
+              'controller': ('operator_controller', 'controller', ('-p', 'use_sim_time:=true')),
+              'regulator': ('actuator_drivers', 'regulator', ('-p', 'use_sim_time:=true'))}
+STOP_WITHIN_S = 1.0
+
+
+class ForeignTraffic:
+    """What other graphs in the domain send: their /clock (other times, jumping back and forth),
+    frames, angles and commands on the root namespace's topics, at their rates."""
+
+    def __init__(self, probe):
+        self.clock = probe.publisher(Clock, topics.CLOCK, CLOCK_PUB_QOS)
+        self.frames = probe.publisher(Image, topics.IMAGE, IMAGE_PUB_QOS)
+        self.angles = probe.publisher(Float64, topics.ANGLE, STATE_PUB_QOS)
+        self.commands = probe.publisher(Float64, topics.PRESSURE_CMD, STATE_PUB_QOS)
+        self.frame = Image(height=480, width=640, encoding='rgb8', step=1920,
+                           data=bytes(480 * 1920))
+        self.k = 0
+        probe.timer(0.01, self.tick)
+
+    def tick(self):
+        self.k += 1
+        sec = 1_000 + (self.k % 7) * 100 if self.k % 2 else 5   # jumps back and forth
+        self.clock.publish(Clock(clock=Time(sec=sec)))
+        self.angles.publish(Float64(data=1.0))
+        self.commands.publish(Float64(data=5000.0))
+        if self.k % 10 == 0:
+            self.frames.publish(self.frame)
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tmp_path, sig):
+    """The graph runs on the probe's /clock (100 Hz) in a namespace while another graph's
+    traffic (its /clock too) fills the domain; the signal goes to every node at once."""
+    ns = '/safety_stop'
+    with probe.scope():
+        clock = probe.publisher(Clock, f'{ns}/clock', CLOCK_PUB_QOS)
+        sim_ns = {'t': 1_000_000_000}
+
+        def tick():
+            sim_ns['t'] += 10_000_000
+            clock.publish(Clock(clock=Time(sec=sim_ns['t'] // 10**9,
+                                           nanosec=sim_ns['t'] % 10**9)))
+        probe.timer(0.01, tick)
+        ForeignTraffic(probe)
+        loop = Loop(probe, tmp_path, ns, {
+            name: (pkg, exe, (*extra, '-r', f'/clock:={ns}/clock'))
+            for name, (pkg, exe, extra) in STOP_NODES.items()})
+        try:
+            loop.ensure_tracking()
+            sent = {name: node.send(sig) for name, node in loop.nodes.items()}
+            stopped = {}
+
+            def all_stopped():
+                for n, node in loop.nodes.items():
+                    if n not in stopped and not node.alive:
+                        stopped[n] = time.monotonic()
+                return len(stopped) == len(loop.nodes)
+            probe.spin_until(all_stopped, 10.0)
+            probe.spin_for(0.2)
+        finally:
+            stop_all(loop.nodes.values())
+    times = {n: stopped.get(n, math.inf) - sent[n] for n in loop.nodes}
+    zero_s = loop.commands.first_time(lambda p: p == 0.0, sent['controller'])
+    print(f'{signal.Signals(sig).name} on sim time with foreign traffic: exits '
+          + ', '.join(f'{n} {t:.3f} s' for n, t in times.items())
+          + f'; the controller\'s 0 Pa {zero_s - sent["controller"]:.3f} s after the signal'
+          if zero_s else '; no 0 Pa', file=sys.stderr)
+    codes = {n: node.process.returncode for n, node in loop.nodes.items()}
+    assert all(t <= STOP_WITHIN_S for t in times.values()), (times, loop.outputs())
+    assert codes == {n: 0 for n in codes}, (codes, loop.outputs())
+    assert zero_s is not None and loop.commands.values(sent['controller'])[-1] == 0.0
+
+
+def _dump_and_load(loop, node: str):
+    """`ros2 param dump` then `ros2 param load` through the parameter services: get every
+    parameter, set every one back; the names refused and whether each refused one is
+    read-only."""
+    client = AsyncParameterClient(loop.probe.node, f'{loop.ns}/{node}')
+    assert loop.probe.spin_until(client.services_are_ready, 30.0), f'no parameters: {node}'
+
+    def call(future):
+        assert loop.probe.spin_until(future.done, 20.0), f'{node}: a parameter call timed out'
+        return future.result()
+    names = list(call(client.list_parameters([], 0)).result.names)
+    values = call(client.get_parameters(names)).values
+    dump = {n: parameter_value_to_python(v) for n, v in zip(names, values)}
+    results = call(client.set_parameters([Parameter(n, value=v) for n, v in dump.items()]))
+    refused = [n for n, r in zip(dump, results.results) if not r.successful]
+    read_only = {d.name: d.read_only for d in call(client.describe_parameters(refused)).descriptors}
+    return dump, refused, read_only
+
+
+def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
+    sim.ensure_tracking()
+    before = sim.status('controller', time.monotonic())
+    start_s = time.monotonic()
+    report = []
+    for node in ('plant', 'estimator', 'controller'):
+        dump, refused, read_only = _dump_and_load(sim, node)
+        report.append(f'{node}: {len(dump)} set back, refused (read-only) {refused}')
+        assert all(read_only.get(n) for n in refused), (node, refused, read_only)
+        if node == 'controller':
+            # The parameter says what the loop tracks (the topic's reference).
+            assert dump['reference'] == REFERENCE_RAD, dump['reference']
+    sim.probe.spin_for(3.0)
+    after = sim.status('controller', time.monotonic())
+    truth = sim.truth.values(start_s)
+    commands = sim.commands.values(start_s)
+    print('dump and load at 3.0 rad: ' + '; '.join(report) + f'; then the angle in '
+          f'[{min(truth):.4f}, {max(truth):.4f}] rad, commands in [{min(commands):.0f}, '
+          f'{max(commands):.0f}] Pa; stiffness estimate {before.get("stiffness_ratio")} -> '
+          f'{after.get("stiffness_ratio")}', file=sys.stderr)
+    assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in truth)
+    assert min(commands) > 0.5 * max(commands)            # no 0 Pa, no new start
+    # Not frozen meanwhile: its commands were applied all along (no false alarm; a freeze at
+    # start-up, before the plant's subscription matched, is a true one).
+    assert after['commands_applied'] == 'true', after
+    assert after['commands_lost_events'] == before['commands_lost_events'], (before, after)
+
+
+def test_diagnostics_name_their_hardware_and_string_choices_are_constraints(sim):
+    """Every node's /diagnostics has a hardware_id; a string parameter's choices are in its
+    descriptor's additional_constraints (what `ros2 param describe` shows)."""
+    sim.ensure_tracking()
+    since = time.monotonic()
+    ids = {node: None for node in ('plant', 'estimator', 'controller')}
+
+    def all_seen():
+        return all(v is not None for v in ids.values())
+    sub = sim.probe.node.create_subscription(
+        DiagnosticArray, topics.DIAGNOSTICS, lambda msg: [
+            ids.__setitem__(s.name.split(': ')[0].rsplit('/', 1)[1], s.hardware_id)
+            for s in msg.status if s.name.startswith(f'{sim.ns}/')
+            and s.name.split(': ')[0].rsplit('/', 1)[1] in ids], PROBE_QOS)
+    try:
+        assert sim.probe.spin_until(all_seen, 10.0), ids
+    finally:
+        sim.probe.node.destroy_subscription(sub)
+    client = AsyncParameterClient(sim.probe.node, f'{sim.ns}/controller')
+    assert sim.probe.spin_until(client.services_are_ready, 30.0)
+    future = client.describe_parameters(['mode', 'design_model'])
+    assert sim.probe.spin_until(future.done, 20.0)
+    constraints = {d.name: d.additional_constraints for d in future.result().descriptors}
+    print(f'hardware_id: {ids}; constraints: {constraints} ({time.monotonic() - since:.1f} s)',
+          file=sys.stderr)
+    assert all(ids.values()), ids
+    assert constraints['mode'] == 'one of: operator, paper_loop, pi', constraints
+    assert constraints['design_model'].startswith('one of: bellows'), constraints
+
+
+@pytest.mark.parametrize('compressed', [False, True])
+def test_the_compressed_topic_is_advertised_only_when_enabled(probe, tmp_path, compressed):
+    ns = f'/safety_cmp_{str(compressed).lower()}'
+    plant = NodeProcess(f'plant_{compressed}', node_argv(
+        'plant_sim', 'plant', '-r', f'__ns:={ns}', '-p', f'compressed:={str(compressed).lower()}'),
+        tmp_path).start()
+    node = probe.node
+    try:
+        # Discovery: the raw topic of the same node is seen first (or with it).
+        assert probe.spin_until(lambda: node.get_publishers_info_by_topic(
+            f'{ns}/{topics.IMAGE}'), 30.0), plant.output()
+        probe.spin_until(lambda: node.get_publishers_info_by_topic(
+            f'{ns}/{topics.IMAGE_COMPRESSED}'), 3.0)
+        advertised = bool(node.get_publishers_info_by_topic(f'{ns}/{topics.IMAGE_COMPRESSED}'))
+    finally:
+        stop_all([plant])
+    print(f'compressed:={compressed}: camera/image_raw/compressed advertised {advertised}',
+          file=sys.stderr)
+    assert advertised == compressed
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(probe, tmp_path,
+                                                                             sig):
+    """The Python signal handler cannot run while the main thread waits in C (here a callback
+    that waits 30 s in rcl_wait): the signal thread stops the node."""
+    ns = f'/safety_blocked_{signal.Signals(sig).name.lower()}'
+    node = NodeProcess('blocking', [sys.executable, str(HERE / 'blocking_node.py'),
+                                    '--ros-args', '-r', f'__ns:={ns}'], tmp_path)
+    with probe.scope():
+        commands = probe.record(Float64, f'{ns}/{topics.PRESSURE_CMD}')
+        block = probe.publisher(Empty, f'{ns}/block', 10)
+        node.start()
+        try:
+            assert probe.spin_until(lambda: len(commands) >= 5 and block.get_subscription_count()
+                                    or not node.alive, 30.0), node.output()
+            block.publish(Empty())
+            # Blocked: no command for a while (the timer cannot run either).
+            assert probe.spin_until(lambda: commands[-1][0] < time.monotonic() - 0.5, 10.0)
+            sent_s = node.send(sig)
+            assert probe.spin_until(lambda: not node.alive, 10.0)
+            exit_s = time.monotonic() - sent_s
+            probe.spin_for(0.2)
+        finally:
+            stop_all([node])
+    zero_s = commands.first_time(lambda p: p == 0.0, sent_s)
+    output = node.output()
+    print(f'{signal.Signals(sig).name} to a node blocked in C: exit {node.process.returncode} '
+          f'{exit_s:.3f} s after the signal, 0 Pa '
+          + (f'{zero_s - sent_s:.3f} s' if zero_s else 'never'), file=sys.stderr)
+    assert exit_s <= STOP_WITHIN_S, output
+    assert zero_s is not None and commands.last() == 0.0, output
+    assert node.process.returncode == 1 and 'safe stop from the signal thread' in output
