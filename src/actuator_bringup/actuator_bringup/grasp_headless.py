@@ -194,15 +194,21 @@ def released(run: GraspRun) -> bool:
 CASES = (
     GraspCase('rigid, 2 rad'),
     GraspCase('rigid, 1.37 rad', contact_angle_rad=1.37),
-    GraspCase('rigid, 2.83 rad, r 0.6 mm', contact_angle_rad=2.83, radius_m=0.6e-3),
+    GraspCase('rigid, 2.83 rad, r 0.6 mm', contact_angle_rad=2.83, radius_m=0.6e-3,
+              force_steps_n=tuple(f / 2.0 for f in FORCE_STEPS_N)),
     GraspCase('soft 300 N/m, 2 rad', stiffness_n_per_m=300.0),
     GraspCase('soft 10 N/m, 2 rad', stiffness_n_per_m=10.0),
     GraspCase('soft 2 N/m, 2 rad', stiffness_n_per_m=2.0),
     GraspCase('soft 2 N/m, 1.37 rad', contact_angle_rad=1.37, stiffness_n_per_m=2.0),
     GraspCase('rigid, 2 rad, E x0.8, p_dead -1 kPa', youngs_ratio=0.8, dead_zone_pa=1000.0),
-    GraspCase('rigid, 2 rad, E x1.2, p_dead +1 kPa', youngs_ratio=1.2, dead_zone_pa=3000.0),
+    GraspCase('rigid, 2 rad, E x1.2, p_dead +1 kPa', youngs_ratio=1.2, dead_zone_pa=3000.0,
+              force_steps_n=tuple(f / 2.0 for f in FORCE_STEPS_N)),
+    # Set points within what the plant can exert at the rated pressure limit (15.9 kPa,
+    # actuator_model.limits): a contact at 2.83 rad, or a plant 20 % stiffer with a larger
+    # dead zone, reaches less than the 0.6 mN of the full ladder (docs/grip.md).
     GraspCase('soft 10 N/m, 2.83 rad, E x1.2, p_dead -1 kPa', contact_angle_rad=2.83,
-              stiffness_n_per_m=10.0, youngs_ratio=1.2, dead_zone_pa=1000.0),
+              stiffness_n_per_m=10.0, youngs_ratio=1.2, dead_zone_pa=1000.0,
+              force_steps_n=tuple(f / 3.0 for f in FORCE_STEPS_N)),
     GraspCase('soft 2 N/m, 1.37 rad, E x0.8, p_dead +1 kPa', contact_angle_rad=1.37,
               stiffness_n_per_m=2.0, youngs_ratio=0.8, dead_zone_pa=3000.0),
 )
