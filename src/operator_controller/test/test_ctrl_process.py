@@ -94,9 +94,11 @@ def test_node_process_answers_angles_with_bounded_commands(ros_context, config):
 
         def publish_and_wait():
             angle.publish(Float64(data=0.2))
-            return bool(commands)
-        assert spin_until(publish_and_wait, 20.0)
-        assert all(0.0 <= c <= 60e3 for c in commands) and max(commands) > 1000.0
+            return bool(commands) and max(commands) > 1000.0
+        # The first commands may be 0 Pa: the controller holds 0 Pa until it sees its
+        # commands reach a subscriber (docs/safety.md, "commands applied").
+        assert spin_until(publish_and_wait, 20.0), commands[-5:]
+        assert all(0.0 <= c <= 60e3 for c in commands)
     finally:
         stop_process(proc)
     assert proc.returncode in (0, -15), proc.stdout.read() if proc.stdout else ''
