@@ -4,7 +4,7 @@ One 640x480 rgb8 frame from the plant's renderer. Every time is a ratio to a
 memcpy of that frame (np.copyto into a preallocated array) measured in the
 same process of the same run. Each rclpy path runs in its own fresh process,
 twice: with glibc's default malloc (as the nodes run today) and after
-image_cdr.tune_malloc_for_frames(); page faults per call are in the notes.
+process_tuning.tune_malloc_for_frames(); page faults per call are in the notes.
 """
 
 import json
@@ -20,7 +20,8 @@ from sensor_msgs.msg import Image
 from actuator_model import TABLE1
 from actuator_ros_utils.compressed_image import (DEFAULT_JPEG_QUALITY, DEFAULT_PNG_LEVEL,
                                                  decode, encode)
-from actuator_ros_utils.image_cdr import ImageCdrWriter, decode_image, tune_malloc_for_frames
+from actuator_ros_utils.image_cdr import ImageCdrWriter, decode_image
+from actuator_ros_utils.process_tuning import tune_malloc_for_frames
 from plant_sim.camera import CameraParameters, CameraRenderer
 
 SECTION = 'image transport (actuator_ros_utils.image_cdr, compressed_image)'

@@ -54,7 +54,7 @@ def _frame_path_costs(angles, frames=300):
     import rclpy
     from sensor_msgs.msg import Image
 
-    from actuator_ros_utils.image_cdr import tune_malloc_for_frames
+    from actuator_ros_utils.process_tuning import tune_malloc_for_frames
     from actuator_ros_utils.qos import IMAGE_PUB_QOS
     from plant_sim.frame_output import FrameOutput
     from plant_sim.parameters import NodeSettings

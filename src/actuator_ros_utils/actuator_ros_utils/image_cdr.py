@@ -30,7 +30,6 @@ matters for 16-bit encodings only), independent of the CDR byte order.
 No rclpy import: the node files pass the bytes in and out.
 """
 
-import ctypes
 import struct
 from typing import NamedTuple, Optional
 
@@ -366,32 +365,3 @@ class ImageCdrWriter:
             np.copyto(self._pixels, image.reshape(self._pixels.shape), casting='same_kind')
         self.set_stamp(sec, nanosec)
         return self.to_bytes()
-
-
-#: glibc mallopt parameters (malloc.h).
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
-
-
-def tune_malloc_for_frames(mmap_threshold_b: int = 16 << 20,
-                           trim_threshold_b: int = 256 << 20) -> bool:
-    """Keep freed frame-sized blocks in the heap instead of returning them to the OS.
-
-    Every frame that crosses rclpy is allocated and freed at least once per
-    message (the bytes of a raw take, the bytes handed to publish and their
-    std::string copy, a message's data array). glibc serves blocks above its
-    mmap threshold (128 KiB, raised dynamically) with mmap or trims the heap
-    top above its trim threshold, so each 921,600 B frame buffer comes back
-    as fresh pages: about 225 page faults per copy, 418 per frame on the
-    publish path (benchmarks/bench_image_cdr.py), costing more than the copy
-    itself on a loaded machine. Fixed thresholds above a frame keep those
-    pages mapped and reused. Call once at process start; the process keeps
-    up to `trim_threshold_b` of freed memory. Returns False (and changes
-    nothing) where glibc's mallopt is not available.
-    """
-    try:
-        mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes, mallopt.restype = (ctypes.c_int, ctypes.c_int), ctypes.c_int
-    return bool(mallopt(_M_MMAP_THRESHOLD, int(mmap_threshold_b))
-                and mallopt(_M_TRIM_THRESHOLD, int(trim_threshold_b)))

@@ -1,8 +1,6 @@
 """image_cdr against rclpy's own serialization, a CDR reference built by hand, and bad input."""
 
 import struct
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -332,45 +330,6 @@ def test_random_corruption_never_escapes_as_another_exception():
         except ImageCdrError:
             outcomes.add('error')
     assert outcomes == {'decoded', 'error'}
-
-
-# --- malloc tuning: page faults, not time, so a loaded machine cannot break it ------
-
-FAULTS_PER_FRAME = """
-import resource, sys
-from actuator_ros_utils.image_cdr import tune_malloc_for_frames
-tuned = sys.argv[1] == 'tuned' and tune_malloc_for_frames()
-frame = bytearray(921_600)  # one 640x480 rgb8 frame
-
-def publish_like():  # two frame-sized copies alive at once, then freed (bytes + std::string)
-    first, second = bytes(frame), bytes(frame)
-    del first, second
-
-for _ in range(3):
-    publish_like()
-before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-for _ in range(20):
-    publish_like()
-print(tuned, (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 20)
-"""
-
-
-def faults_per_frame(mode):
-    out = subprocess.run([sys.executable, '-c', FAULTS_PER_FRAME, mode], check=True,
-                         capture_output=True, text=True, timeout=60).stdout.split()
-    return out[0] == 'True', float(out[1])
-
-
-@pytest.mark.process
-def test_malloc_tuning_keeps_frame_pages_mapped():
-    tuned, faults = faults_per_frame('tuned')  # in a child: the tuning is process-wide
-    if not tuned:
-        pytest.skip('no glibc mallopt on this platform')
-    default, default_faults = faults_per_frame('default')
-    assert not default
-    assert faults < 5, f'{faults} page faults per frame with the tuning'
-    # Without it glibc hands back and re-faults the pages (418 per frame measured here).
-    assert default_faults > 100, f'only {default_faults} page faults per frame by default'
 
 
 # --- the fast path: the careful reader's result, or no answer ----------------------

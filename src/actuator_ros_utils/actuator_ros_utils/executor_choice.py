@@ -1,0 +1,36 @@
+"""The executor of a node process: rclpy's EventsExecutor, or the single-threaded one.
+
+`ACTUATOR_ROS_EXECUTOR=single` in the environment selects the
+SingleThreadedExecutor (to rule the executor out when something behaves
+oddly); unset or `events` selects the EventsExecutor (`rclpy.experimental`)
+where this rclpy has it. Any other value is refused. docs/latency.md gives
+the reasons and the measured difference.
+"""
+
+import os
+
+from rclpy.executors import SingleThreadedExecutor
+
+#: Environment variable naming the executor of a node process (EXECUTORS).
+EXECUTOR_ENV = 'ACTUATOR_ROS_EXECUTOR'
+EXECUTORS = ('events', 'single')
+
+
+def executor_choice(environ=None) -> str:
+    """'events' or 'single' from EXECUTOR_ENV (default 'events'); ValueError names the choices."""
+    value = (os.environ if environ is None else environ).get(EXECUTOR_ENV, '') or 'events'
+    if value not in EXECUTORS:
+        raise ValueError(f'{EXECUTOR_ENV}={value!r} is not one of: {", ".join(EXECUTORS)}')
+    return value
+
+
+def make_executor(choice: str, context=None):
+    """The executor for `choice`; 'events' falls back to single-threaded on an older rclpy."""
+    if choice == 'events':
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:  # an rclpy without it (Jazzy before 7.1.4)
+            pass
+        else:
+            return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)

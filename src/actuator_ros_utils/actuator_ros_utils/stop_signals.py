@@ -1,0 +1,172 @@
+"""SIGINT/SIGTERM stop a node process safely, whatever its main thread is doing.
+
+The contract, for every node started by `node_main.run_node`:
+
+- a signal ends the spin loop; then, while the context is still valid, each
+  node's `on_shutdown()` (if it has one) runs once, e.g. the controller
+  publishes 0 Pa; STOP_LINGER_S later the nodes are destroyed, so that the
+  readers can take what on_shutdown published;
+- a main thread that has not begun its stop STOP_GRACE_S after the signal
+  (blocked in C code) is stood in for by the signal thread: on_shutdown(),
+  the linger, the stacks of every thread on stderr, exit 1;
+- a process still there STOP_DEADLINE_S after the signal is ended by
+  faulthandler's C thread (exit 1);
+- after a stop by a signal the process ends as soon as DDS is released
+  (`end_process`), without the interpreter's teardown.
+
+docs/safety.md ("Stopping") and docs/latency.md give the measurements behind
+these times.
+"""
+
+import contextlib
+import faulthandler
+import gc
+import os
+import signal
+import sys
+import threading
+import time
+
+import rclpy
+
+#: A main thread that has not begun its stop this long after SIGINT/SIGTERM: the signal
+#: thread stops the nodes itself [s].
+STOP_GRACE_S = 0.3
+#: A process still there this long after SIGINT/SIGTERM is ended by faulthandler [s].
+STOP_DEADLINE_S = 2.0
+#: After on_shutdown, before the node goes [s] (the module docstring says why).
+STOP_LINGER_S = 0.2
+#: Exit codes: 0 stopped by a signal or shut down, 1 failed while running, 2 refused to start.
+EXIT_OK, EXIT_FAILED, EXIT_START = 0, 1, 2
+
+
+class StopSignals:
+    """SIGINT/SIGTERM end the node, whatever its main thread is doing.
+
+    A Python signal handler only runs when the main thread executes bytecode:
+    while it waits inside C code (a wait of an executor, a middleware call, a
+    callback blocked in a wait of its own), the handler is deferred and the
+    node cannot stop. The C level of the signal (`signal.set_wakeup_fd`) writes
+    a byte at once, so a thread blocked on that byte (no GIL held while it
+    waits) sets the stop event and wakes the executor. If the main thread has
+    not begun its stop STOP_GRACE_S later, that thread does the safe stop
+    itself: every node's on_shutdown() (the controller's 0 Pa), the linger,
+    the stacks of every thread and one line on stderr, exit 1. Last of all, a
+    process still there STOP_DEADLINE_S after the signal is ended by
+    faulthandler's own C thread (exit 1), which needs no GIL at all.
+    """
+
+    def __init__(self, stop: threading.Event, program: str):
+        self.stop = stop
+        self.program = program
+        self.executor = None
+        self.nodes = []
+        self.received = None
+        self.main_stopping = threading.Event()
+        self._previous = {}
+        self._wakeup = None
+        self._read_fd = self._write_fd = None
+
+    def install(self) -> None:
+        """Take SIGINT/SIGTERM and the wake-up fd; outside the main thread nothing changes."""
+        try:
+            self._read_fd, self._write_fd = os.pipe()
+            os.set_blocking(self._write_fd, False)
+            self._wakeup = signal.set_wakeup_fd(self._write_fd, warn_on_full_buffer=False)
+        except ValueError:  # not the main thread (tests): the caller stops us
+            self._close_pipe()
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._previous[sig] = signal.signal(sig, self._handler)
+        threading.Thread(target=self._watch, name='stop-signals', daemon=True).start()
+
+    def _handler(self, signum, _frame):
+        self._stopping(signum)
+
+    def _watch(self) -> None:
+        try:
+            data = os.read(self._read_fd, 1)
+        except OSError:
+            return
+        if not data:
+            return   # restored: the process goes on without us
+        self._stopping(data[0])
+        if not self.main_stopping.wait(STOP_GRACE_S):
+            self._stop_for_the_main_thread()
+
+    def _stopping(self, signum) -> None:
+        if self.received is None:
+            self.received = signum
+            faulthandler.dump_traceback_later(STOP_DEADLINE_S, exit=True)
+        self.stop.set()
+        executor = self.executor
+        if executor is not None:
+            with contextlib.suppress(Exception):   # already shut down: nothing to wake
+                executor.wake()
+
+    def _stop_for_the_main_thread(self) -> None:
+        print(f'{self.program}: the main thread did not stop within {STOP_GRACE_S:g} s of the '
+              'signal (blocked in C code); safe stop from the signal thread; where each '
+              'thread waits:', file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(all_threads=True)
+        stopped = [safe_stop(node, self.program) for node in list(self.nodes)]
+        if any(stopped):
+            time.sleep(STOP_LINGER_S)
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(EXIT_FAILED)
+
+    def restore(self) -> None:
+        """Give the signals and the wake-up fd back as they were before install()."""
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        if self._wakeup is not None:
+            signal.set_wakeup_fd(self._wakeup)
+        self._close_pipe()
+
+    def _close_pipe(self) -> None:
+        if self._write_fd is not None:   # the watcher's read then ends (EOF)
+            with contextlib.suppress(OSError):
+                os.close(self._write_fd)
+        self._write_fd = None
+
+
+def end_process(code: int) -> None:
+    """After a stop by a signal: release DDS now, then end without the interpreter's teardown.
+
+    The participant goes with the default context (announced to the others,
+    as in any clean exit); what the interpreter would do after that (module
+    teardown, the middleware's static destructors) takes most of a stop's
+    time budget and keeps nothing that matters: the safe value was sent and
+    given the linger, logs are flushed here.
+    """
+    with contextlib.suppress(Exception):
+        rclpy.get_default_context().destroy()
+    gc.collect()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(code)
+
+
+_STOP_LOCK = threading.Lock()
+
+
+def safe_stop(node, program: str) -> bool:
+    """Call node.on_shutdown() once while the context is valid; True if it ran.
+
+    A failure of on_shutdown is reported on stderr, not raised. The main
+    thread and the signal thread may both ask: the first one does it.
+    """
+    on_shutdown = getattr(node, 'on_shutdown', None)
+    with _STOP_LOCK:
+        if on_shutdown is None or not rclpy.ok() or getattr(node, '_run_node_stopped', False):
+            return False
+        node._run_node_stopped = True
+        try:
+            on_shutdown()
+        except Exception as exc:  # noqa: BLE001 - the stop itself must complete
+            print(f'{program}: on_shutdown failed: {type(exc).__name__}: {exc}', file=sys.stderr,
+                  flush=True)
+    return True

@@ -1,0 +1,85 @@
+"""stop_signals' pure parts: on_shutdown runs once and only while rclpy is up; install off
+the main thread changes nothing (the signals themselves: test_utils_node_main.py)."""
+
+import signal
+import threading
+
+import pytest
+
+from actuator_ros_utils import stop_signals
+
+
+class Node:
+    def __init__(self, fail=False):
+        self.calls = 0
+        self.fail = fail
+
+    def on_shutdown(self):
+        self.calls += 1
+        if self.fail:
+            raise RuntimeError('cannot publish')
+
+
+@pytest.fixture
+def rclpy_ok(monkeypatch):
+    state = {'ok': True}
+    monkeypatch.setattr(stop_signals.rclpy, 'ok', lambda: state['ok'])
+    return state
+
+
+def test_on_shutdown_runs_once(rclpy_ok):
+    node = Node()
+    assert stop_signals.safe_stop(node, 'prog') is True
+    assert stop_signals.safe_stop(node, 'prog') is False
+    assert node.calls == 1
+
+
+def test_no_on_shutdown_once_rclpy_is_down(rclpy_ok):
+    rclpy_ok['ok'] = False
+    node = Node()
+    assert stop_signals.safe_stop(node, 'prog') is False
+    assert node.calls == 0
+
+
+def test_a_node_without_on_shutdown_is_skipped(rclpy_ok):
+    assert stop_signals.safe_stop(object(), 'prog') is False
+
+
+def test_a_failing_on_shutdown_is_reported_not_raised(rclpy_ok, capsys):
+    node = Node(fail=True)
+    assert stop_signals.safe_stop(node, 'prog') is True
+    assert capsys.readouterr().err == 'prog: on_shutdown failed: RuntimeError: cannot publish\n'
+
+
+def test_two_threads_asking_at_once_stop_the_node_once(rclpy_ok):
+    node = Node()
+    threads = [threading.Thread(target=stop_signals.safe_stop, args=(node, 'prog'))
+               for _ in range(8)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=10)
+    assert node.calls == 1
+
+
+def test_install_off_the_main_thread_leaves_the_handlers_alone():
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    signals = stop_signals.StopSignals(threading.Event(), 'prog')
+    worker = threading.Thread(target=signals.install)
+    worker.start()
+    worker.join(timeout=10)
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+    signals.restore()
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
+def test_a_signal_sets_the_stop_and_wakes_the_executor(monkeypatch):
+    monkeypatch.setattr(stop_signals.faulthandler, 'dump_traceback_later',
+                        lambda *a, **k: None)   # no deadline in the test process
+    stop = threading.Event()
+    signals = stop_signals.StopSignals(stop, 'prog')
+    woken = []
+    signals.executor = type('Executor', (), {'wake': lambda self: woken.append(True)})()
+    signals._stopping(signal.SIGTERM)
+    assert stop.is_set() and woken == [True]
+    assert signals.received == signal.SIGTERM
