@@ -218,7 +218,8 @@ def _cross_host_env():
 def _run_loop(hosts, tmp: pathlib.Path) -> dict:
     """Run the paper scenario over the hosts; returns what the checks need."""
     from actuator_bringup.experiment import node_commands, record_command
-    from actuator_bringup.processes import ManagedProcess, stop_all, wait_for_output
+    from actuator_bringup.processes import ManagedProcess, stop_all
+    from testkit import wait_for_output
     from actuator_bringup.scenario import load_scenario
     env = _cross_host_env()
     scenario = load_scenario('paper')

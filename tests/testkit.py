@@ -192,6 +192,21 @@ class Processes:
         return '\n'.join(f'--- {p.name}:\n{log_tail(p.log_path, chars)}' for p in self.started)
 
 
+def wait_for_output(proc, text: str, timeout_s: float) -> bool:
+    """True once `text` appears in a ManagedProcess's log (False on timeout or exit)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            if text in proc.log_path.read_text(errors='replace'):
+                return True
+        except OSError:
+            pass
+        if not proc.running():
+            return False
+        time.sleep(0.05)
+    return False
+
+
 def log_tail(path, chars: int = 2000) -> str:
     """The last `chars` characters of a log file ('' if there is none)."""
     try:

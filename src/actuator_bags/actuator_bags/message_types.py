@@ -56,15 +56,6 @@ def _interfaces(package: str) -> tuple:
     return None, frozenset()
 
 
-def interface_packages() -> list:
-    """Every package the ament index lists as providing interfaces."""
-    names = set()
-    for prefix in index_prefixes():
-        if (prefix / _RESOURCE).is_dir():
-            names.update(p.name for p in (prefix / _RESOURCE).iterdir() if p.is_file())
-    return sorted(names)
-
-
 def split_type(msgtype: str) -> tuple:
     """'pkg/msg/Name' -> ('pkg', 'msg', 'Name'), also 'pkg/Name' (as rosbag2's typesupport
     lookup reads a type without its middle part: a message); UnknownType otherwise."""

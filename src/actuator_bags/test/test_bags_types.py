@@ -6,8 +6,17 @@ from pathlib import Path
 import pytest
 
 from actuator_bags import message_types
-from actuator_bags.message_types import (UnknownType, describe_type, index_prefixes,
-                                         interface_packages, is_installed, message_class)
+from actuator_bags.message_types import (_RESOURCE, UnknownType, describe_type,
+                                         index_prefixes, is_installed, message_class)
+
+
+def interface_packages() -> list:
+    """Every package the ament index lists as providing interfaces."""
+    names = set()
+    for prefix in index_prefixes():
+        if (prefix / _RESOURCE).is_dir():
+            names.update(p.name for p in (prefix / _RESOURCE).iterdir() if p.is_file())
+    return sorted(names)
 
 
 def test_installed_types_resolve_to_their_classes():

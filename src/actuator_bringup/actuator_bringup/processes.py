@@ -15,7 +15,6 @@ import ctypes
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 from actuator_ros_utils.processes import escalate
@@ -88,18 +87,3 @@ def stop_all(processes: list, sigint_timeout_s: float = 5.0, sigterm_timeout_s: 
         proc.close_log()
         results[proc.name] = (proc.proc.poll(), proc.stopped_by)
     return results
-
-
-def wait_for_output(proc: ManagedProcess, text: str, timeout_s: float) -> bool:
-    """True once `text` appears in the process's log (False on timeout or exit)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        try:
-            if text in proc.log_path.read_text(errors='replace'):
-                return True
-        except OSError:
-            pass
-        if not proc.running():
-            return False
-        time.sleep(0.05)
-    return False

@@ -5,7 +5,8 @@ import textwrap
 
 import pytest
 
-from actuator_bringup.processes import ManagedProcess, wait_for_output
+from actuator_bringup.processes import ManagedProcess
+from testkit import wait_for_output
 from actuator_bringup.scenario import (ScenarioError, available_scenarios, controller_values,
                                        load_scenario, parameter_file_text, parameters_in_file)
 

@@ -91,56 +91,6 @@ class CdrImage(NamedTuple):
     pixels: Optional[np.ndarray]
 
 
-class _Reader:
-    """Cursor over a CDR body with bounds checks that name the field being read."""
-
-    def __init__(self, view: memoryview, order: str):
-        self.view, self.pos = view, HEADER_SIZE
-        self._u32 = struct.Struct(order + 'I')
-        self._i32 = struct.Struct(order + 'i')
-
-    def need(self, count: int, what: str) -> None:
-        if self.pos + count > len(self.view):
-            raise ImageCdrError(
-                f'truncated buffer: {what} needs {count} B at offset {self.pos}, '
-                f'the buffer has {len(self.view)} B')
-
-    def uint32(self, what: str, signed: bool = False) -> int:
-        self.pos += (HEADER_SIZE - self.pos) % 4  # aligned after the encapsulation header
-        self.need(4, what)
-        value = (self._i32 if signed else self._u32).unpack_from(self.view, self.pos)[0]
-        self.pos += 4
-        return value
-
-    def uint8(self, what: str) -> int:
-        self.need(1, what)
-        value = self.view[self.pos]
-        self.pos += 1
-        return value
-
-    def string(self, what: str) -> str:
-        length = self.uint32(f'length of {what}')
-        if length == 0:  # not what Fast CDR writes for '', but unambiguous
-            return ''
-        self.need(length, f'{what} ({length} B as its length says)')
-        raw = self.view[self.pos:self.pos + length]
-        if raw[-1] != 0:
-            raise ImageCdrError(f'{what} is not NUL-terminated (length {length} B at offset '
-                                f'{self.pos})')
-        self.pos += length
-        try:
-            return bytes(raw[:-1]).decode('utf-8')
-        except UnicodeDecodeError as exc:
-            raise ImageCdrError(f'{what} is not UTF-8: {exc}') from None
-
-    def sequence(self, what: str) -> memoryview:
-        length = self.uint32(f'length of {what}')
-        self.need(length, f'{what} ({length} B as its length says)')
-        data = self.view[self.pos:self.pos + length]
-        self.pos += length
-        return data
-
-
 #: (bytes per channel, big-endian flag) -> numpy dtype of one channel (made once, not per frame)
 _DTYPES = {(1, False): np.dtype(np.uint8), (1, True): np.dtype(np.uint8),
            (2, False): np.dtype('<u2'), (2, True): np.dtype('>u2')}
@@ -163,78 +113,50 @@ def _pixel_view(buffer, offset, height, width, encoding, is_bigendian, step):
                       buffer=buffer, offset=offset, strides=(step, channels * size, size))
 
 
-_FAST_STRUCTS = {order: (struct.Struct(order + 'iII'), struct.Struct(order + '3I'),
-                         struct.Struct(order + 'I'))
-                 for order in _ENCAPSULATIONS.values()}
+#: CDR byte order -> (sec, nanosec, length of frame_id), (height, width, length of
+#: encoding), (one uint32): the fields that lie together, each read in one unpack.
+_STRUCTS = {order: (struct.Struct(order + 'iII'), struct.Struct(order + '3I'),
+                    struct.Struct(order + 'I'))
+            for order in _ENCAPSULATIONS.values()}
 
 
-def _decode_fast(view: memoryview) -> Optional[CdrImage]:
-    """decode_image of a well-formed frame in a few unpacks, or None (then: the careful path).
+def _need(size: int, pos: int, count: int, what: str) -> None:
+    if pos + count > size:
+        raise ImageCdrError(f'truncated buffer: {what} needs {count} B at offset {pos}, '
+                            f'the buffer has {size} B')
 
-    The same fields, checks and result as the _Reader path for every buffer it
-    accepts; whatever it does not accept (any check failing, a string that is
-    not UTF-8, an encoding without a pixel format) it leaves to that path,
-    which names the problem. Per frame on a machine whose caches are cold at
-    every frame this is the difference of 0.18 and 0.05 ms (docs/latency.md).
-    """
-    size = len(view)
-    order = _ENCAPSULATIONS.get(bytes(view[:2])) if size >= 16 else None
-    if order is None:
-        return None
-    head, three, one = _FAST_STRUCTS[order]
-    sec, nanosec, frame_len = head.unpack_from(view, 4)
-    pos = 16 + frame_len
-    if frame_len == 0 or pos + 12 > size or view[pos - 1] != 0:
-        return None
-    frame_id = bytes(view[16:pos - 1])
-    pos += (-pos) % 4   # HEADER_SIZE is a multiple of 4: align on the absolute offset
-    if pos + 12 > size:
-        return None
-    height, width, encoding_len = three.unpack_from(view, pos)
-    pos += 12
-    end = pos + encoding_len
-    if encoding_len == 0 or end + 1 > size or view[end - 1] != 0:
-        return None
-    encoding = bytes(view[pos:end - 1])
-    is_bigendian = view[end]
-    pos = end + 1
-    pos += (-pos) % 4
-    if pos + 8 > size:
-        return None
-    step = one.unpack_from(view, pos)[0]
-    data_len = one.unpack_from(view, pos + 4)[0]
-    offset = pos + 8
-    extra = size - offset - data_len
+
+def _string(view: memoryview, pos: int, length: int, what: str):
+    """(text, position after it) of a CDR string of `length` B (its NUL included) at pos."""
+    if length == 0:  # not what Fast CDR writes for '', but unambiguous
+        return '', pos
+    end = pos + length
+    if end > len(view):
+        _need(len(view), pos, length, f'{what} ({length} B as its length says)')
+    if view[end - 1] != 0:
+        raise ImageCdrError(f'{what} is not NUL-terminated (length {length} B at offset '
+                            f'{pos})')
     try:
-        encoding, frame_id = encoding.decode('utf-8'), frame_id.decode('utf-8')
-    except UnicodeDecodeError:
-        return None
-    fmt = PIXEL_FORMATS.get(encoding)
-    if not 0 <= extra <= 3 or data_len != height * step or fmt is None \
-            or step < width * fmt[0] * fmt[1]:
-        return None
-    pixels = _pixel_view(view, offset, height, width, encoding, is_bigendian, step)
-    return CdrImage(Stamp(sec, nanosec), frame_id, height, width, encoding, is_bigendian, step,
-                    view[offset:offset + data_len], pixels)
+        return bytes(view[pos:end - 1]).decode('utf-8'), end
+    except UnicodeDecodeError as exc:
+        raise ImageCdrError(f'{what} is not UTF-8: {exc}') from None
 
 
 def decode_image(buffer) -> CdrImage:
     """Read a serialized sensor_msgs/Image (bytes, bytearray or memoryview) without copying it.
 
-    Raises ImageCdrError for an unknown encapsulation, a truncated buffer, a
-    string without its NUL, data whose length is not height * step, a step
-    too small for width and encoding, or bytes left over after the data
-    beyond the end padding of at most 3 B that XCDR permits.
+    Raises ImageCdrError, naming the field, for an unknown encapsulation, a
+    truncated buffer, a string without its NUL or not UTF-8, data whose
+    length is not height * step, a step too small for width and encoding, or
+    bytes left over after the data beyond the end padding of at most 3 B that
+    XCDR permits. `pixels` is None for an encoding not in PIXEL_FORMATS.
+    Neighbouring fields are read in one unpack each: a frame meets cold
+    caches, where every Python call counts (docs/latency.md).
     """
     view = memoryview(buffer).cast('B')
-    fast = _decode_fast(view)
-    return fast if fast is not None else _decode_careful(view)
-
-
-def _decode_careful(view: memoryview) -> CdrImage:
-    """decode_image field by field, every check naming the field it failed on."""
-    if len(view) < HEADER_SIZE:
-        raise ImageCdrError(f'truncated buffer: {len(view)} B, not even the 4 B '
+    size = len(view)
+    if size < HEADER_SIZE:
+        raise ImageCdrError(f'truncated buffer: {size} B, not even the 4 B '
                             'encapsulation header')
     kind = bytes(view[:2])
     order = _ENCAPSULATIONS.get(kind)
@@ -242,27 +164,43 @@ def _decode_careful(view: memoryview) -> CdrImage:
         name = _ENCAPSULATION_NAMES.get(kind, 'unknown')
         raise ImageCdrError(f'unsupported encapsulation 0x{kind.hex()} ({name}); expected '
                             '0x0000 (CDR big-endian) or 0x0001 (CDR little-endian)')
-    cursor = _Reader(view, order)
-    stamp = Stamp(cursor.uint32('header.stamp.sec', signed=True),
-                  cursor.uint32('header.stamp.nanosec'))
-    frame_id = cursor.string('header.frame_id')
-    height, width = cursor.uint32('height'), cursor.uint32('width')
-    encoding = cursor.string('encoding')
-    is_bigendian = cursor.uint8('is_bigendian')
-    step = cursor.uint32('step')
-    data = cursor.sequence('data')
-    offset = cursor.pos - len(data)
-    extra = len(view) - cursor.pos
+    head, three, one = _STRUCTS[order]
+    if size < 16:
+        _need(size, 4, 4, 'header.stamp.sec')
+        _need(size, 8, 4, 'header.stamp.nanosec')
+        _need(size, 12, 4, 'length of header.frame_id')
+    sec, nanosec, length = head.unpack_from(view, 4)
+    frame_id, pos = _string(view, 16, length, 'header.frame_id')
+    pos += (-pos) % 4   # HEADER_SIZE is a multiple of 4: align on the absolute offset
+    if pos + 12 > size:
+        _need(size, pos, 4, 'height')
+        _need(size, pos + 4, 4, 'width')
+        _need(size, pos + 8, 4, 'length of encoding')
+    height, width, length = three.unpack_from(view, pos)
+    encoding, pos = _string(view, pos + 12, length, 'encoding')
+    _need(size, pos, 1, 'is_bigendian')
+    is_bigendian = view[pos]
+    pos += 1
+    pos += (-pos) % 4
+    if pos + 8 > size:
+        _need(size, pos, 4, 'step')
+        _need(size, pos + 4, 4, 'length of data')
+    step = one.unpack_from(view, pos)[0]
+    data_len = one.unpack_from(view, pos + 4)[0]
+    offset = pos + 8
+    _need(size, offset, data_len, f'data ({data_len} B as its length says)')
+    extra = size - offset - data_len
     if extra > 3:
         raise ImageCdrError(f'{extra} B after the end of the data (at most 3 B of end '
                             'padding expected): not an Image, or lengths that disagree')
-    if len(data) != height * step:
-        raise ImageCdrError(f'data length {len(data)} B does not match height * step = '
+    if data_len != height * step:
+        raise ImageCdrError(f'data length {data_len} B does not match height * step = '
                             f'{height} * {step} = {height * step} B')
     pixels = None
     if encoding in PIXEL_FORMATS:
         pixels = _pixel_view(view, offset, height, width, encoding, is_bigendian, step)
-    return CdrImage(stamp, frame_id, height, width, encoding, is_bigendian, step, data, pixels)
+    return CdrImage(Stamp(sec, nanosec), frame_id, height, width, encoding, is_bigendian, step,
+                    view[offset:offset + data_len], pixels)
 
 
 class ImageCdrWriter:

@@ -8,8 +8,9 @@ from numpy.testing import assert_array_equal
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Image
 
-from actuator_ros_utils.image_cdr import (PIXEL_FORMATS, CdrImage, ImageCdrError,
-                                          ImageCdrWriter, decode_image)
+from actuator_ros_utils.image_cdr import (_ENCAPSULATION_NAMES, _ENCAPSULATIONS, HEADER_SIZE,
+                                          PIXEL_FORMATS, CdrImage, ImageCdrError,
+                                          ImageCdrWriter, Stamp, _pixel_view, decode_image)
 
 # The estimator accepts rgb8, bgr8, rgba8, bgra8 (angle_estimator.image_conversion);
 # mono8 and the 16-bit ones are read for other consumers (recorders, viewers).
@@ -332,35 +333,119 @@ def test_random_corruption_never_escapes_as_another_exception():
     assert outcomes == {'decoded', 'error'}
 
 
-# --- the fast path: the careful reader's result, or no answer ----------------------
+# --- the field-by-field reference decode_image is checked against -----------------
+
+class Reader:
+    """Cursor over a CDR body with bounds checks that name the field being read."""
+
+    def __init__(self, view: memoryview, order: str):
+        self.view, self.pos = view, HEADER_SIZE
+        self._u32 = struct.Struct(order + 'I')
+        self._i32 = struct.Struct(order + 'i')
+
+    def need(self, count: int, what: str) -> None:
+        if self.pos + count > len(self.view):
+            raise ImageCdrError(
+                f'truncated buffer: {what} needs {count} B at offset {self.pos}, '
+                f'the buffer has {len(self.view)} B')
+
+    def uint32(self, what: str, signed: bool = False) -> int:
+        self.pos += (HEADER_SIZE - self.pos) % 4  # aligned after the encapsulation header
+        self.need(4, what)
+        value = (self._i32 if signed else self._u32).unpack_from(self.view, self.pos)[0]
+        self.pos += 4
+        return value
+
+    def uint8(self, what: str) -> int:
+        self.need(1, what)
+        value = self.view[self.pos]
+        self.pos += 1
+        return value
+
+    def string(self, what: str) -> str:
+        length = self.uint32(f'length of {what}')
+        if length == 0:  # not what Fast CDR writes for '', but unambiguous
+            return ''
+        self.need(length, f'{what} ({length} B as its length says)')
+        raw = self.view[self.pos:self.pos + length]
+        if raw[-1] != 0:
+            raise ImageCdrError(f'{what} is not NUL-terminated (length {length} B at offset '
+                                f'{self.pos})')
+        self.pos += length
+        try:
+            return bytes(raw[:-1]).decode('utf-8')
+        except UnicodeDecodeError as exc:
+            raise ImageCdrError(f'{what} is not UTF-8: {exc}') from None
+
+    def sequence(self, what: str) -> memoryview:
+        length = self.uint32(f'length of {what}')
+        self.need(length, f'{what} ({length} B as its length says)')
+        data = self.view[self.pos:self.pos + length]
+        self.pos += length
+        return data
+
+
+def decode_careful(view: memoryview) -> CdrImage:
+    """decode_image read field by field with a cursor, each check naming the field it failed
+    on: the reference the package's decoder is checked against."""
+    if len(view) < HEADER_SIZE:
+        raise ImageCdrError(f'truncated buffer: {len(view)} B, not even the 4 B '
+                            'encapsulation header')
+    kind = bytes(view[:2])
+    order = _ENCAPSULATIONS.get(kind)
+    if order is None:
+        name = _ENCAPSULATION_NAMES.get(kind, 'unknown')
+        raise ImageCdrError(f'unsupported encapsulation 0x{kind.hex()} ({name}); expected '
+                            '0x0000 (CDR big-endian) or 0x0001 (CDR little-endian)')
+    cursor = Reader(view, order)
+    stamp = Stamp(cursor.uint32('header.stamp.sec', signed=True),
+                  cursor.uint32('header.stamp.nanosec'))
+    frame_id = cursor.string('header.frame_id')
+    height, width = cursor.uint32('height'), cursor.uint32('width')
+    encoding = cursor.string('encoding')
+    is_bigendian = cursor.uint8('is_bigendian')
+    step = cursor.uint32('step')
+    data = cursor.sequence('data')
+    offset = cursor.pos - len(data)
+    extra = len(view) - cursor.pos
+    if extra > 3:
+        raise ImageCdrError(f'{extra} B after the end of the data (at most 3 B of end '
+                            'padding expected): not an Image, or lengths that disagree')
+    if len(data) != height * step:
+        raise ImageCdrError(f'data length {len(data)} B does not match height * step = '
+                            f'{height} * {step} = {height * step} B')
+    pixels = None
+    if encoding in PIXEL_FORMATS:
+        pixels = _pixel_view(view, offset, height, width, encoding, is_bigendian, step)
+    return CdrImage(stamp, frame_id, height, width, encoding, is_bigendian, step, data, pixels)
+
 
 def _same(fast, careful):
     assert fast.stamp == careful.stamp and fast.frame_id == careful.frame_id
     assert fast[2:7] == careful[2:7]   # height, width, encoding, is_bigendian, step
     assert bytes(fast.data) == bytes(careful.data)
+    if careful.pixels is None:
+        assert fast.pixels is None
+        return
     assert fast.pixels.dtype == careful.pixels.dtype and fast.pixels.strides == \
         careful.pixels.strides
     assert_array_equal(fast.pixels, careful.pixels)
 
 
 @pytest.mark.parametrize('encoding, size, pad', CASES)
-def test_fast_path_reads_every_frame_rclpy_writes_as_the_careful_reader_does(encoding, size,
-                                                                              pad):
-    from actuator_ros_utils.image_cdr import _decode_careful, _decode_fast
+def test_decode_image_reads_every_frame_rclpy_writes_as_the_careful_reader_does(encoding, size,
+                                                                                pad):
     shape = size + (PIXEL_FORMATS[encoding][0],)
     msg = image_message(random_pixels(shape, encoding), encoding, pad=pad)
     for frame_id in ('', 'a', 'abcd', LONG_FRAME_ID):
         msg.header.frame_id = frame_id
         view = memoryview(serialize_message(msg)).cast('B')
-        fast = _decode_fast(view)
-        assert fast is not None, (encoding, size, pad, frame_id)   # the fast path is taken
-        _same(fast, _decode_careful(view))
+        _same(decode_image(view), decode_careful(view))
 
 
-def test_fast_path_never_accepts_what_the_careful_reader_refuses():
-    """Seeded corruption of a small frame: the fast path answers only where the careful
-    reader decodes the same fields; every buffer it refuses goes to the careful reader."""
-    from actuator_ros_utils.image_cdr import _decode_careful, _decode_fast
+def test_decode_image_answers_every_corrupted_frame_as_the_careful_reader_does():
+    """Seeded corruption of a small frame: the same fields where the careful reader decodes,
+    the same error text where it refuses."""
     rng = np.random.default_rng(11)
     original = np.frombuffer(small_message(LONG_FRAME_ID[:37]), np.uint8)
     answered = refused = 0
@@ -370,14 +455,45 @@ def test_fast_path_never_accepts_what_the_careful_reader_refuses():
         corrupted[at] = rng.integers(0, 256, at.size)
         view = memoryview(corrupted[:rng.integers(corrupted.size - 8,
                                                   corrupted.size + 1)].tobytes()).cast('B')
-        fast = _decode_fast(view)
         try:
-            careful = _decode_careful(view)
-        except ImageCdrError:
-            assert fast is None
+            careful = decode_careful(view)
+        except ImageCdrError as exc:
+            with pytest.raises(ImageCdrError) as raised:
+                decode_image(view)
+            assert str(raised.value) == str(exc)
             refused += 1
             continue
-        if fast is not None:
-            _same(fast, careful)
-            answered += 1
+        _same(decode_image(view), careful)
+        answered += 1
     assert answered > 100 and refused > 100, (answered, refused)
+
+
+@pytest.mark.parametrize('length', range(0, 60))
+def test_every_cut_of_a_frame_is_refused_as_the_careful_reader_refuses_it(length):
+    buffer = memoryview(small_message('')[:length]).cast('B')
+    with pytest.raises(ImageCdrError) as careful:
+        decode_careful(buffer)
+    with pytest.raises(ImageCdrError) as raised:
+        decode_image(buffer)
+    assert str(raised.value) == str(careful.value)
+
+
+def test_an_encoding_without_a_pixel_format_is_read_without_pixels():
+    msg = image_message(random_pixels((2, 3, 3), 'rgb8'), 'rgb8', frame_id='cam')
+    msg.encoding = '8UC3'
+    view = memoryview(serialize_message(msg)).cast('B')
+    decoded = decode_image(view)
+    assert decoded.pixels is None and decoded.encoding == '8UC3' and decoded.height == 2
+    _same(decoded, decode_careful(view))
+
+
+def test_a_string_of_length_zero_is_empty():
+    body = struct.pack('<iII', 1, 2, 0)                  # stamp, frame_id length 0 (no NUL)
+    body += struct.pack('<III', 1, 1, 5) + b'mono8'      # height, width, encoding without NUL
+    buffer = b'\x00\x01\x00\x00' + body
+    good = buffer[:-1] + b'\x00'                         # 'mono' and its NUL
+    good += b'\x00' + bytes((-(len(good) + 1)) % 4)      # is_bigendian, alignment
+    good += struct.pack('<II', 1, 1) + b'\x07'           # step, data
+    decoded = decode_image(good)
+    assert decoded.frame_id == '' and decoded.encoding == 'mono' and decoded.pixels is None
+    _same(decoded, decode_careful(memoryview(good)))

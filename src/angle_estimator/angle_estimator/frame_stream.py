@@ -120,10 +120,6 @@ class FrameStream:
         """A sensor_msgs/CompressedImage's format, data and header stamp [ns]."""
         return self._frame(stamp_ns, lambda: compressed_view(format_text, data), receive_s)
 
-    def process_view(self, view: ColourView, stamp_ns: int, receive_s: float):
-        """An image already read (tests, tools): Measurement or Rejection."""
-        return self._frame(stamp_ns, lambda: view, receive_s)
-
     def _frame(self, stamp_ns: int, read: Optional[Callable[[], ColourView]], receive_s: float,
                unreadable: str = ''):
         self.received += 1

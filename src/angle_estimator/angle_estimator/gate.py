@@ -86,10 +86,6 @@ class GeometryGate:
         return self._history
 
     @property
-    def enabled(self) -> bool:
-        return self._p.geometry_gate
-
-    @property
     def calibrated(self) -> bool:
         """True when root, L0 and axis of the calibration apply to the current frame size."""
         return self._calibrated

@@ -57,43 +57,6 @@ def bending_angle_rad(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_
     return 2.0 * np.arctan2(lateral, along)
 
 
-def radius_of_curvature_px(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
-    """Signed radius of curvature R [px] of the arc through root and tip, eq. (22) corrected.
-
-    R = |chord|^2 / (2 chord.b), which is the paper's
-    (x^2 + (L0 - y)^2) / (2 x) with x = chord.b, L0 - y = chord.a; positive
-    when bending towards +b, infinite (inf with the sign of +0) when straight.
-    Vectorised.
-    """
-    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        radius = (along ** 2 + lateral ** 2) / (2.0 * lateral)
-    return radius
-
-
-def paper_xy_px(root_px, tip_px, straight_length_px: float,
-                base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
-    """The paper's (x, y) of Figure 11 [px]: x = chord.b, y = L0 - chord.a."""
-    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
-    return lateral, straight_length_px - along
-
-
-def paper_radius_px(x_px, y_px, straight_length_px: float):
-    """Eq. (22) with the misprint corrected: R = (x^2 + y^2 - 2 L0 y + L0^2) / (2 x) [px]."""
-    x = np.asarray(x_px, dtype=float)
-    y = np.asarray(y_px, dtype=float)
-    length = straight_length_px
-    with np.errstate(divide='ignore', invalid='ignore'):
-        return (x ** 2 + y ** 2 - 2.0 * length * y + length ** 2) / (2.0 * x)
-
-
-def paper_angle_rad(x_px, y_px, straight_length_px: float):
-    """Eq. (23) as printed: theta = 2 acos((L0 - y) / sqrt(x^2 + (L0 - y)^2)), unsigned [rad]."""
-    x = np.asarray(x_px, dtype=float)
-    along = straight_length_px - np.asarray(y_px, dtype=float)
-    return 2.0 * np.arccos(along / np.hypot(x, along))
-
-
 def arc_tip_px(root_px, angle_rad, length_px: float,
                base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
     """Tip position [px] of a constant-curvature arc of length L0 bent by theta (forward model).

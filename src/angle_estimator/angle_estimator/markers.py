@@ -9,7 +9,7 @@ Two methods:
   clean-up, every connected blob (the geometry gate picks the marker), and
   `weighted_centre`: the sub-pixel centroid (image moments, optionally
   weighted by the colour's excess over the other channels, which is linear
-  in how much marker a blurred rim pixel holds). `hsv_blob`: the largest.
+  in how much marker a blurred rim pixel holds).
 
 Images are HxWx3 uint8 in the order given ('rgb' or 'bgr'); positions are
 (x, y) pixel coordinates of pixel centres (x right, y down).
@@ -157,25 +157,6 @@ def weighted_centre(component: Component, order: str, colour: str, weighted: boo
         raise MarkerNotFoundError(f'{colour} marker has no colour above weight_floor '
                                   f'{weight_floor}')
     return (ox + x0 + m['m10'] / m['m00'], oy + y0 + m['m01'] / m['m00'])
-
-
-def hsv_blob(window: np.ndarray, order: str, hsv_range: HsvRange, name: str,
-             min_area_px: int, kernel: Optional[np.ndarray], weighted: bool,
-             offset=(0, 0), weight_floor: int = 40) -> Blob:
-    """The largest blob of `hsv_range` in `window` with its sub-pixel centre (`weighted_centre`).
-
-    `name` starts with the marker colour ('red ...' or 'blue ...'). Raises
-    MarkerNotFoundError when there is no blob of at least `min_area_px`.
-    """
-    found = hsv_components(window, order, hsv_range, 1, kernel, offset)
-    if not found:
-        raise MarkerNotFoundError(f'{name} marker not found (no pixel in its HSV range)')
-    best = max(found, key=lambda c: c.blob.area_px)
-    if best.blob.area_px < min_area_px:
-        raise MarkerNotFoundError(f'{name} marker too small: largest blob '
-                                  f'{best.blob.area_px} px < min_blob_area_px {min_area_px}')
-    centre = weighted_centre(best, order, name.split()[0], weighted, weight_floor)
-    return best.blob._replace(centre_px=centre)
 
 
 def decimate(image: np.ndarray, step: int) -> np.ndarray:

@@ -38,7 +38,7 @@ def test_locus_residual_agrees_with_eq22_r_theta_equals_l0():
     # On the locus R * theta = L0 (eq. 22 corrected); off it, it does not.
     bent = ANGLES[ANGLES != 0]
     tips = geometry.arc_tip_px(ROOT, bent, L0)
-    radius = geometry.radius_of_curvature_px(ROOT, tips)
+    radius = np.array([geometry.scalar_radius_of_curvature(ROOT, tip) for tip in tips])
     np.testing.assert_allclose(radius * bent, L0, rtol=1e-9)
     _, residual = geometry.locus_residual_px(ROOT, (420.0, 300.0), L0)
     assert abs(residual) > 30.0

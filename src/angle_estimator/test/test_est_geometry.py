@@ -4,6 +4,47 @@ import numpy as np
 import pytest
 
 from angle_estimator import geometry
+from angle_estimator.geometry import DEFAULT_BASE_AXIS_RAD, chord_components
+
+
+# References: the paper's eqs. (22)-(23) in its (x, y) of Figure 11, and the vectorised
+# radius of curvature the scalar one is checked against.
+
+def radius_of_curvature_px(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """Signed radius of curvature R [px] of the arc through root and tip, eq. (22) corrected.
+
+    R = |chord|^2 / (2 chord.b), which is the paper's
+    (x^2 + (L0 - y)^2) / (2 x) with x = chord.b, L0 - y = chord.a; positive
+    when bending towards +b, infinite (inf with the sign of +0) when straight.
+    Vectorised.
+    """
+    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        radius = (along ** 2 + lateral ** 2) / (2.0 * lateral)
+    return radius
+
+
+def paper_xy_px(root_px, tip_px, straight_length_px: float,
+                base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """The paper's (x, y) of Figure 11 [px]: x = chord.b, y = L0 - chord.a."""
+    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
+    return lateral, straight_length_px - along
+
+
+def paper_radius_px(x_px, y_px, straight_length_px: float):
+    """Eq. (22) with the misprint corrected: R = (x^2 + y^2 - 2 L0 y + L0^2) / (2 x) [px]."""
+    x = np.asarray(x_px, dtype=float)
+    y = np.asarray(y_px, dtype=float)
+    length = straight_length_px
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return (x ** 2 + y ** 2 - 2.0 * length * y + length ** 2) / (2.0 * x)
+
+
+def paper_angle_rad(x_px, y_px, straight_length_px: float):
+    """Eq. (23) as printed: theta = 2 acos((L0 - y) / sqrt(x^2 + (L0 - y)^2)), unsigned [rad]."""
+    x = np.asarray(x_px, dtype=float)
+    along = straight_length_px - np.asarray(y_px, dtype=float)
+    return 2.0 * np.arccos(along / np.hypot(x, along))
 
 ANGLES = np.array([-5.5, -3.0, -1.0, -0.2, 0.0, 0.3, 1.0, 2.5, math.pi, 4.0, 5.5, 6.2])
 AXES = [-math.pi / 2, 0.0, 0.7, math.pi]
@@ -22,7 +63,7 @@ def test_radius_times_angle_is_the_arc_length(beta):
     root = (300.0, 400.0)
     bent = ANGLES[ANGLES != 0]
     tips = geometry.arc_tip_px(root, bent, 250.0, beta)
-    radius = geometry.radius_of_curvature_px(root, tips, beta)
+    radius = radius_of_curvature_px(root, tips, beta)
     np.testing.assert_allclose(radius * bent, 250.0, rtol=1e-9)
     assert np.all(np.sign(radius) == np.sign(bent))
 
@@ -32,8 +73,8 @@ def test_straight_actuator_has_infinite_radius_and_zero_angle():
     tip = geometry.arc_tip_px(root, 0.0, 80.0)
     np.testing.assert_allclose(tip, (10.0, 20.0), atol=1e-12)  # default axis: up
     assert geometry.bending_angle_rad(root, tip) == pytest.approx(0.0, abs=1e-12)
-    assert abs(geometry.radius_of_curvature_px(root, tip)) > 1e12  # cos(-pi/2) is not 0 in floats
-    assert math.isinf(geometry.radius_of_curvature_px(root, (90.0, 100.0), 0.0))
+    assert abs(radius_of_curvature_px(root, tip)) > 1e12  # cos(-pi/2) is not 0 in floats
+    assert math.isinf(radius_of_curvature_px(root, (90.0, 100.0), 0.0))
 
 
 def test_default_axis_positive_angle_bends_right():
@@ -46,16 +87,16 @@ def test_paper_equations_agree_with_chord_form_for_positive_bends(theta):
     # Eq. (22) corrected and eq. (23) in the paper's (x, y): the same numbers.
     root, length = (50.0, 300.0), 200.0
     tip = geometry.arc_tip_px(root, theta, length)
-    x, y = geometry.paper_xy_px(root, tip, length)
-    assert geometry.paper_angle_rad(x, y, length) == pytest.approx(theta, abs=1e-9)
-    assert geometry.paper_radius_px(x, y, length) == pytest.approx(length / theta, rel=1e-9)
-    assert geometry.radius_of_curvature_px(root, tip) == pytest.approx(length / theta, rel=1e-9)
+    x, y = paper_xy_px(root, tip, length)
+    assert paper_angle_rad(x, y, length) == pytest.approx(theta, abs=1e-9)
+    assert paper_radius_px(x, y, length) == pytest.approx(length / theta, rel=1e-9)
+    assert radius_of_curvature_px(root, tip) == pytest.approx(length / theta, rel=1e-9)
 
 
 def test_printed_eq22_without_the_y_is_wrong():
     # The printed "-2 L0" (no y) does not give L0 / theta; the corrected one does.
     root, length, theta = (0.0, 0.0), 200.0, 1.5
-    x, y = geometry.paper_xy_px(root, geometry.arc_tip_px(root, theta, length), length)
+    x, y = paper_xy_px(root, geometry.arc_tip_px(root, theta, length), length)
     printed = (x ** 2 + y ** 2 - 2 * length + length ** 2) / (2 * x)
     assert abs(printed - length / theta) > 1.0
 
@@ -96,7 +137,7 @@ def test_the_scalar_functions_equal_their_vectorised_twins(beta):
         assert s_residual == pytest.approx(float(residual), abs=1e-9)
         assert geometry.scalar_bending_angle(root, tip, beta) == pytest.approx(
             float(geometry.bending_angle_rad(root, tip, beta)), abs=1e-12)
-        expected = float(geometry.radius_of_curvature_px(root, tip, beta))
+        expected = float(radius_of_curvature_px(root, tip, beta))
         got = geometry.scalar_radius_of_curvature(root, tip, beta)
         if math.isnan(expected):
             assert math.isnan(got)

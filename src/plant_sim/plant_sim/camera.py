@@ -267,12 +267,6 @@ class CameraRenderer:
         cv2.multiply(lit, self._gain[y0:y1, x0:x1], dst=lit)
         return np.clip(lit, 0, 255, out=lit).astype(np.uint8)
 
-    def marker_centres_px(self, angle_rad: float):
-        """(tip_px, root_px), each (x, y) [px], for the angle [rad]."""
-        cp = self._params
-        tip = tip_px(angle_rad, self._length_px, cp.base_px, cp.base_axis_rad)
-        return tip, (float(cp.base_px[0]), float(cp.base_px[1]))
-
     def render(self, angle_rad: float) -> Frame:
         """A frame of the actuator bent to angle_rad [rad] (must be finite), in a new array."""
         cp = self._params
