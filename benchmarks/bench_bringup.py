@@ -8,14 +8,12 @@
    60 s with the plant's QoS (sensor data); the `record` executable records
    them; drops = published (counted by the publisher) - recorded (in the bag).
 3. End-to-end latency (camera frame -> pressure command): bench_latency.py
-   (issue 10: three rates, against bare hops of the same run);
-   `measure_latency` stays importable from here (bench_cross_host uses it).
+   (three rates, against bare hops of the same run).
 
 Also runnable alone: `python benchmarks/bench_bringup.py transport|record`.
 """
 
 import json
-import os
 import pathlib
 import shutil
 import signal
@@ -27,21 +25,12 @@ import time
 import numpy as np
 
 HERE = pathlib.Path(__file__).resolve()
-PROFILE = HERE.parents[1] / 'src' / 'actuator_bringup' / 'config' / 'fastdds_shm.xml'
+sys.path.insert(0, str(HERE.parent))
+
+from benchlib.dds import dds_env, json_out  # noqa: E402
+from benchlib.image_hop import publish_paced, receive_latencies  # noqa: E402
+
 WIDTH, HEIGHT = 640, 480
-
-
-def _env(profile=True, domain=None):
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    # 0..101 keeps Fast DDS ports out of Linux's ephemeral range
-    env['ROS_DOMAIN_ID'] = str(domain if domain is not None else 1 + (os.getpid() + 50) % 100)
-    env.pop('ROS_LOCALHOST_ONLY', None)
-    if profile:
-        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(PROFILE)
-    else:
-        env.pop('FASTRTPS_DEFAULT_PROFILES_FILE', None)
-    return env
 
 
 def _qos(name):
@@ -54,55 +43,24 @@ def _qos(name):
 # -- child process roles ---------------------------------------------------------------
 def _role_image_pub(qos_name, count, rate_hz, wait_s):
     """Publish `count` images at rate_hz once a subscriber is there; print the count."""
-    import rclpy
     from sensor_msgs.msg import Image
-    rclpy.init()
-    node = rclpy.create_node('bench_image_pub')
-    pub = node.create_publisher(Image, 'bench/image', _qos(qos_name))
-    deadline = time.monotonic() + wait_s
-    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-        time.sleep(0.02)
-    time.sleep(0.5)                      # let the subscriber's reader match completely
     msg = Image(height=HEIGHT, width=WIDTH, encoding='rgb8', step=WIDTH * 3,
                 data=bytes(WIDTH * HEIGHT * 3))
-    start = time.monotonic()
-    sent = 0
-    try:
-        for i in range(count):
-            delay = start + i / rate_hz - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            msg.header.stamp = node.get_clock().now().to_msg()
-            msg.header.frame_id = str(i)
-            pub.publish(msg)
-            sent += 1
-    except KeyboardInterrupt:
-        pass
+
+    def message_for(i, stamp):
+        msg.header.stamp, msg.header.frame_id = stamp, str(i)
+        return msg
+    sent = publish_paced('bench_image_pub', 'bench/image', Image, _qos(qos_name), count,
+                         rate_hz, wait_s, message_for)
     print(json.dumps({'published': sent}), flush=True)
-    time.sleep(1.0)
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 def _role_image_sub(qos_name, count, timeout_s):
     """Receive images; print the latencies [ms] (arrival - header stamp)."""
-    import rclpy
     from sensor_msgs.msg import Image
-    rclpy.init()
-    node = rclpy.create_node('bench_image_sub')
-    latencies = []
-
-    def on_image(msg):
-        now = node.get_clock().now().nanoseconds
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        latencies.append((now - stamp) * 1e-6)
-    node.create_subscription(Image, 'bench/image', on_image, _qos(qos_name))
-    deadline = time.monotonic() + timeout_s
-    while len(latencies) < count and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
+    latencies = receive_latencies('bench_image_sub', 'bench/image', Image, _qos(qos_name),
+                                  count, timeout_s)
     print(json.dumps({'latencies_ms': latencies}), flush=True)
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 def _child(role, *args, env, place=None):
@@ -111,25 +69,13 @@ def _child(role, *args, env, place=None):
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _json_out(proc, timeout_s):
-    try:
-        out, err = proc.communicate(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, err = proc.communicate()
-    lines = [line for line in out.splitlines() if line.startswith('{')]
-    if not lines:
-        raise RuntimeError(f'no result from child: {err[-500:]}')
-    return json.loads(lines[-1])
-
-
 # -- 1. transport ------------------------------------------------------------------------
 def measure_transport(profile, qos_name, count=150, rate_hz=30.0):
-    env = _env(profile)
+    env = dds_env(profile)
     sub = _child('image_sub', qos_name, count, count / rate_hz + 15, env=env)
     pub = _child('image_pub', qos_name, count, rate_hz, 15, env=env)
-    sent = _json_out(pub, count / rate_hz + 30)['published']
-    lat = np.asarray(_json_out(sub, 30)['latencies_ms'])
+    sent = json_out(pub, count / rate_hz + 30)['published']
+    lat = np.asarray(json_out(sub, 30)['latencies_ms'])
     median = float(np.median(lat)) if lat.size else float('nan')
     return median, 1.0 - lat.size / max(sent, 1)
 
@@ -158,7 +104,7 @@ def bench_transport(report):
 def bench_recording(report, duration_s=60.0, rate_hz=30.0):
     from actuator_bags.bag_reader import bag_summary
     from actuator_bringup.executables import resolve_executable
-    env = _env(True)
+    env = dds_env(True)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix='bench_record_'))
     bag = tmp / 'images'
     count = int(duration_s * rate_hz)
@@ -168,7 +114,7 @@ def bench_recording(report, duration_s=60.0, rate_hz=30.0):
                                 text=True)
     try:
         pub = _child('image_pub', 'sensor', count, rate_hz, 30, env=env)
-        published = _json_out(pub, duration_s + 60)['published']
+        published = json_out(pub, duration_s + 60)['published']
         time.sleep(0.5)                  # frames still in flight reach the recorder
         recorder.send_signal(signal.SIGINT)
         recorder.communicate(timeout=60)
@@ -193,14 +139,6 @@ def run(report):
     bench_recording(report)
 
 
-def measure_latency(camera_rate_hz, duration_s=10.0, env=None, place=None):
-    """(latencies ms, frames, commands) of the three-node graph: bench_latency's measurement."""
-    sys.path.insert(0, str(HERE.parent))
-    from bench_latency import measure_loop
-    result = measure_loop(camera_rate_hz, duration_s, env=env, place=place)
-    return result.latencies_ms, result.frames, result.commands
-
-
 if __name__ == '__main__':
     if len(sys.argv) > 2 and sys.argv[1] == '--role':
         role, args = sys.argv[2], sys.argv[3:]
@@ -209,7 +147,6 @@ if __name__ == '__main__':
         elif role == 'image_sub':
             _role_image_sub(args[0], int(args[1]), float(args[2]))
         sys.exit(0)
-    sys.path.insert(0, str(HERE.parent))
     from benchlib import Report
     which = sys.argv[1:] or ['transport', 'record']
     rep = Report()

@@ -1,13 +1,13 @@
 """Cross-host: the loop and camera frames between simulated hosts (issue 13).
 
-Hosts are Linux network namespaces on a private bridge (tests/netns_hosts.py,
+Hosts are Linux network namespaces on a private bridge (benchlib/netns_hosts.py,
 MTU 1500, DDS over UDP between them, the shipped Fast DDS profile on every
 process); they share the machine's clock, so latencies across them are exact.
 
 1. Frame -> command: plant (camera) on host `plant`, estimator and controller on
-   host `control`; bench_bringup's probe on the plant host sees the frames
+   host `control`; bench_latency's probe on the plant host sees the frames
    locally and the commands coming back across the link; latency = command
-   arrival - stamp of the newest frame before it (bench_bringup.measure_latency).
+   arrival - stamp of the newest frame before it (bench_latency.measure_loop).
    Beside it in the same run: the same three processes on one host, and the
    cross-host loop with the profile before issue 13 (no UDP receive buffer).
    Frame loss = 1 - commands/frames (one command per estimate); the probe's
@@ -35,16 +35,16 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 
 import numpy as np
 
 HERE = pathlib.Path(__file__).resolve()
 sys.path.insert(0, str(HERE.parent))
-sys.path.insert(0, str(HERE.parents[1] / 'tests'))
 
-import bench_bringup  # noqa: E402
-from netns_hosts import HostsUnavailable, SimulatedHosts, unavailable_reason  # noqa: E402
+import bench_latency  # noqa: E402
+from benchlib.dds import PROFILE, dds_env, json_out  # noqa: E402
+from benchlib.image_hop import publish_paced, receive_latencies  # noqa: E402
+from benchlib.netns_hosts import HostsUnavailable, SimulatedHosts, unavailable_reason  # noqa: E402
 
 SECTION_LOOP = 'cross-host: camera frame -> pressure command'
 SECTION_HOP = 'cross-host: camera frame hop'
@@ -57,7 +57,7 @@ def _load() -> str:
 
 
 def _env(profile_path) -> dict:
-    env = bench_bringup._env(True)
+    env = dds_env(True)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SUBNET'      # the hosts' private bridge only
     env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(profile_path)
     return env
@@ -66,7 +66,7 @@ def _env(profile_path) -> dict:
 def _profile_without_receive_buffer(tmp: pathlib.Path) -> pathlib.Path:
     """The shipped profile as it was before issue 13: the OS default UDP receive buffer."""
     text = re.sub(r'\s*<receiveBufferSize>\d+</receiveBufferSize>', '',
-                  bench_bringup.PROFILE.read_text())
+                  PROFILE.read_text())
     path = tmp / 'fastdds_no_receive_buffer.xml'
     path.write_text(text)
     return path
@@ -80,16 +80,16 @@ def _udp_drops(hosts, host, before) -> int:
 def measure_loop(rate_hz, profile_path=None):
     """(latencies ms, frames, commands, UDP drops on the control host); one host if no profile."""
     if profile_path is None:
-        lat, frames, commands = bench_bringup.measure_latency(rate_hz)
-        return lat, frames, commands, 0
+        result = bench_latency.measure_loop(rate_hz, 10.0)
+        return result.latencies_ms, result.frames, result.commands, 0
     with SimulatedHosts(['plant', 'control']) as hosts:
         before = hosts.snmp('control')['Udp:RcvbufErrors']
 
         def place(name, argv):
             return hosts.command('control' if name in CONTROL_SIDE else 'plant', argv)
-        lat, frames, commands = bench_bringup.measure_latency(
-            rate_hz, env=_env(profile_path), place=place)
-        return lat, frames, commands, _udp_drops(hosts, 'control', before)
+        result = bench_latency.measure_loop(rate_hz, 10.0, env=_env(profile_path), place=place)
+        return result.latencies_ms, result.frames, result.commands, _udp_drops(hosts, 'control',
+                                                                                before)
 
 
 def bench_loop(report):
@@ -99,7 +99,7 @@ def bench_loop(report):
         for rate in RATES_HZ:
             load = _load()
             one = measure_loop(rate)
-            cross = measure_loop(rate, bench_bringup.PROFILE)
+            cross = measure_loop(rate, PROFILE)
             old = measure_loop(rate, old_profile)
             _loop_rows(report, rate, one, cross, old, load)
     finally:
@@ -146,74 +146,51 @@ def _frame():
 
 def _role_hop_pub(codec, quality, count, rate_hz, wait_s):
     """Publish `count` frames (raw or coded per frame) once a subscriber is there."""
-    import rclpy
     from sensor_msgs.msg import CompressedImage, Image
     from actuator_ros_utils import compressed_image
     from actuator_ros_utils.qos import IMAGE_PUB_QOS
-    rclpy.init()
-    node = rclpy.create_node('bench_hop_pub')
     image = _frame()
     raw = codec == 'raw'
-    pub = node.create_publisher(Image if raw else CompressedImage, 'bench/hop', IMAGE_PUB_QOS)
-    deadline = time.monotonic() + wait_s
-    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-        time.sleep(0.02)
-    time.sleep(0.5)                      # let the subscriber's reader match completely
     msg = Image(height=image.shape[0], width=image.shape[1], encoding='rgb8',
                 step=image.shape[1] * 3, data=image.tobytes()) if raw else CompressedImage()
-    sizes, start = [], time.monotonic()
-    for i in range(count):
-        delay = start + i / rate_hz - time.monotonic()
-        if delay > 0:
-            time.sleep(delay)
-        msg.header.stamp = node.get_clock().now().to_msg()   # before coding: it counts
+    sizes = []
+
+    def message_for(_i, stamp):
+        msg.header.stamp = stamp   # before coding: it counts
         if not raw:
             coded = compressed_image.encode(image, 'rgb8', codec, jpeg_quality=quality)
             msg.format, msg.data = coded.format, coded.data
         sizes.append(len(msg.data))
-        pub.publish(msg)
-    print(json.dumps({'published': count, 'bytes': float(np.median(sizes))}), flush=True)
-    time.sleep(1.0)
-    node.destroy_node()
-    rclpy.try_shutdown()
+        return msg
+    sent = publish_paced('bench_hop_pub', 'bench/hop', Image if raw else CompressedImage,
+                         IMAGE_PUB_QOS, count, rate_hz, wait_s, message_for)
+    print(json.dumps({'published': sent, 'bytes': float(np.median(sizes))}), flush=True)
 
 
 def _role_hop_sub(codec, count, timeout_s):
     """Receive frames with the estimator's QoS; latency once the pixels are there [ms]."""
-    import rclpy
     from sensor_msgs.msg import CompressedImage, Image
     from actuator_ros_utils import compressed_image
     from actuator_ros_utils.qos import IMAGE_SUB_QOS
-    rclpy.init()
-    node = rclpy.create_node('bench_hop_sub')
-    latencies = []
     raw = codec == 'raw'
 
-    def on_frame(msg):
+    def pixels_there(msg):
         if raw:
             pixels = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.width, 3)
         else:
             pixels = compressed_image.decode(msg.data, msg.format).pixels
-        if pixels.shape != (480, 640, 3):
-            return
-        now = node.get_clock().now().nanoseconds
-        latencies.append((now - (msg.header.stamp.sec * 1_000_000_000
-                                 + msg.header.stamp.nanosec)) * 1e-6)
-    node.create_subscription(Image if raw else CompressedImage, 'bench/hop', on_frame,
-                             IMAGE_SUB_QOS)
-    deadline = time.monotonic() + timeout_s
-    while len(latencies) < count and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
+        return pixels.shape == (480, 640, 3)
+    latencies = receive_latencies('bench_hop_sub', 'bench/hop',
+                                  Image if raw else CompressedImage, IMAGE_SUB_QOS, count,
+                                  timeout_s, pixels_there)
     print(json.dumps({'latencies_ms': latencies}), flush=True)
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 def measure_hop(codec, rate_hz, qdisc=None, quality=95, count=150):
     """(latencies ms, published, median bytes per frame, UDP drops on the receiving host)."""
     with SimulatedHosts(['plant', 'control'], qdisc=qdisc) as hosts:
         before = hosts.snmp('control')['Udp:RcvbufErrors']
-        env = _env(bench_bringup.PROFILE)
+        env = _env(PROFILE)
 
         def child(host, *args):
             argv = [sys.executable, str(HERE), '--role', *map(str, args)]
@@ -221,8 +198,8 @@ def measure_hop(codec, rate_hz, qdisc=None, quality=95, count=150):
                                     stderr=subprocess.PIPE, text=True)
         sub = child('control', 'hop_sub', codec, count, count / rate_hz + 20)
         pub = child('plant', 'hop_pub', codec, quality, count, rate_hz, 20)
-        sent = bench_bringup._json_out(pub, count / rate_hz + 40)
-        lat = np.asarray(bench_bringup._json_out(sub, 40)['latencies_ms'])
+        sent = json_out(pub, count / rate_hz + 40)
+        lat = np.asarray(json_out(sub, 40)['latencies_ms'])
         return lat, sent['published'], sent['bytes'], _udp_drops(hosts, 'control', before)
 
 

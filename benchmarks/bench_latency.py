@@ -55,7 +55,7 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve()
 sys.path.insert(0, str(HERE.parent))
 
-from bench_bringup import _env  # noqa: E402
+from benchlib.dds import dds_env  # noqa: E402
 
 SECTION = 'frame -> pressure command latency (issue 10)'
 RATES_HZ = (10.0, 30.0, 100.0)
@@ -70,7 +70,7 @@ TARGET_P99_MS = 10.0
 
 def latency_env():
     """Localhost discovery, an own domain, the shipped Fast DDS profile."""
-    return _env(True)
+    return dds_env(True)
 
 
 def _duration_s(rate_hz):

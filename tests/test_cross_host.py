@@ -2,7 +2,7 @@
 
 Plant (with its camera) on host `plant`; estimator and controller on host
 `control`; recorder and the experiment driver (reference) on host `recorder`:
-three network namespaces on one bridge (tests/netns_hosts.py), DDS over UDP
+three network namespaces on one bridge (benchmarks/benchlib/netns_hosts.py), DDS over UDP
 between them with the shipped Fast DDS profile, the real executables started as
 the experiment runner starts them (actuator_bringup.experiment.node_commands,
 record_command) and the runner's own node driving the step (runner_node).
@@ -26,10 +26,11 @@ import pytest
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / 'benchmarks'))   # benchlib: shared with the benchmarks
 
-import netns_hosts  # noqa: E402
+from benchlib import netns_hosts  # noqa: E402
+from benchlib.netns_hosts import HostsUnavailable, SimulatedHosts  # noqa: E402
 from testkit import wait_for  # noqa: E402
-from netns_hosts import HostsUnavailable, SimulatedHosts  # noqa: E402
 from netns_roles import READY_TIMEOUT_S, message_key  # noqa: E402
 
 from actuator_ros_utils.topics import (ANGLE, ANGLE_REF, ANGLE_TRUE, CONTRACT_TOPICS,  # noqa: E402

@@ -43,6 +43,9 @@ WORKSPACE_TEST_ONLY = {'control'}
 # The workspace's test support (tests/testkit.py, on sys.path through the top conftest.py):
 # package tests import it, as they use that conftest's fixtures; no package provides it.
 WORKSPACE_TEST_SUPPORT = {'testkit'}
+# The library of the tree beside the packages (benchmarks/benchlib): its simulated hosts serve
+# the cross-host tests and benchmarks alike; tests may import it, it imports no test code.
+BENCHMARK_LIBRARY = {'benchlib'}
 
 
 def _setup_call(pkg_dir):
@@ -134,7 +137,8 @@ def test_declared_dependencies_cover_imports(pkg_dir):
 def test_workspace_tests_import_only_declared_or_workspace_only_modules():
     files = sorted((WORKSPACE / 'tests').glob('*.py')) + [WORKSPACE / 'conftest.py']
     local = {path.stem for path in files}      # helper modules beside the tests
-    allowed = set(PACKAGE_NAMES) | set(THIRD_PARTY) | WORKSPACE_TEST_ONLY | local
+    allowed = (set(PACKAGE_NAMES) | set(THIRD_PARTY) | WORKSPACE_TEST_ONLY | BENCHMARK_LIBRARY
+               | local)
     unknown = {name for name in _imported_top_levels(files)
                if name not in sys.stdlib_module_names and name not in allowed}
     assert not unknown, f'tests/ imports {sorted(unknown)}: list them in THIRD_PARTY'

@@ -11,7 +11,6 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>actuator_ros_utils</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -24,7 +24,6 @@ setup(
     entry_points={
         'console_scripts': [
             'fit_model = actuator_model.fit_model:main',
-            'model_figures = actuator_model.model_figures:main',
         ],
     },
 )

@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 from actuator_model import (TABLE1, ActuatorParameters, angle_from_pressure,
                             angle_from_pressure_saturated, fit_csv, fit_parameters,
                             max_command_pressure_pa, read_csv)
-from actuator_model import fit_model, model_figures
+from actuator_model import fit_model
 
 TRUE = TABLE1.replace(youngs_modulus_pa=0.8e6, dead_zone_pa=2500.0)
 
@@ -182,7 +182,7 @@ def _executable(name):
 
 
 @pytest.mark.process
-@pytest.mark.parametrize('name', ['fit_model', 'model_figures'])
+@pytest.mark.parametrize('name', ['fit_model'])
 def test_executables_answer_help(name):
     result = subprocess.run(_executable(name) + ['--help'], capture_output=True, text=True,
                             timeout=60)
@@ -200,12 +200,3 @@ def test_fit_model_executable_on_temp_csv(tmp_path):
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     assert ActuatorParameters.from_yaml(out).youngs_modulus_pa == pytest.approx(0.8e6, rel=0.02)
-
-
-def test_model_figures_writes_pngs(tmp_path, capsys):
-    assert model_figures.main(['--out', str(tmp_path / 'figs'), '--table']) == 0
-    for name in model_figures.FIGURE_FILES:
-        data = (tmp_path / 'figs' / name).read_bytes()
-        assert data[:8] == b'\x89PNG\r\n\x1a\n' and len(data) > 10_000
-    assert '| p [Pa] |' in capsys.readouterr().out
-    assert model_figures.main(['--out', str(tmp_path), '--dead-zone-pa', '-1']) == 1

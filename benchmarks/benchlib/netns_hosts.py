@@ -34,8 +34,7 @@ import shutil
 import signal
 import subprocess
 import sys
-
-from testkit import wait_for
+import time
 
 PREFIX = 'acthost'
 SWITCH = 'switch'
@@ -135,12 +134,22 @@ def delete_namespaces(names, timeout_s: float = 5.0) -> list:
                 os.kill(pid, sig)
             except ProcessLookupError:
                 pass
-        if not pids or wait_for(lambda: not [p for p in pids if not _gone(p)], timeout_s):
+        if not pids or _all_gone(pids, timeout_s):
             break
     for name in names:
         subprocess.run(['ip', 'netns', 'delete', name], capture_output=True, check=False)
     present = set(list_namespaces())
     return [name for name in names if name in present]
+
+
+def _all_gone(pids, timeout_s: float) -> bool:
+    """Poll until every pid has exited or timeout_s passes; True if they all have."""
+    deadline = time.monotonic() + timeout_s
+    while [p for p in pids if not _gone(p)]:
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.01)
+    return True
 
 
 def _gone(pid: int) -> bool:

@@ -1,6 +1,6 @@
 """Figures of the model: Figure 2 (neo-Hookean vs Hooke) and a Figure 5-like theta(p).
 
-`model_figures --out docs/figures` writes
+`python benchmarks/figures/model_figures.py --out docs/figures` writes
   fig2_neo_hookean_vs_hooke.png   stress-strain of eq. (1) and Hooke's law, E = 1
   fig5_angle_vs_pressure.png      theta(p): eq. (10), the exact balance of
                                   eqs. (5)-(9), and eq. (10) with a dead zone
@@ -14,11 +14,11 @@ import sys
 
 import numpy as np
 
-from .bellows import angle_from_pressure, critical_angle_rad, critical_pressure_pa
-from .exact_balance import (angle_from_pressure_exact, quadratic_angle_rad,
-                            small_strain_coefficients)
-from .parameters import TABLE1, ActuatorParameters
-from .rubber import hooke_stress_pa, neo_hookean_stress_pa
+from actuator_model.bellows import angle_from_pressure, critical_angle_rad, critical_pressure_pa
+from actuator_model.exact_balance import (angle_from_pressure_exact, quadratic_angle_rad,
+                                          small_strain_coefficients)
+from actuator_model.parameters import TABLE1, ActuatorParameters
+from actuator_model.rubber import hooke_stress_pa, neo_hookean_stress_pa
 
 #: Dead zone of the illustrative dead-zone curve [Pa]. Not from the paper (Figure 5
 #: shows a dead zone but the paper gives no number); fit one with `fit_model`.

@@ -1,0 +1,121 @@
+"""The tree beside the packages (benchmarks/, its library benchlib and the figure
+generators): it imports nothing from tests/, has no import circle, and its tools run."""
+
+import ast
+import importlib.util
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+WORKSPACE = pathlib.Path(__file__).resolve().parents[1]
+BENCHMARKS = WORKSPACE / 'benchmarks'
+TREE = sorted(BENCHMARKS.rglob('*.py'))
+TEST_MODULES = {p.stem for p in (WORKSPACE / 'tests').glob('*.py')}
+
+
+def _module_name(path: pathlib.Path) -> str:
+    """Import name of a file of the tree as its scripts see it (benchmarks/ on sys.path)."""
+    parts = path.relative_to(BENCHMARKS).with_suffix('').parts
+    return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
+
+
+def _imports(path: pathlib.Path) -> set:
+    """Every module name an import statement of the file names, at any depth."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+            names.update(f'{node.module}.{alias.name}' for alias in node.names)
+    return names
+
+
+@pytest.mark.parametrize('path', TREE, ids=[str(p.relative_to(BENCHMARKS)) for p in TREE])
+def test_the_tree_imports_nothing_from_tests(path):
+    top_levels = {name.split('.')[0] for name in _imports(path)}
+    assert not top_levels & TEST_MODULES, f'{path.name} imports test code'
+    assert "'tests'" not in path.read_text(), f'{path.name} puts tests/ on sys.path'
+
+
+def test_the_tree_has_no_import_circle():
+    modules = {_module_name(p): p for p in TREE}
+    graph = {name: {m for m in _imports(path) if m in modules and m != name}
+             for name, path in modules.items()}
+    for name in graph:   # a package's modules import it as their parent: not a circle
+        graph[name] = {m for m in graph[name] if not name.startswith(m + '.')}
+
+    def reach(start):
+        seen, todo = set(), list(graph[start])
+        while todo:
+            name = todo.pop()
+            if name not in seen:
+                seen.add(name)
+                todo.extend(graph[name])
+        return seen
+    circles = sorted(name for name in graph if name in reach(name))
+    assert not circles, f'import circle through {circles}'
+
+
+def _load(path: pathlib.Path):
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+MODEL_FIGURES = BENCHMARKS / 'figures' / 'model_figures.py'
+
+
+def test_model_figures_writes_pngs(tmp_path, capsys):
+    model_figures = _load(MODEL_FIGURES)
+    assert model_figures.main(['--out', str(tmp_path / 'figs'), '--table']) == 0
+    for name in model_figures.FIGURE_FILES:
+        data = (tmp_path / 'figs' / name).read_bytes()
+        assert data[:8] == b'\x89PNG\r\n\x1a\n' and len(data) > 10_000
+    assert '| p [Pa] |' in capsys.readouterr().out
+    assert model_figures.main(['--out', str(tmp_path), '--dead-zone-pa', '-1']) == 1
+
+
+@pytest.mark.process
+def test_model_figures_runs_as_a_program():
+    result = subprocess.run([sys.executable, str(MODEL_FIGURES), '--help'], capture_output=True,
+                            text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert 'usage: model_figures' in result.stdout
+
+
+@pytest.fixture
+def benchlib_on_path(monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    from benchlib import dds
+    return dds
+
+
+@pytest.mark.process
+def test_image_transport_roles_between_two_processes(benchlib_on_path):
+    """bench_bringup's publisher and subscriber (benchlib.image_hop) over reliable QoS."""
+    bench_bringup = _load(BENCHMARKS / 'bench_bringup.py')
+    median_ms, loss = bench_bringup.measure_transport(True, 'reliable', count=20, rate_hz=30.0)
+    assert loss == 0.0
+    assert 0.0 < median_ms < 1000.0
+
+
+@pytest.mark.process
+def test_jpeg_hop_roles_between_two_processes(benchlib_on_path):
+    """bench_cross_host's hop roles on one host: every JPEG frame decoded at the far end."""
+    dds = benchlib_on_path
+    env = dds.dds_env(True)
+    script = str(BENCHMARKS / 'bench_cross_host.py')
+
+    def role(*args):
+        return subprocess.Popen([sys.executable, script, '--role', *map(str, args)], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    sub = role('hop_sub', 'jpeg', 10, 60)
+    pub = role('hop_pub', 'jpeg', 95, 10, 10.0, 30)
+    sent = dds.json_out(pub, 90)
+    latencies = dds.json_out(sub, 60)['latencies_ms']
+    assert sent['published'] == 10 and 1_000 < sent['bytes'] < 640 * 480 * 3
+    assert len(latencies) == 10 and all(lat > 0.0 for lat in latencies)
