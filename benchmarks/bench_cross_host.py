@@ -1,4 +1,4 @@
-"""Cross-host: the loop and camera frames between simulated hosts (issue 13).
+"""Cross-host: the loop and camera frames between simulated hosts.
 
 Hosts are Linux network namespaces on a private bridge (benchlib/netns_hosts.py,
 MTU 1500, DDS over UDP between them, the shipped Fast DDS profile on every
@@ -9,7 +9,7 @@ process); they share the machine's clock, so latencies across them are exact.
    locally and the commands coming back across the link; latency = command
    arrival - stamp of the newest frame before it (bench_latency.measure_loop).
    Beside it in the same run: the same three processes on one host, and the
-   cross-host loop with the profile before issue 13 (no UDP receive buffer).
+   cross-host loop with the profile without its UDP receive buffer.
    Frame loss = 1 - commands/frames (one command per estimate); the probe's
    10 s window can cut a frame from its command at either end, so up to 2
    frames (1-2 %) of it are counting, not loss; the UDP receive-buffer drops
@@ -64,7 +64,7 @@ def _env(profile_path) -> dict:
 
 
 def _profile_without_receive_buffer(tmp: pathlib.Path) -> pathlib.Path:
-    """The shipped profile as it was before issue 13: the OS default UDP receive buffer."""
+    """The shipped profile without its receiveBufferSize: the OS default UDP receive buffer."""
     text = re.sub(r'\s*<receiveBufferSize>\d+</receiveBufferSize>', '',
                   PROFILE.read_text())
     path = tmp / 'fastdds_no_receive_buffer.xml'
@@ -121,12 +121,12 @@ def _loop_rows(report, rate, one, cross, old, load):
                baseline='one host', baseline_value=m1,
                note=f'{rate:g} Hz: one host {c1}/{f1} commands/frames; across hosts {c2}/{f2} '
                     f'(UDP receive-buffer drops on the control host: {d2}); across hosts with '
-                    f'the profile before issue 13 {c3}/{f3}, median {m3:.3g} ms, p99 '
+                    f'the profile without its receive buffer {c3}/{f3}, median {m3:.3g} ms, p99 '
                     f'{p3:.3g} ms ({d3} drops); 10 s each, load average {load} before.')
     report.add(SECTION_LOOP, f'p99 latency, {rate:g} Hz, across hosts', p2, 'ms',
                baseline='one host', baseline_value=p1)
     report.add(SECTION_LOOP, f'frames lost to the estimator, {rate:g} Hz, across hosts', loss2,
-               '%', baseline='profile before issue 13', baseline_value=loss3,
+               '%', baseline='profile without its receive buffer', baseline_value=loss3,
                target='<= 2 frames (window edges)', met=f2 - c2 <= 2)
     report.add(SECTION_LOOP, f'frames lost to the estimator, {rate:g} Hz, one host', loss1, '%')
 

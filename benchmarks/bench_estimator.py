@@ -19,8 +19,8 @@ publish actuator/angle and joint_states, the executor around it). Also with
 image_transport:=compressed (JPEG at the default quality 95). The round
 trip (publish -> angle back here) is wall time, reported beside it.
 
-Issue 10's target (>= 1000 frames/s on moving frames, the node's message
-conversion included) is on the row marked "issue 10 target": the node's
+The node's target (>= 1000 frames/s on moving frames, the node's message
+conversion included) is on the row marked "node target": the node's
 path from the CDR bytes (decode_image's view + estimate, what the callback
 does per frame). The whole process row has the same target for reference;
 it cannot meet it while rclpy's own cost per frame (the echo node, same
@@ -62,7 +62,7 @@ CONDITIONS = {
 VARIANTS = {
     'hsv (default: gate, tracking)': dict(),
     'hsv without tracking (region search every frame)': dict(track=False),
-    'hsv without the gate (largest blobs, as before issue 14)': dict(geometry_gate=False),
+    'hsv without the gate (largest blobs, as before the gate)': dict(geometry_gate=False),
     'paper (§3.1 steps in the gated regions)': dict(method='paper'),
 }
 ANGLES = np.round(np.arange(-5.5, 5.51, 0.25), 2)
@@ -168,7 +168,7 @@ def _speed(report, section, sum_s):
             moving = sequence.startswith('moving')
             figures[(sequence, variant)] = 1.0 / per_frame_s
             target_row = default and moving
-            label = (f'issue 10 target: node path from the CDR bytes, {sequence}: {variant}'
+            label = (f'node target: node path from the CDR bytes, {sequence}: {variant}'
                      if target_row else f'{sequence}: {variant}')
             report.add(section, f'{label}: frames/s', 1.0 / per_frame_s,
                        'frames/s', **baseline,
@@ -349,7 +349,7 @@ def _node_rows(report, section, figures):
                      f'alone (the echo node) take {floor_s * 1e6:.0f} us of CPU per frame, so '
                      f'even with the pure path\'s {1e6 / pure:.0f} us on top the process is '
                      f'bounded by {bound:.0f} frames/s; the target holds for the node path '
-                     'from the CDR bytes (the row marked "issue 10 target")')
+                     'from the CDR bytes (the row marked "node target")')
         report.add(section, f'whole estimator process, {what} (image_transport {transport}), '
                    'moving smooth: frames/s of its CPU', 1.0 / cpu_s, 'frames/s',
                    baseline=floor, baseline_value=1.0 / floor_s,
@@ -384,7 +384,7 @@ def run(report):
     for quality in JPEG_QUALITIES:
         for condition, by_method in accuracy_table(seeds=range(2), quality=quality).items():
             if condition.startswith('noise 8'):
-                continue  # the two of issue 13: with and without noise
+                continue  # two conditions: with and without noise
             hsv_max, hsv_rms, hsv_rejected = by_method['hsv']
             paper_max, paper_rms, _ = by_method['paper']
             default = quality == DEFAULT_JPEG_QUALITY

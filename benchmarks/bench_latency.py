@@ -1,4 +1,4 @@
-"""Camera frame -> pressure command over DDS, against the bare hops of the same run (issue 10).
+"""Camera frame -> pressure command over DDS, against the bare hops of the same run.
 
 The graph: plant (camera at 10, 30 or 100 Hz), estimator and controller as
 the shipped executables with their shipped YAMLs and the Fast DDS profile,
@@ -23,14 +23,14 @@ Fast DDS profile and probe-side timing (arrival = start of the callback):
   without render and estimate, the transport floor of the image hop;
 - image hop, Image messages: the same with a sensor_msgs/Image built once
   and published (rclpy serializes it) and taken as a message (rclpy
-  deserializes it), as a node without issue 10's byte paths would;
+  deserializes it), as a node without the byte paths (image_cdr) would;
 - Float64 hop: the send time as the value (the angle and command hops).
 
 The floor of the graph: a frame's answer crosses one image hop (plant ->
 estimator) and two Float64 hops (estimator -> controller, controller ->
 probe), so no three-process graph measured at a fourth process can be
 faster than image hop + 2 x Float64 hop of the same run, before render,
-estimate and control law; issue 10's ratio target (1.5 x the image hop)
+estimate and control law; the ratio target (1.5 x the image hop)
 lies below that floor wherever a Float64 hop costs more than a quarter of
 an image hop (here: about 0.4 of it). The row "vs the graph's floor" shows
 what the nodes themselves add.
@@ -57,7 +57,7 @@ sys.path.insert(0, str(HERE.parent))
 
 from benchlib.dds import dds_env  # noqa: E402
 
-SECTION = 'frame -> pressure command latency (issue 10)'
+SECTION = 'frame -> pressure command latency'
 RATES_HZ = (10.0, 30.0, 100.0)
 REPETITIONS = 3
 WARMUP_S = 2.0

@@ -1,4 +1,4 @@
-"""The staircase over DDS: issue 12's acceptance, measured with the experiment runner.
+"""The staircase over DDS: its acceptance (docs/experiments.md), measured with the experiment runner.
 
 Each run is `ros2 run actuator_bringup experiment --scenario <file> --no-compare`:
 recorder, plant, estimator and controller as four processes over DDS in a
@@ -36,7 +36,7 @@ E_FACTORS = (0.8, 1.0, 1.2)
 RUNS = 3
 OPERATOR_DWELL_S = 2.5          # the operator settles within 0.6 s: 2.5 s shows it at rest
 PI_DWELL_S = 4.0                # the PI needs up to 3.6 s per step (headless, E x1.2)
-ACCEPT = {10.0: 1.0, 30.0: 0.6}  # worst settling [s] per camera rate (issue 12)
+ACCEPT = {10.0: 1.0, 30.0: 0.6}  # worst settling [s] per camera rate
 ACCEPT_OVERSHOOT = 0.05
 ACCEPT_SSE_RAD = 0.01
 

@@ -1,4 +1,4 @@
-"""One controller config at 10, 30 and 100 Hz camera rates: the 3.0 rad step settles (issue 14.3).
+"""One controller config at 10, 30 and 100 Hz camera rates: the 3.0 rad step settles.
 
 A workspace test: it runs the executables of plant_sim and operator_controller,
 which may not depend on each other. Three loops run side by side, one per

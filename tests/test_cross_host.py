@@ -1,4 +1,4 @@
-"""The closed loop split over three simulated hosts (issue 13).
+"""The closed loop split over three simulated hosts.
 
 Plant (with its camera) on host `plant`; estimator and controller on host
 `control`; recorder and the experiment driver (reference) on host `recorder`:

@@ -1,4 +1,4 @@
-"""Issue 14's fault suite: faults injected one at a time into real processes, the safe outcome
+"""The fault suite: faults injected one at a time into real processes, the safe outcome
 asserted and the time to reach it measured (docs/safety.md has the index and the figures).
 
 - Start-up errors (case 6) of every node executable but the controller (its own are in
@@ -77,7 +77,7 @@ STARTUP_EXECUTABLES = {
     'play': ('actuator_bags', 'play', 'use_sim_time',
              [str(WORKSPACE / 'bags' / 'reference_paper')]),
 }
-#: issue 14, case 6 -> (ROS arguments, what the one line must name); {tmp}: a fresh
+#: start-up error (case 6) -> (ROS arguments, what the one line must name); {tmp}: a fresh
 #: directory with the broken files, {param}: a parameter the executable declares
 STARTUP_CASES = {
     'yaml syntax error': (['--params-file', '{tmp}/syntax.yaml'], 'syntax.yaml'),

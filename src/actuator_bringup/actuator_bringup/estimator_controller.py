@@ -9,7 +9,7 @@ communication would hand it over, before the estimator publishes it on
 actuator/angle for everyone else: the controller does not subscribe to
 actuator/angle, so it sees each angle once. This takes the angle's
 middleware hop (publish, delivery, wake-up, take) out of the camera frame
--> pressure command path; docs/latency.md has the figures (issue 10).
+-> pressure command path; docs/latency.md has the figures.
 
 Parameters: give each node's file as usual, e.g.
 

@@ -15,8 +15,8 @@ it (`actuator/angle_ref`, t = 0 its first message), the true angle
   frame -> command latency (image header stamp, the frame's exposure, to the
   arrival of the first command after it; without recorded images from the
   true angle's arrival, which the plant publishes after rendering and
-  publishing the frame: about 5 ms short at 640x480), the camera's phase (where the frames fall within a period
-  relative to t = 0) and the estimator's error (the estimate against the
+  publishing the frame, so short by those two), the camera's phase (where
+  the frames fall within a period relative to t = 0) and the estimator's error (the estimate against the
   true angle of the same frame, the nearest in time: its standard
   deviation, robust to outliers, is the twin's measurement noise);
 - `headless_twin`: plant_sim's headless loop with the same plant and

@@ -1,4 +1,4 @@
-"""`ros2 run actuator_bringup estimator_controller`: both nodes in one process (issue 10).
+"""`ros2 run actuator_bringup estimator_controller`: both nodes in one process.
 
 In-process (a private rclpy context): the parameter files of both nodes are taken as they
 are, a name neither node declares is refused, each frame gives one angle on actuator/angle

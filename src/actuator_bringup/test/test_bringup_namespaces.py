@@ -1,4 +1,4 @@
-"""Two actuators side by side in one domain, /arm1 and /arm2 (issue 9), over real processes.
+"""Two actuators side by side in one domain, /arm1 and /arm2, over real processes.
 
 One graph serves both tests: plant, estimator and controller per arm, started
 with the command lines the experiment runner builds (`node_commands`: the

@@ -9,8 +9,8 @@ p_crit (eq. 10 at theta_crit) is the pressure at which the bellows reach
 their critical angle: the model's angle has no finite inverse there and the
 real bellows balloon past it (docs/safety.md, "The pressure limit"). The
 margin of 5 % keeps a command short of that point for a stiffness 5 % below
-the nominal one, and it is what the controller has clamped to since its
-first version (15.90 kPa), so every closed-loop figure stays as measured.
+the nominal one (15.90 kPa for the nominal actuator; docs/safety.md gives the
+derivation and the figures measured at it).
 The 60 kPa of the safety regulator keep their one home in `rig`.
 
 The limit is a fact of the NOMINAL actuator, computed once: a parameter

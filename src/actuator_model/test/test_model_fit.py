@@ -41,7 +41,7 @@ NO_DEAD_ZONE = TRUE.replace(dead_zone_pa=0.0)
 
 
 def test_fit_without_dead_zone_succeeds_on_50_noisy_sets():
-    # Issue 12: with a true p_dead of 0 about half of the fits end on the bound
+    # With a true p_dead of 0 about half of the fits end on the bound
     # p_dead = 0, where a relative finite-difference step gave a zero Jacobian
     # column and the fit was refused as "singular" (25 of these 50 failed).
     dead_zones = []

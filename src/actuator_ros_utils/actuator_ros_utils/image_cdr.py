@@ -3,7 +3,7 @@
 A `raw=True` subscription delivers each frame as the `bytes` that the
 middleware carried, and `Publisher.publish` accepts such `bytes` as well.
 Going through those bytes directly saves the conversion between CDR and a
-Python message (about 0.5 ms per 640x480 frame each way): `decode_image`
+Python message each way (docs/BENCHMARKS.md, "image transport"): `decode_image`
 reads the fields and returns the pixels as a numpy view into the buffer, and
 `ImageCdrWriter` keeps one serialized frame whose stamp and pixels are
 rewritten in place.

@@ -53,7 +53,7 @@ class ParamSpec:
 
 def is_real(value) -> bool:
     """A real number: any numbers.Real (numpy floats and ints too; numpy.bool_ is not one), not
-    a bool. The one number check of every parameter dataclass and spec (issue 9)."""
+    a bool. The one number check of every parameter dataclass and spec."""
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 

@@ -86,7 +86,7 @@ class EstimatorNode(Node):
             self.create_subscription(CompressedImage, topics.IMAGE_COMPRESSED,
                                      self._on_compressed, IMAGE_SUB_QOS)
         else:
-            # Serialized frames: no CDR -> Python message conversion (issue 10).
+            # Serialized frames: no CDR -> Python message conversion (docs/latency.md).
             self.create_subscription(Image, topics.IMAGE, self._on_raw, IMAGE_SUB_QOS,
                                      raw=True)
         camera = topics.IMAGE_COMPRESSED if self._settings.image_transport == 'compressed' \

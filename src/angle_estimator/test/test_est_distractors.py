@@ -6,7 +6,7 @@ angles from -5.5 to 5.5 rad, for both methods: every angle that is
 published is within 0.05 rad of the truth; a frame may be rejected (the
 count of rejections is bounded so that rejecting everything cannot pass).
 Before the geometry gate, a 70x40 px red box in a corner of a 3.0 rad frame
-gave 1.37 rad (issue 14, item 7).
+gave 1.37 rad.
 """
 
 import math

@@ -1,4 +1,4 @@
-"""Accuracy on JPEG-compressed frames at image_transport's default quality (issue 13).
+"""Accuracy on JPEG-compressed frames at image_transport's default quality.
 
 Frames go through the compressed plugin's path as the project reproduces it
 (`actuator_ros_utils.compressed_image`: OpenCV JPEG, colour coded as BGR),

@@ -6,7 +6,7 @@ camera/image_raw, one with image_transport:=compressed on the plant's
 camera/image_raw/compressed (JPEG at the default quality 95). Both give
 angles and joint_states at the camera rate within 0.02 rad of the truth;
 the plant's image size changes at run time and back, and both resume within
-3 frames (issue 14, item 2); /diagnostics reports what each estimator saw.
+3 frames; /diagnostics reports what each estimator saw.
 """
 
 import pathlib
@@ -29,7 +29,7 @@ PROBE_DEPTH = 200  # the probe keeps every sample even when a loaded machine sta
 CAMERA_RATE_HZ = 10.0  # the plant's default
 PRESSURE_PA = 10e3
 RESUME_WITHIN_FRAMES = 3
-ACCURACY_RAD = 0.02  # against the plant's true angle, steady at a constant pressure (issue 13)
+ACCURACY_RAD = 0.02  # against the plant's true angle, steady at a constant pressure
 #: the two estimators: node name -> its joint_states topic
 ESTIMATORS = {'estimator': 'joint_states', 'estimator_jpeg': 'jpeg/joint_states'}
 NS = 1_000_000_000

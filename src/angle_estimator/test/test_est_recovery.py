@@ -1,4 +1,4 @@
-"""Any failed frame resets the tracking: the estimator recovers by itself (issue 14, item 2).
+"""Any failed frame resets the tracking: the estimator recovers by itself.
 
 Before: after the camera's size changed (640x480 -> 320x240) every frame was
 rejected with OpenCV's "!_src.empty() in function 'cvtColor'" until restart
