@@ -166,7 +166,8 @@ def wait():
 @pytest.fixture
 def processes(tmp_path):
     """testkit.Processes logging into tmp_path: whatever the test starts through it is
-    stopped (SIGINT, SIGTERM, SIGKILL) when the test ends, however it ends."""
+    stopped (SIGINT, SIGTERM, SIGKILL) when the test ends, however it ends.
+    """
     group = testkit.Processes(tmp_path)
     try:
         yield group

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Camera frame -> pressure command over DDS, against the bare hops of the same run.
 
 The graph: plant (camera at 10, 30 or 100 Hz), estimator and controller as
@@ -171,7 +185,8 @@ def match_commands(stamps_ns, commands_ns):
 
 class LoopResult(NamedTuple):
     """One run of the graph: latencies [ms] of the commands, frames measured, commands seen,
-    and frames that got no command (match_commands)."""
+    and frames that got no command (match_commands).
+    """
 
     latencies_ms: np.ndarray
     frames: int

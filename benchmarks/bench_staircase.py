@@ -1,4 +1,18 @@
-"""The staircase over DDS: its acceptance (docs/experiments.md), measured with the experiment runner.
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The staircase over DDS: its acceptance (docs/experiments.md), measured by the experiment runner.
 
 Each run is `ros2 run actuator_bringup experiment --scenario <file> --no-compare`:
 recorder, plant, estimator and controller as four processes over DDS in a
@@ -127,7 +141,8 @@ def run(report):
         report.add('controller staircase over DDS', f'DDS vs headless twin at {rate:g} Hz: steps '
                    'whose settling agrees within one camera period', 100.0 * within / len(values),
                    '%', target=f'one camera period ({period:.3g} s)',
-                   note=f'{rate:g} Hz: {within} of {len(values)} steps of the {RUNS * len(E_FACTORS)}'
+                   note=f'{rate:g} Hz: {within} of {len(values)} steps of the '
+                        f'{RUNS * len(E_FACTORS)}'
                         ' operator runs against plant_sim.closed_loop with the run\'s measured '
                         f'latency, estimator noise and camera phase; median difference '
                         f'{statistics.median(values):.3f} s, largest {max(values):.3f} s (a DDS '

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The fault suite's side of the graph: node processes as `ros2 run` starts them, a probe node.
 
 Used by tests/test_faults.py. `NodeProcess` starts one executable (resolved
@@ -155,5 +169,6 @@ class Probe:
 
 def stop_all(processes, timeout_s: float = 10.0) -> None:
     """SIGINT to every process still running (at once, as Ctrl-C in a launch would), then
-    SIGTERM and SIGKILL to any that is still there after timeout_s (testkit.stop_all)."""
+    SIGTERM and SIGKILL to any that is still there after timeout_s (testkit.stop_all).
+    """
     testkit.stop_all([proc.process for proc in processes if proc.alive], timeout_s)

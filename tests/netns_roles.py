@@ -1,16 +1,30 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Helper processes of the cross-host test, each started on a simulated host.
 
-    python netns_roles.py witness OUT.json TOPIC...
-        Subscribes (reliable, keep-all, serialized) to the topics published on its
-        own host and, on SIGINT/SIGTERM, writes every message it received as
-        [receive time ns, first 24 bytes hex] per topic: what the publishers sent.
-        Prints 'witness: receiving' once every topic has delivered a message.
-    python netns_roles.py driver OUT.json REFERENCE_RAD DURATION_S TOPIC...
-        The experiment runner's node (actuator_bringup.runner_node.RunnerNode): waits
-        until estimates and commands arrive, every reference subscription (the
-        controller's, the recorder's) is matched and the recorder has subscribed to
-        every TOPIC, as the runner does; then holds 0.5 s, publishes the reference
-        every 0.5 s for DURATION_S and writes how often it did.
+python netns_roles.py witness OUT.json TOPIC...
+Subscribes (reliable, keep-all, serialized) to the topics published on its
+own host and, on SIGINT/SIGTERM, writes every message it received as
+[receive time ns, first 24 bytes hex] per topic: what the publishers sent.
+Prints 'witness: receiving' once every topic has delivered a message.
+python netns_roles.py driver OUT.json REFERENCE_RAD DURATION_S TOPIC...
+The experiment runner's node (actuator_bringup.runner_node.RunnerNode): waits
+until estimates and commands arrive, every reference subscription (the
+controller's, the recorder's) is matched and the recorder has subscribed to
+every TOPIC, as the runner does; then holds 0.5 s, publishes the reference
+every 0.5 s for DURATION_S and writes how often it did.
 """
 
 import json

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The fault suite: faults injected one at a time into real processes, the safe outcome
 asserted and the time to reach it measured (docs/safety.md has the index and the figures).
 
@@ -157,7 +171,8 @@ DISTRACTOR_TOPIC = '/distractors/image_raw'
 
 def _distractors():
     """name -> draw(rgb image): the issue's cases (a 70x40 box in a corner, a thin cable, a
-    disc of the marker's size on the locus of tips) and more, of both marker colours."""
+    disc of the marker's size on the locus of tips) and more, of both marker colours.
+    """
     camera = CameraParameters()
     red, blue = camera.tip_rgb, camera.root_rgb
     radius = int(round(camera.marker_radius_px))
@@ -196,7 +211,8 @@ def _image_msg(image, encoding='rgb8', data=None, bytes_per_channel=1):
 def _distractor_frames():
     """[(what, true angle [rad] or None for a frame that must be rejected, Image)]: renders of
     plant_sim's default camera (the estimator's default calibration is that camera) with a
-    distractor each, and two unreadable frames among them, each followed by a good one."""
+    distractor each, and two unreadable frames among them, each followed by a good one.
+    """
     renderer = CameraRenderer(CameraParameters(noise_std=4.0, blur_sigma_px=1.0),
                               TABLE1.length_m)
     frames = []
@@ -217,7 +233,8 @@ class LockStep:
     """Frames to estimator processes one at a time: the next frame once every estimator has
     answered this one, with an angle (on /<ns>/actuator/angle) or a rejection (its running
     count on /<ns>/angle_estimator/rejected_frames). Stamps 1 s apart: the geometry gate's
-    rate limit allows any move, each frame is judged on its own."""
+    rate limit allows any move, each frame is judged on its own.
+    """
 
     def __init__(self, probe, namespaces, topic):
         self.probe, self.namespaces, self.stamp_s = probe, namespaces, 100
@@ -238,7 +255,8 @@ class LockStep:
     def warm_up(self, msg, timeout_s=30.0) -> None:
         """Send `msg` each second until every estimator answered (the first frames may reach a
         reader that has not matched the writer yet), then until no answer came for 0.5 s, so
-        that no late answer to a copy is taken for the answer to the next frame."""
+        that no late answer to a copy is taken for the answer to the next frame.
+        """
         def answered():
             return all(self._answers(ns) for ns in self.namespaces)
 
@@ -290,7 +308,8 @@ def probe():
 
 def test_distractors_and_bad_frames_never_give_a_wrong_angle(probe, tmp_path):
     """Every published angle within 0.05 rad of the truth for both methods; the bad frames
-    rejected and counted, and the frame after each measured (the estimator recovers)."""
+    rejected and counted, and the frame after each measured (the estimator recovers).
+    """
     frames = _distractor_frames()
     warm_up = _image_msg(CameraRenderer(CameraParameters(), TABLE1.length_m).render(0.0).image)
     estimators = [NodeProcess(method, node_argv(
@@ -340,7 +359,8 @@ def test_a_controller_that_never_gets_an_angle_sends_0_pa_once_after_its_grace(p
     """No estimator: nothing for startup_grace_s, then one 0 Pa and a warning. Timed from
     the start of the controller's process (its start-up included). If the probe matched only
     after the grace (a loaded machine: start-up and discovery), the 0 Pa may have gone out
-    unseen: then again, in a namespace of its own, with twice the grace (up to 4 times)."""
+    unseen: then again, in a namespace of its own, with twice the grace (up to 4 times).
+    """
     for attempt, grace_s in enumerate((GRACE_S, 2 * GRACE_S, 4 * GRACE_S)):
         topic = f'/grace{attempt}/{topics.PRESSURE_CMD}'
         controller = NodeProcess(f'controller_grace{attempt}', node_argv(
@@ -370,7 +390,8 @@ def test_a_controller_that_never_gets_an_angle_sends_0_pa_once_after_its_grace(p
 
 def test_an_error_that_escapes_a_callback_stops_the_node_with_0_pa(probe, tmp_path):
     """run_node's error path over a process (a test node; the project's nodes catch their own
-    callback errors): on_shutdown publishes 0 Pa, one line on stderr, exit code 1."""
+    callback errors): on_shutdown publishes 0 Pa, one line on stderr, exit code 1.
+    """
     from std_msgs.msg import Empty
     node = NodeProcess('raising', [sys.executable, str(HERE / 'fault_raising_node.py'),
                                    '--ros-args', '-r', '__ns:=/raising'], tmp_path)
@@ -416,7 +437,8 @@ def _statuses(msg):
 class Loop:
     """plant, estimator and controller as processes with their defaults, closed over DDS;
     the probe publishes the 3.0 rad reference as the experiment runner does (latched, and
-    again every 0.5 s) and records what the nodes publish."""
+    again every 0.5 s) and records what the nodes publish.
+    """
 
     NODES = {'plant': ('plant_sim', 'plant'), 'estimator': ('angle_estimator', 'estimator'),
              'controller': ('operator_controller', 'controller')}
@@ -441,7 +463,8 @@ class Loop:
 
     def tracking(self) -> bool:
         """Closed and at the reference: the last samples of the true angle, all arrived after
-        the last (re)start, within the band, and a command in the last 0.5 s."""
+        the last (re)start, within the band, and a command in the last 0.5 s.
+        """
         started_s = max(n.started_s for n in self.nodes.values())
         recent = self.truth[-TRACK_SAMPLES:]
         return (len(recent) == TRACK_SAMPLES and recent[0][0] > started_s
@@ -486,13 +509,15 @@ class Loop:
 
     def chamber_times(self, since_s: float, held_pa: float):
         """Arrival times of the first chamber pressures after since_s below 99 % (falling) and
-        below 1 % (empty) of held_pa."""
+        below 1 % (empty) of held_pa.
+        """
         return (self.chamber.first_time(lambda p: p < 0.99 * held_pa, since_s),
                 self.chamber.first_time(lambda p: p < 0.01 * held_pa, since_s))
 
     def stalls(self, since_s: float) -> str:
         """For a timing failure: the longest frame interval the plant reported since since_s
-        (a stalled process) and the machine's load."""
+        (a stalled process) and the machine's load.
+        """
         gaps = [float(s['frame_interval_max_s']) for t, v in self.diagnostics if t > since_s
                 for name, s in v.items() if name.endswith('plant: simulated plant')]
         load = open('/proc/loadavg').read().split()[:3]
@@ -521,7 +546,8 @@ def loop(probe, tmp_path_factory):
 
 def _change_size_and_resume(loop, widths, width, height, scale):
     """Set the plant's image size; at most 2 of the new frames rejected, none after the third,
-    and right angles from then on. What happened, in words."""
+    and right angles from then on. What happened, in words.
+    """
     changed_s = time.monotonic()
     loop.probe.set_parameters('/plant', width_px=width, height_px=height,
                               scale_px_per_m=DEFAULT_SCALE_PX_PER_M * scale)
@@ -541,7 +567,8 @@ def _change_size_and_resume(loop, widths, width, height, scale):
 
 def test_a_new_image_size_at_run_time_angles_resume_within_3_frames_and_the_loop_tracks(loop):
     """Case 2 with the loop closed (test_est_process.py does it with the plant alone, raw and
-    compressed): the plant's camera goes to 320x240 (half the scale) and back."""
+    compressed): the plant's camera goes to 320x240 (half the scale) and back.
+    """
     loop.ensure_tracking()
     window_s = time.monotonic()
     report = []
@@ -637,7 +664,8 @@ def test_the_controller_stopped_by_sigint_sends_0_pa_at_once_and_the_plant_follo
 def test_a_rogue_publisher_is_clamped_to_the_cap_and_nan_is_no_command(loop):
     """No controller; the test publishes 90 kPa at 20 Hz: the chamber stays at the plant's
     cap min(safety_cap_pa, regulator_max_pa). Then NaN at 20 Hz: ignored (no command), so the
-    plant falls to 0 Pa one command timeout after the last finite command."""
+    plant falls to 0 Pa one command timeout after the last finite command.
+    """
     for name in ('plant', 'estimator'):
         if not loop.nodes[name].alive:
             loop.nodes[name].start()

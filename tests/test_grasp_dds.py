@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """A grasp over DDS: plant (with an object), angle estimator and grasp node as processes.
 
 The real executables, as a user starts them: `plant_sim plant` with a rigid
@@ -138,7 +152,8 @@ def test_grasp_over_dds(ros_context, tmp_path):
 
 def test_grasp_node_killed_mid_grip_vents_the_chamber(ros_context, tmp_path):
     """SIGKILL of the grasp node while it holds 0.5 mN: the plant's command timeout (0.5 s)
-    brings the setpoint to 0 Pa; the chamber and the force follow."""
+    brings the setpoint to 0 Pa; the chamber and the force follow.
+    """
     import rclpy
     context, executor, spin_until = ros_context
     node = rclpy.create_node('grasp_kill_probe', context=context)

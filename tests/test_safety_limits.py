@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Safety limits that no parameter, restart or tool can lift (docs/safety.md, section 6).
 
 Two closed loops over real processes, each in a namespace of its own:
@@ -232,7 +246,8 @@ def test_no_run_time_update_lifts_a_pressure_limit(sim):
 def _restart_peak(loop, name, after_start=lambda: None):
     """Kill `name` with SIGKILL once the loop tracks, wait until the loop has noticed (the
     plant: the controller's watchdog sends 0 Pa; the regulator: the plant's timeout empties the
-    actuator), start it again; the peak true angle after the restart, and when."""
+    actuator), start it again; the peak true angle after the restart, and when.
+    """
     loop.ensure_tracking()
     held_pa = loop.chamber.last()
     killed_s = loop.nodes[name].send(signal.SIGKILL)
@@ -335,7 +350,8 @@ STOP_WITHIN_S = 1.0
 
 class ForeignTraffic:
     """What other graphs in the domain send: their /clock (other times, jumping back and forth),
-    frames, angles and commands on the root namespace's topics, at their rates."""
+    frames, angles and commands on the root namespace's topics, at their rates.
+    """
 
     def __init__(self, probe):
         self.clock = probe.publisher(Clock, topics.CLOCK, CLOCK_PUB_QOS)
@@ -360,7 +376,8 @@ class ForeignTraffic:
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tmp_path, sig):
     """The graph runs on the probe's /clock (100 Hz) in a namespace while another graph's
-    traffic (its /clock too) fills the domain; the signal goes to every node at once."""
+    traffic (its /clock too) fills the domain; the signal goes to every node at once.
+    """
     ns = '/safety_stop'
     with probe.scope():
         clock = probe.publisher(Clock, f'{ns}/clock', CLOCK_PUB_QOS)
@@ -404,7 +421,8 @@ def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tm
 def _dump_and_load(loop, node: str):
     """`ros2 param dump` then `ros2 param load` through the parameter services: get every
     parameter, set every one back; the names refused and whether each refused one is
-    read-only."""
+    read-only.
+    """
     client = AsyncParameterClient(loop.probe.node, f'{loop.ns}/{node}')
     assert loop.probe.spin_until(client.services_are_ready, 30.0), f'no parameters: {node}'
 
@@ -416,7 +434,8 @@ def _dump_and_load(loop, node: str):
     dump = {n: parameter_value_to_python(v) for n, v in zip(names, values)}
     results = call(client.set_parameters([Parameter(n, value=v) for n, v in dump.items()]))
     refused = [n for n, r in zip(dump, results.results) if not r.successful]
-    read_only = {d.name: d.read_only for d in call(client.describe_parameters(refused)).descriptors}
+    described = call(client.describe_parameters(refused)).descriptors
+    read_only = {d.name: d.read_only for d in described}
     return dump, refused, read_only
 
 
@@ -450,7 +469,8 @@ def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
 
 def test_diagnostics_name_their_hardware_and_string_choices_are_constraints(sim):
     """Every node's /diagnostics has a hardware_id; a string parameter's choices are in its
-    descriptor's additional_constraints (what `ros2 param describe` shows)."""
+    descriptor's additional_constraints (what `ros2 param describe` shows).
+    """
     sim.ensure_tracking()
     since = time.monotonic()
     ids = {node: None for node in ('plant', 'estimator', 'controller')}
@@ -503,7 +523,8 @@ def test_the_compressed_topic_is_advertised_only_when_enabled(probe, tmp_path, c
 def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(probe, tmp_path,
                                                                              sig):
     """The Python signal handler cannot run while the main thread waits in C (here a callback
-    that waits 30 s in rcl_wait): the signal thread stops the node."""
+    that waits 30 s in rcl_wait): the signal thread stops the node.
+    """
     ns = f'/safety_blocked_{signal.Signals(sig).name.lower()}'
     node = NodeProcess('blocking', [sys.executable, str(HERE / 'blocking_node.py'),
                                     '--ros-args', '-r', f'__ns:={ns}'], tmp_path)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The closed loop on the plant's simulation time: plant, estimator, controller as processes.
 
 A workspace test: it runs the executables of three packages (plant_sim,
@@ -123,6 +137,8 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
     # The plant's timeout did not trip once the loop ran (a start-up one may, on a loaded
     # machine, while the estimator is not keeping up yet).
     assert 'no pressure command' not in output['plant'][logged:], output['plant']
-    print(f'closed loop on simulated time: tracked {reference} rad at {speeds[-1]:.2f}x real time, '
-          f'controller period {periods[-1]} s, {len(pressure_cmds)} commands, {len(angles)} angles, '
+    print(f'closed loop on simulated time: tracked {reference} rad at {speeds[-1]:.2f}x real '
+          'time, '
+          f'controller period {periods[-1]} s, {len(pressure_cmds)} commands, '
+          f'{len(angles)} angles, '
           f'{clocks[-1][1]:.2f} s simulated', file=sys.stderr)

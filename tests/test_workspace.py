@@ -1,5 +1,20 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Workspace-level checks: every package is a real ament_python package and
-every executable resolves and runs the way `ros2 run` would start it."""
+every executable resolves and runs the way `ros2 run` would start it.
+"""
 
 import ast
 import configparser
@@ -32,7 +47,8 @@ THIRD_PARTY = {
     'zstandard': 'mcap-ros2-support',
     'rclpy': 'rclpy', 'rcl_interfaces': 'rcl_interfaces',
     'ament_index_python': 'ament_index_python', 'launch': 'launch', 'launch_ros': 'launch_ros',
-    'std_msgs': 'std_msgs', 'sensor_msgs': 'sensor_msgs', 'builtin_interfaces': 'builtin_interfaces',
+    'std_msgs': 'std_msgs', 'sensor_msgs': 'sensor_msgs',
+    'builtin_interfaces': 'builtin_interfaces',
     'diagnostic_msgs': 'diagnostic_msgs', 'rosgraph_msgs': 'rosgraph_msgs',
     'test_msgs': 'test_msgs', 'std_srvs': 'std_srvs', 'geometry_msgs': 'geometry_msgs',
     'catkin_pkg': 'python3-catkin-pkg',
@@ -114,11 +130,13 @@ def _imported_top_levels(paths):
 @pytest.mark.parametrize('pkg_dir', PACKAGE_DIRS, ids=PACKAGE_NAMES)
 def test_declared_dependencies_cover_imports(pkg_dir):
     """What the code imports from the workspace, ROS or pip is declared in package.xml with
-    its rosdep key, so `rosdep install --from-paths src` leaves nothing missing."""
+    its rosdep key, so `rosdep install --from-paths src` leaves nothing missing.
+    """
     package = parse_package(str(pkg_dir / 'package.xml'))
     run_deps = {d.name for d in package.exec_depends + package.build_export_depends}
     test_deps = run_deps | {d.name for d in package.test_depends}
-    code = sorted((pkg_dir / package.name).rglob('*.py')) + sorted((pkg_dir / 'launch').glob('*.py'))
+    code = (sorted((pkg_dir / package.name).rglob('*.py'))
+            + sorted((pkg_dir / 'launch').glob('*.py')))
     tests = sorted((pkg_dir / 'test').rglob('*.py'))
     for files, declared, kind in ((code, run_deps, 'exec_depend'),
                                   (tests, test_deps, 'test_depend or exec_depend')):
@@ -187,7 +205,8 @@ def test_share_files_installed(pkg_dir):
 def help_runs():
     """`<executable> --help` of every console script, four at a time (each is an interpreter
     importing its package: side by side they take a fraction of the time):
-    (package, executable) -> (path, future of its CompletedProcess)."""
+    (package, executable) -> (path, future of its CompletedProcess).
+    """
     import concurrent.futures
 
     from actuator_ros_utils.executables import resolve_executable
@@ -234,8 +253,55 @@ def test_ros2_run_script_execs_like_ros2_run():
 
 
 
-def test_code_has_no_undefined_names_or_unused_imports():
-    result = subprocess.run(['ruff', 'check', '--select', 'F,E9', '--no-cache', 'src', 'tests',
-                             'benchmarks', 'conftest.py'], cwd=WORKSPACE, capture_output=True,
-                            text=True, timeout=120)
+def test_code_passes_the_ament_lint_rules():
+    """pyflakes, pycodestyle at 99 columns and pep257 docstrings as ament_flake8 and
+    ament_pep257 check them, configured once in ruff.toml (ruff is pinned).
+    """
+    result = subprocess.run(['ruff', 'check', '--no-cache', 'src', 'tests', 'benchmarks',
+                             'conftest.py'], cwd=WORKSPACE, capture_output=True, text=True,
+                            timeout=120)
     assert result.returncode == 0, result.stdout[-4000:]
+
+
+#: The Apache-2.0 header every package.xml's license asks for, in the form ament_copyright
+#: recognises (its apache2 file header template; an SPDX line alone it does not identify).
+LICENSE_HEADER = """# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+"""
+# until the controller branch lands: the files its rewrite owns carry no header yet
+LICENSE_PENDING = re.compile(
+    r'^(src/operator_controller/'
+    r'|src/actuator_bringup/actuator_bringup/(analysis|controller_study|plant_set|'
+    r'robust_stability|robustness_map|run_report|controller_report|experiment)\.py$'
+    r'|src/actuator_bringup/test/test_bringup_(analysis|controller_study|experiment|'
+    r'reference_plan|robustness_map|staircase)\.py$'
+    r'|src/plant_sim/plant_sim/(closed_loop|parameters|plant_node|staircase|uncertainty)\.py$'
+    r'|src/plant_sim/test/test_plant_(node|uncertainty)\.py$'
+    r'|benchmarks/(bench_controller|bench_robustness.*|tune_robust)\.py$)')
+LICENSED = sorted(str(p.relative_to(WORKSPACE)) for tree in ('src', 'tests', 'benchmarks')
+                  for p in (WORKSPACE / tree).rglob('*.py'))
+
+
+@pytest.mark.parametrize('path', [p for p in LICENSED if not LICENSE_PENDING.search(p)])
+def test_every_python_file_has_the_license_header(path):
+    lines = (WORKSPACE / path).read_text().splitlines(keepends=True)
+    while lines and lines[0].startswith('#!'):
+        lines.pop(0)
+    assert ''.join(lines).startswith(LICENSE_HEADER), f'{path}: no Apache-2.0 header first'
+
+
+def test_the_pending_license_list_names_only_files_of_the_controller_branch():
+    pending = [p for p in LICENSED if LICENSE_PENDING.search(p)]
+    assert pending and all(p.startswith(('src/operator_controller/', 'src/actuator_bringup/',
+                                         'src/plant_sim/', 'benchmarks/')) for p in pending)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Test support shared by every test of the workspace: bounded polling, processes that are
 always stopped, a private ROS domain, scratch directories.
 
@@ -100,7 +114,8 @@ def reserve_domain():
 def clean_dead_shm() -> int:
     """Remove the Fast DDS shared-memory files of dead participants (what every runner
     start does: actuator_bringup.cleanup, files of living participants are kept), so a
-    session does not start among stale, locked ports; how many files went (0 without it)."""
+    session does not start among stale, locked ports; how many files went (0 without it).
+    """
     try:
         from actuator_bringup.cleanup import clean_shm
         return len(clean_shm().removed)
@@ -110,7 +125,8 @@ def clean_dead_shm() -> int:
 
 def isolate_dds(environ, domain_id: str) -> None:
     """Put `environ` (os.environ for the session) on `domain_id`, localhost discovery only,
-    with the shared-memory Fast DDS profile that carries camera frames between processes."""
+    with the shared-memory Fast DDS profile that carries camera frames between processes.
+    """
     environ['ROS_DOMAIN_ID'] = str(domain_id)
     environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     environ.pop('ROS_LOCALHOST_ONLY', None)
@@ -130,7 +146,8 @@ def adopt(process):
 
 def start(argv, log_path, env=None, name=None):
     """Start `argv` as the runner starts a node (actuator_bringup.processes.ManagedProcess:
-    own session, output to `log_path`, SIGTERM if this process dies) and register it."""
+    own session, output to `log_path`, SIGTERM if this process dies) and register it.
+    """
     from actuator_bringup.processes import ManagedProcess
     log_path = pathlib.Path(log_path)
     proc = ManagedProcess(name or log_path.stem, argv,
@@ -140,14 +157,16 @@ def start(argv, log_path, env=None, name=None):
 
 def stop_process(process, timeout_s: float = 10.0, interrupt: bool = False):
     """Stop a Popen or ManagedProcess: SIGINT (if `interrupt`), SIGTERM, then SIGKILL, each
-    stage waiting up to `timeout_s`. Returns the exit code; safe on one that already ended."""
+    stage waiting up to `timeout_s`. Returns the exit code; safe on one that already ended.
+    """
     return stop_all([process], timeout_s, interrupt)[0]
 
 
 def stop_all(processes, timeout_s: float = 10.0, interrupt: bool = True) -> list:
     """Stop several at once (each stage goes to all still running, then waits for them):
     SIGINT first if `interrupt` (Ctrl-C, as a launch sends it), SIGTERM, SIGKILL.
-    Returns their exit codes in order."""
+    Returns their exit codes in order.
+    """
     from actuator_ros_utils.processes import escalate
     popens = [getattr(p, 'proc', p) for p in processes]
     stages = ((signal.SIGINT, timeout_s),) if interrupt else ()
@@ -174,7 +193,8 @@ def reap() -> list:
 
 class Processes:
     """The processes of one test: `start` registers, `stop_all` (the fixture's teardown)
-    stops every one still running, `output` gives each log's tail for an assertion text."""
+    stops every one still running, `output` gives each log's tail for an assertion text.
+    """
 
     def __init__(self, log_dir):
         self.log_dir = pathlib.Path(log_dir)
@@ -218,7 +238,8 @@ def log_tail(path, chars: int = 2000) -> str:
 # ---- scratch directories -------------------------------------------------------------------
 def scratch_dir(prefix: str, parent=None) -> pathlib.Path:
     """A new directory (e.g. under /dev/shm for shared-memory tests); remove with
-    remove_tree. For ordinary files pytest's tmp_path is the place."""
+    remove_tree. For ordinary files pytest's tmp_path is the place.
+    """
     return pathlib.Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
 
 

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """DDS set-up of a benchmark's processes: an own domain, localhost discovery, the profile.
 
 No rclpy import: the environment and the child processes only.
@@ -29,7 +43,8 @@ def dds_env(profile=True, domain=None) -> dict:
 
 def json_out(proc: subprocess.Popen, timeout_s: float) -> dict:
     """The last JSON line a child printed on stdout (killed after timeout_s); RuntimeError if
-    it printed none, with the end of its stderr."""
+    it printed none, with the end of its stderr.
+    """
     try:
         out, err = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:

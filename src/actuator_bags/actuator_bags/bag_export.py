@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Numeric topics of a bag as time series and CSV (no rclpy).
 
 Exported are the topics whose type is a std_msgs number (`Float64`,
@@ -47,7 +61,7 @@ class Signals:
 
 
 def relative_name(topic: str, namespace: str = '') -> str:
-    """A recorded topic name relative to `namespace` ('/arm1/actuator/angle' -> 'actuator/angle')."""
+    """A topic name relative to `namespace` ('/arm1/actuator/angle' -> 'actuator/angle')."""
     prefix = namespace.strip('/') + '/' if namespace.strip('/') else ''
     name = topic.lstrip('/')
     return name[len(prefix):] if prefix and name.startswith(prefix) else name
@@ -83,7 +97,8 @@ def load_signals(bag_dir, name: str | None = None, t0_topics=(), types=NUMBER_TY
             values.append(value)
         mismatches = bag.count_mismatches(read, chosen)
     if not any(s for s, _ in raw.values()):
-        raise NothingToExport(f'{bag_dir}: its number topics ({", ".join(sorted(chosen))}) hold no '
+        raise NothingToExport(f'{bag_dir}: its number topics ({", ".join(sorted(chosen))}) '
+                              'hold no '
                        'messages')
     firsts = {t: s[0] for t, (s, _) in raw.items() if s}
     t0 = next((firsts[relative_name(t, namespace)] for t in t0_topics
@@ -109,7 +124,8 @@ _NUMBER = re.compile(r'[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?')
 
 def csv_cell(text: str) -> str:
     """A cell a spreadsheet shows as text: one that would start a formula (=, +, -, @, tab,
-    CR; OWASP's list) and is not a plain number gets a leading apostrophe."""
+    CR; OWASP's list) and is not a plain number gets a leading apostrophe.
+    """
     text = str(text)
     if text[:1] in ('=', '+', '-', '@', '\t', '\r') and not _NUMBER.fullmatch(text):
         return "'" + text

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """rosbag2 bag layout shared by every bag tool (no rclpy).
 
 A bag is a directory holding `metadata.yaml` and one or more storage files
@@ -61,7 +75,8 @@ class BagError(RuntimeError):
 class RefusedBag(BagError):
     """A bag that would make a tool read or write outside it (a path leaving the bag, a
     symbolic link) or do unbounded work (YAML aliases, sizes, decompression bombs): refused
-    in one line, exit code 2."""
+    in one line, exit code 2.
+    """
 
     exit_code = 2
 
@@ -126,7 +141,8 @@ class BagMetadata:
 
 def full_type_name(msgtype: str) -> str:
     """A type name as rosbag2's typesupport lookup reads it: `pkg/Type` is `pkg/msg/Type`
-    (rosbag2_cpp's extract_type_identifier), every other form is left as it is."""
+    (rosbag2_cpp's extract_type_identifier), every other form is left as it is.
+    """
     parts = str(msgtype).split('/')
     return f'{parts[0]}/msg/{parts[1]}' if len(parts) == 2 and all(parts) else str(msgtype)
 
@@ -185,7 +201,8 @@ def qos_from_values(history: int, depth: int, reliability: int, durability: int,
 def parse_offered_qos(value) -> list:
     """offered_qos_profiles (v9 list, or the YAML string of v4-v8 and of storage files)
     -> list of rosbags Qos; [] when empty or unreadable (QoS is advisory). A string is
-    parsed with bounded work (load_yaml) before rosbags normalises the profiles."""
+    parsed with bounded work (load_yaml) before rosbags normalises the profiles.
+    """
     if not value:
         return []
     try:
@@ -198,13 +215,15 @@ def parse_offered_qos(value) -> list:
 
 def dump_yaml(data) -> str:
     """Block-style YAML with keys in the given order, one line per scalar (the long
-    RIHS01 hashes stay on their key's line, as rosbag2 writes them)."""
+    RIHS01 hashes stay on their key's line, as rosbag2 writes them).
+    """
     return yaml.safe_dump(data, default_flow_style=False, sort_keys=False, width=4096)
 
 
 def offered_qos_yaml(profiles) -> str:
     """The offered QoS as the YAML string Jazzy stores next to each topic in a storage file
-    (mcap channel metadata `offered_qos_profiles`, sqlite3 `topics.offered_qos_profiles`)."""
+    (mcap channel metadata `offered_qos_profiles`, sqlite3 `topics.offered_qos_profiles`).
+    """
     profiles = list(profiles)
     return dump_yaml(dump_qos_v9(profiles)).rstrip('\n') if profiles else ''
 
@@ -228,7 +247,8 @@ def compose_metadata(storage: str, files: list, topics: list,
                      distro: str | None = None) -> dict:
     """The `rosbag2_bagfile_information` dict for these files and topics, keys in
     the order rosbag2 Jazzy writes them; `compression` a compression.Compression
-    (None: not compressed); `distro` the ROS distro (None: this one's)."""
+    (None: not compressed); `distro` the ROS distro (None: this one's).
+    """
     counts = {}
     for info in files:
         for name, count in info.topic_counts.items():
@@ -274,7 +294,8 @@ def embedded_metadata_text(info: dict) -> str:
     """The metadata as a storage file embeds it (mcap `rosbag2` metadata record's
     `serialized_metadata`, sqlite3 `metadata` table): the bare map, as rosbag2's
     `YAML::convert<BagMetadata>::encode` writes it and `decode` reads it (`version` first,
-    no `rosbag2_bagfile_information` key)."""
+    no `rosbag2_bagfile_information` key).
+    """
     return dump_yaml(info)
 
 
@@ -283,7 +304,8 @@ def write_inside(target: Path, fill) -> None:
     """Create `target` (in the bag directory) as a new file written by `fill(stream)`: a
     temporary file created exclusively beside it (O_EXCL, a name nobody can foresee), then
     renamed over `target` (a symbolic link there is replaced, never followed). The
-    temporary file is removed if anything fails."""
+    temporary file is removed if anything fails.
+    """
     target = Path(target)
     fd, tmp = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.tmp', dir=target.parent)
     try:
@@ -301,7 +323,8 @@ def write_inside(target: Path, fill) -> None:
 def create_exclusive(folder: Path, names) -> tuple:
     """(path, open binary stream) of the first name in `names` that does not exist in
     `folder`, created exclusively (O_CREAT|O_EXCL: a symbolic link of that name, even a
-    dangling one, counts as existing and is never followed)."""
+    dangling one, counts as existing and is never followed).
+    """
     for name in names:
         path = Path(folder) / name
         try:
@@ -331,7 +354,8 @@ def open_inside(path: Path, what='file'):
 
 def inside(bag_dir: Path, relative, what='storage file') -> Path:
     """The path a name from metadata.yaml gives inside the bag; RefusedBag if it leaves the
-    bag (absolute, `..`, empty) or passes a symbolic link."""
+    bag (absolute, `..`, empty) or passes a symbolic link.
+    """
     text = str(relative)
     pure = PurePath(text)
     if not text or pure.is_absolute() or '..' in pure.parts or '\0' in text:
@@ -359,7 +383,8 @@ def write_metadata(bag_dir: Path, info: dict) -> Path:
 # -- YAML with bounded work ---------------------------------------------------------------------
 class _BoundedLoader(yaml.SafeLoader):
     """PyYAML's safe loader without aliases (an alias bomb costs exponential work) or tags
-    beyond YAML's own, and with nesting capped."""
+    beyond YAML's own, and with nesting capped.
+    """
 
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
@@ -387,7 +412,8 @@ _BoundedLoader.add_constructor(None, _refuse_tag)
 
 def load_yaml(text: str, where):
     """Parse YAML text with bounded work; RefusedBag (aliases, tags, depth) or BagError (not
-    YAML) in one line naming `where`."""
+    YAML) in one line naming `where`.
+    """
     try:
         return yaml.load(text, Loader=_BoundedLoader)  # noqa: S506 - a SafeLoader subclass
     except RefusedBag as exc:
@@ -401,7 +427,8 @@ def load_yaml(text: str, where):
 
 def read_metadata(bag_dir: Path) -> dict:
     """The `rosbag2_bagfile_information` dict of a bag; BagError if missing or broken,
-    RefusedBag if metadata.yaml is a symbolic link, too large or a YAML bomb."""
+    RefusedBag if metadata.yaml is a symbolic link, too large or a YAML bomb.
+    """
     path = Path(bag_dir) / 'metadata.yaml'
     if not Path(bag_dir).is_dir():
         raise BagError(f'{bag_dir} is not a bag: no such directory')
@@ -457,6 +484,7 @@ def parse_metadata(meta: dict, where='metadata.yaml') -> BagMetadata:
 def resolve_file(bag_dir: Path, relative: str) -> Path:
     """A storage file named by metadata: relative to the bag, or (older rosbag2, which
     wrote `<bag>/<file>`) by its name alone; RefusedBag for a path that leaves the bag or
-    a symbolic link (`inside`)."""
+    a symbolic link (`inside`).
+    """
     path = inside(bag_dir, relative)
     return path if path.exists() else inside(bag_dir, PurePath(str(relative)).name)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Reading bags: summary like `ros2 bag info`, messages in time order (no rclpy).
 
 `Bag` opens metadata.yaml and every storage file it lists, each file on its
@@ -60,7 +74,8 @@ class Bag:
 
     def _merge_topics(self) -> dict:
         """Topic name -> TopicInfo: type, QoS, hash as metadata.yaml recorded them, the
-        message definition (and what metadata lacks) from the storage files."""
+        message definition (and what metadata lacks) from the storage files.
+        """
         in_files = {}
         for storage in self.files:
             for name, topic in storage.topics.items():
@@ -92,7 +107,8 @@ class Bag:
 
     def messages(self, topics=None):
         """Every message (of `topics`, if given) of every file as RawMessage, in time order;
-        payloads of a message-compressed bag decompressed."""
+        payloads of a message-compressed bag decompressed.
+        """
         wanted = None if topics is None else set(topics)
         codec = MessageCodec(self.compression.format) if self.compression.per_message else None
         streams = [self._file_messages(i, f, wanted, codec) for i, f in enumerate(self.files)]
@@ -164,7 +180,8 @@ class BagSummary:
 
 def bag_summary(bag_dir) -> BagSummary:
     """Topics, types, counts, duration and size as metadata.yaml records them, and the
-    problems found comparing it with the storage files (their own counts)."""
+    problems found comparing it with the storage files (their own counts).
+    """
     bag_dir = Path(bag_dir)
     meta = parse_metadata(read_metadata(bag_dir), bag_dir / 'metadata.yaml')
     paths = [resolve_file(bag_dir, f) for f in meta.relative_file_paths]
@@ -186,7 +203,8 @@ def bag_summary(bag_dir) -> BagSummary:
 
 def _file_problems(bag_dir, meta, paths) -> list:
     """Counts in the storage files (their own statistics) that disagree with metadata.yaml.
-    Files compressed whole are decompressed one at a time into a temporary directory."""
+    Files compressed whole are decompressed one at a time into a temporary directory.
+    """
     try:
         compression_of(meta.compression_mode, meta.compression_format,
                        bag_dir / 'metadata.yaml')
@@ -244,7 +262,8 @@ def _stamp(ns: int) -> str:
 
 def format_summary(s: BagSummary, topic_names_only: bool = False) -> str:
     """The summary laid out as `ros2 bag info` prints it (times in UTC); service event
-    topics listed apart as services; then one `Warning:` line per problem found."""
+    topics listed apart as services; then one `Warning:` line per problem found.
+    """
     if topic_names_only:
         return '\n'.join(t.name for t in s.plain_topics)
     pad = 19
@@ -282,7 +301,8 @@ def raw_messages(bag_dir, topics=None):
 
 def decoded_messages(bag_dir, topics=None):
     """(topic, timestamp_ns, message object) in time order, decoded with rosbags' type
-    store from the definitions stored in the bag (Jazzy's types where none is stored)."""
+    store from the definitions stored in the bag (Jazzy's types where none is stored).
+    """
     from actuator_bags.message_types import typestore_for
     with Bag(bag_dir) as bag:
         wanted = bag.topics if topics is None else {n: bag.topics[n] for n in topics

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Rebuild metadata.yaml of a bag from its storage files, never destroying one (no rclpy).
 
 What `repair` (and `reindex`) do with each storage file of the bag: the
@@ -171,7 +185,8 @@ def _salvage_mcap(path: Path) -> _Scan:
 
 def _salvage_sqlite3(path: Path, work_dir: Path) -> _Scan:
     """Rows of a db3 that does not open read-only, read from a copy (with its journal,
-    so SQLite rolls back an interrupted transaction on the copy, never on the original)."""
+    so SQLite rolls back an interrupted transaction on the copy, never on the original).
+    """
     copy = work_dir / path.name
     shutil.copy2(path, copy)
     journal = False
@@ -221,7 +236,8 @@ def _salvage_sqlite3(path: Path, work_dir: Path) -> _Scan:
 def _fit_page_count(copy: Path) -> None:
     """A cut-off db3 (e.g. the readable part of a cut-off `.db3.zstd`): its header still
     counts the pages it had, and SQLite then calls the whole file malformed. On the copy,
-    make the header count the pages that are there, so the rows on them can be read."""
+    make the header count the pages that are there, so the rows on them can be read.
+    """
     try:
         with copy.open('r+b') as stream:
             header = stream.read(100)
@@ -239,7 +255,8 @@ def _fit_page_count(copy: Path) -> None:
 
 def _copy_aside(path: Path, suffix: str) -> str:
     """Copy `path` to `<name><suffix>[.N]` beside it, created exclusively (an existing name,
-    also a symbolic link, is never written through); returns the copy's name."""
+    also a symbolic link, is never written through); returns the copy's name.
+    """
     names = (f'{path.name}{suffix}' + (f'.{n}' if n else '') for n in range(1000))
     target, out = create_exclusive(path.parent, names)
     try:
@@ -256,7 +273,8 @@ def _write_recovered(scan: _Scan, target: Path, storage: str, embedded: str,
                      work_dir: Path) -> None:
     """Write the recovered messages as a complete file at `target` (written in the private
     work folder, then placed by `_place`); compressed whole if `target` is a `.zstd` name.
-    `embedded`: the metadata the file embeds."""
+    `embedded`: the metadata the file embeds.
+    """
     folder = Path(tempfile.mkdtemp(prefix='out-', dir=work_dir))
     tmp = folder / split_compressed_name(target)[0]
     try:
@@ -276,7 +294,8 @@ def _write_recovered(scan: _Scan, target: Path, storage: str, embedded: str,
 
 def _place(src: Path, target: Path) -> None:
     """Put a copy of `src` at `target`, compressed whole if `target` is a `.zstd` name: into
-    an exclusive temporary file beside `target`, renamed into place (write_inside)."""
+    an exclusive temporary file beside `target`, renamed into place (write_inside).
+    """
     packed = bool(split_compressed_name(target)[1])
 
     def fill(out):
@@ -290,7 +309,8 @@ def _place(src: Path, target: Path) -> None:
 
 def _decompressed(path: Path, work_dir: Path) -> tuple:
     """(decompressed copy in work_dir, '' or what is wrong with the compressed file); the
-    copy holds what decompressed before any damage."""
+    copy holds what decompressed before any damage.
+    """
     folder = work_dir / 'unpacked'         # not work_dir itself: sqlite3 salvage copies there
     folder.mkdir(exist_ok=True)
     copy = folder / split_compressed_name(path)[0]
@@ -309,7 +329,8 @@ def _decompressed(path: Path, work_dir: Path) -> tuple:
 def _candidates(bag_dir: Path) -> tuple:
     """(top-level storage files, compressed whole or not; unfinished ones in their folder;
     superseded ones). A compressed file whose uncompressed twin is next to it (what a
-    writer killed while compressing leaves) is superseded by the twin."""
+    writer killed while compressing leaves) is superseded by the twin.
+    """
     links = [p for p in bag_dir.iterdir() if p.is_symlink() and bag_storage_of(p)]
     top = [p for p in bag_dir.iterdir() if p.is_file() and not p.is_symlink()
            and bag_storage_of(p) and not p.name.startswith('.')]
@@ -334,7 +355,8 @@ def _candidates(bag_dir: Path) -> tuple:
 def _bag_compression(scans: list, previous: Compression) -> Compression:
     """What the files say: compressed whole if any file is kept as `.zstd`; message
     compression if every payload is a zstd frame (CDR starts with 0x00, never with zstd's
-    magic); no messages at all: what the previous metadata said."""
+    magic); no messages at all: what the previous metadata said.
+    """
     if any(s.info.stored_as for s in scans):
         return Compression('file', 'zstd')
     total = sum(s.payloads.total for s in scans)
@@ -350,7 +372,8 @@ def _merge_topics(scans: list, previous) -> list:
     """Topics of every file; the previous metadata's type name, serialization format, QoS
     and hash win where it recorded the same type (in any form rosbag2 reads: `pkg/Type` is
     `pkg/msg/Type`): the recorder knew the publishers' QoS better than the file may, and a
-    format the metadata names is what rosbag2 plays by."""
+    format the metadata names is what rosbag2 plays by.
+    """
     known = {t.name: t for t in previous.topics} if previous else {}
     topics = {}
     for scan in scans:
@@ -404,7 +427,8 @@ def repair_bag(bag_dir) -> RepairReport:
 
     def embed(scan, target):
         """What a rewritten file embeds: the metadata of that file (rosbag2's reader takes
-        counts and times from the storage itself)."""
+        counts and times from the storage itself).
+        """
         info = FileInfo(split_compressed_name(target)[0], scan.info.start_ns,
                         scan.info.end_ns, scan.info.message_count, dict(scan.info.topic_counts),
                         target.name if split_compressed_name(target)[1] else '')
@@ -477,7 +501,8 @@ def _healthy(previous, reports, files, counts, compression, previous_compression
              scans) -> bool:
     """True if metadata.yaml already says what the files hold: every file present is
     intact and listed, every listed file present, the counts and the compression agree,
-    and every topic of the files is in it (then `repair` changes nothing)."""
+    and every topic of the files is in it (then `repair` changes nothing).
+    """
     if previous is None or any(r.status != 'ok' for r in reports):
         return False
     listed = sorted(PurePath(p).name for p in previous.relative_file_paths)
@@ -504,7 +529,8 @@ def _embedded_facts(scans):
 def _repair_file(path: Path, bag_dir: Path, storage: str, packed: bool,
                  work_dir: Path, embed) -> tuple:
     """(FileReport, _Scan or None) for one storage file of the bag (module doc); `packed`:
-    the bag is compressed whole, so an unfinished file joins it compressed too."""
+    the bag is compressed whole, so an unfinished file joins it compressed too.
+    """
     in_place = path.parent == bag_dir
     compressed = bool(split_compressed_name(path)[1])
     target = bag_dir / (path.name + ('.zstd' if packed and not compressed and not in_place
@@ -546,14 +572,16 @@ def _repair_file(path: Path, bag_dir: Path, storage: str, packed: bool,
 
 def _stored_as(info: FileInfo, target: Path) -> None:
     """Name the file as the bag holds it: `files[].path` the storage file's own name,
-    `relative_file_paths` the `.zstd` one of a file compressed whole."""
+    `relative_file_paths` the `.zstd` one of a file compressed whole.
+    """
     info.path, fmt = split_compressed_name(target)
     info.stored_as = target.name if fmt else ''
 
 
 def _keep_previous_metadata(bag_dir: Path, new_text: str) -> str:
     """Copy metadata.yaml to metadata.yaml.bak[.N] (created exclusively) unless it says
-    what we write."""
+    what we write.
+    """
     path = bag_dir / 'metadata.yaml'
     if not path.is_file():
         return ''

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Writing rosbag2 bags split into files by duration or size (no rclpy).
 
 `SplitBagWriter` takes already serialized CDR messages (the recorder
@@ -177,7 +191,8 @@ class SplitBagWriter:
 
     def _fail(self, error: BagError):
         """Stop writing: keep what the open file holds (see the module doc), rewrite the
-        metadata for it, raise `error` (with a note if the metadata could not be written)."""
+        metadata for it, raise `error` (with a note if the metadata could not be written).
+        """
         self.failed = str(error)
         writer, self._writer = self._writer, None
         if writer is not None:
@@ -258,7 +273,8 @@ class SplitBagWriter:
     def _finish_split(self) -> None:
         """Close the open file and move it up next to metadata.yaml; in file compression
         mode compress it first (`<name>.zstd`, moved up before the original is removed, so
-        a kill at any point leaves a complete file for `repair`)."""
+        a kill at any point leaves a complete file for `repair`).
+        """
         src, split_dir = self._split_path(), self._split_dir()
         suffix = self.compression.suffix
         if suffix:

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Command-line helpers of the bag tools (no rclpy).
 
 Flag values are checked while parsing, as ros2bag's `check_positive_float`
@@ -100,6 +114,7 @@ def init_rclpy(program: str, args, **kwargs) -> None:
 
 def error(program: str, message) -> int:
     """One error line on stderr; returns the exit code: 2 for a refused bag (RefusedBag: a
-    path out of the bag, a symbolic link, a bomb), else 1."""
+    path out of the bag, a symbolic link, a bomb), else 1.
+    """
     print(f'{program}: {message}', file=sys.stderr, flush=True)
     return getattr(message, 'exit_code', 1)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Compressed bags as rosbag2 writes them (rosbag2_compression + its zstd plugin; no rclpy).
 
 `ros2 bag record --compression-mode message|file --compression-format zstd`
@@ -107,7 +121,8 @@ NONE = Compression()
 
 def compression_of(mode: str, fmt: str, where) -> Compression:
     """The Compression a metadata.yaml names (any case; '' and 'none' mean none);
-    BagError naming `where` for a mode or format this reader does not know."""
+    BagError naming `where` for a mode or format this reader does not know.
+    """
     mode = (mode or '').strip().lower() or 'none'
     if mode == 'none':
         return NONE
@@ -125,7 +140,8 @@ def compression_of(mode: str, fmt: str, where) -> Compression:
 # -- names -------------------------------------------------------------------------------------
 def split_compressed_name(name) -> tuple:
     """(storage file name, compression format or '') of a file name: `a_0.mcap.zstd` ->
-    ('a_0.mcap', 'zstd'), `a_0.db3` -> ('a_0.db3', '')."""
+    ('a_0.mcap', 'zstd'), `a_0.db3` -> ('a_0.db3', '').
+    """
     name = Path(name).name
     for fmt in FORMATS:
         if name.endswith('.' + fmt) and storage_of(name[:-len(fmt) - 1]):
@@ -166,7 +182,8 @@ class MessageCodec:
     def decompress(self, data, what='a message') -> bytes:
         """The payload of one frame; CorruptData (one line) if it is not an intact frame,
         RefusedBag if it would decompress past output_limit (the content size its header
-        claims, or what streaming it gives)."""
+        claims, or what streaming it gives).
+        """
         data = bytes(data)
         if not looks_compressed(data):
             raise CorruptData('not a zstd frame (no zstd magic number)')
@@ -202,7 +219,8 @@ class MessageCodec:
 
 class PayloadCheck:
     """How many message payloads are zstd frames, and which of those do not decompress:
-    what tells a message-compressed bag without metadata, and what `repair` reports."""
+    what tells a message-compressed bag without metadata, and what `repair` reports.
+    """
 
     def __init__(self):
         self.total = self.framed = 0
@@ -225,7 +243,8 @@ class PayloadCheck:
 
     def note(self, message_mode: bool) -> str:
         """What is wrong with the payloads of a file of a message-compressed bag ('' if all
-        decompress)."""
+        decompress).
+        """
         if not message_mode:
             return ''
         plain = self.total - self.framed
@@ -242,7 +261,8 @@ class PayloadCheck:
 # -- whole files -------------------------------------------------------------------------------
 def compress_stream(fin, fout, size: int) -> int:
     """Compress the `size` bytes of `fin` into `fout` (one zstd frame with content size, as
-    rosbag2's compress_uri writes, plus a checksum); returns the bytes written."""
+    rosbag2's compress_uri writes, plus a checksum); returns the bytes written.
+    """
     compressor = _zstandard().ZstdCompressor(level=ZSTD_LEVEL, write_checksum=True)
     return compressor.copy_stream(fin, fout, size=size, read_size=_CHUNK_BYTES,
                                   write_size=_CHUNK_BYTES)[1]
@@ -250,7 +270,8 @@ def compress_stream(fin, fout, size: int) -> int:
 
 def compress_file(src, dst) -> int:
     """Compress `src` into a new file `dst` (created exclusively); returns the bytes
-    written."""
+    written.
+    """
     src, dst = Path(src), Path(dst)
     with src.open('rb') as fin, dst.open('xb') as fout:
         written = compress_stream(fin, fout, src.stat().st_size)
@@ -263,7 +284,8 @@ def decompress_file(src, dst) -> int:
     """Decompress the zstd file `src` (one or more frames) into a new file `dst`; returns the
     bytes written. CorruptData if `src` is damaged or cut off, after writing to `dst`
     everything that decompressed before the damage (`repair` salvages from it); RefusedBag
-    if the output would pass output_limit (`dst` then holds what came before)."""
+    if the output would pass output_limit (`dst` then holds what came before).
+    """
     from actuator_bags.bag_format import open_inside
     zstd = _zstandard()
     decompressor = zstd.ZstdDecompressor()
@@ -301,7 +323,8 @@ def decompress_file(src, dst) -> int:
 
 class Scratch:
     """A private temporary directory (under $TMPDIR, never beside a bag) for decompressed
-    storage files; removed by close(), at the latest when the object is collected."""
+    storage files; removed by close(), at the latest when the object is collected.
+    """
 
     def __init__(self):
         self._dir = None
@@ -321,7 +344,8 @@ class Scratch:
     def decompress(self, path, label=None) -> Path:
         """Decompress a file-compressed storage file here; returns the decompressed copy.
         BagError (one line, naming `label` or the file) if it is damaged or the disk is full;
-        the partial output is removed then."""
+        the partial output is removed then.
+        """
         path = Path(path)
         name, _fmt = split_compressed_name(path)
         target = self.path / name
@@ -353,7 +377,8 @@ class Scratch:
 
 def open_bag_file(path, scratch: Scratch):
     """A read-only storage reader for one file a bag lists: a file compressed whole
-    (`.zstd`) is decompressed into `scratch` first; errors name the file of the bag."""
+    (`.zstd`) is decompressed into `scratch` first; errors name the file of the bag.
+    """
     path = Path(path)
     if split_compressed_name(path)[1]:
         copy = scratch.decompress(path, label=path)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Message types named by a bag: Python classes and definitions (no rclpy).
 
 A bag names its types as strings (`pkg/msg/Name`). A class is looked up only
@@ -58,7 +72,8 @@ def _interfaces(package: str) -> tuple:
 
 def split_type(msgtype: str) -> tuple:
     """'pkg/msg/Name' -> ('pkg', 'msg', 'Name'), also 'pkg/Name' (as rosbag2's typesupport
-    lookup reads a type without its middle part: a message); UnknownType otherwise."""
+    lookup reads a type without its middle part: a message); UnknownType otherwise.
+    """
     parts = str(msgtype).split('/')
     if len(parts) == 2:
         parts.insert(1, 'msg')
@@ -69,7 +84,8 @@ def split_type(msgtype: str) -> tuple:
 
 def _listed(files: frozenset, kind: str, name: str) -> bool:
     """Whether `kind/name` is an interface of these files (or a part of one: a service's
-    `Name_Event`, `Name_Request`; an action's `Name_Goal`, `Name_FeedbackMessage`, ...)."""
+    `Name_Event`, `Name_Request`; an action's `Name_Goal`, `Name_FeedbackMessage`, ...).
+    """
     for entry in files:
         folder, _, filename = entry.partition('/')
         base = filename.rsplit('.', 1)[0]
@@ -114,7 +130,8 @@ def _jazzy_store():
 
 def _register_installed(store, msgtype: str) -> None:
     """Register an installed type from its .msg file, then each type it needs that the
-    store lacks (rosbags names the first missing one in its error)."""
+    store lacks (rosbags names the first missing one in its error).
+    """
     from rosbags.typesys import TypesysError
     from rosbags.typesys.msg import get_types_from_msg
     package, kind, name = split_type(msgtype)
@@ -153,7 +170,8 @@ def describe_type(msgtype: str) -> tuple:
 
 def typestore_for(topics):
     """A rosbags type store that can decode these TopicInfo's types: Jazzy's types, the
-    definitions the bag stores, then installed .msg files."""
+    definitions the bag stores, then installed .msg files.
+    """
     from rosbags.typesys import get_types_from_idl, get_types_from_msg
     store = _jazzy_store()
     for topic in topics:

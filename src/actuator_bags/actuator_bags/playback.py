@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Timing and QoS of bag playback (no rclpy).
 
 Each message gets an absolute deadline on the monotonic clock,
@@ -132,7 +146,8 @@ def _compatibility_key(qos) -> tuple:
 
 def playback_qos(offered) -> tuple:
     """(OfferQos to publish with, warning or '') for a topic recorded with these offered
-    profiles (rosbags Qos), as rosbag2's player chooses (see the module doc)."""
+    profiles (rosbags Qos), as rosbag2's player chooses (see the module doc).
+    """
     offered = list(offered)
     if not offered:
         return OfferQos(), ''

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Bag playback over rclpy: the `Player` and `play(options)` behind `play`.
 
 The player opens the bag read-only (bag_reader.Bag), creates one publisher
@@ -183,7 +197,8 @@ class Player:
         """The bag time playback starts from: `starting_time` if it lies before the first
         message by at most the bag's duration (and MAX_LEAD_NS), else the first message
         (also when a wrong `starting_time` lies after it); a `starting_time` ignored is
-        one line (0, or years before the first message, would mean waiting silently)."""
+        one line (0, or years before the first message, would mean waiting silently).
+        """
         meta = self.bag.metadata
         lead = first_ns - meta.start_ns
         if lead <= 0 or not meta.message_count:

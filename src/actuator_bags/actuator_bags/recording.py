@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the recorder records and how it subscribes (no rclpy).
 
 `RecordOptions` holds what `record` was asked to do; `TopicSelection`
@@ -111,7 +125,8 @@ class TopicSelection:
 
 def subscription_qos(offers) -> tuple:
     """(reliable, transient_local) to request from publishers offering these
-    (reliability, durability) rmw values, as rosbag2 adapts its subscriptions."""
+    (reliability, durability) rmw values, as rosbag2 adapts its subscriptions.
+    """
     offers = list(offers)
     reliable = bool(offers) and all(r == RELIABLE for r, _ in offers)
     transient = bool(offers) and all(d == TRANSIENT_LOCAL for _, d in offers)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """One storage file of a bag, read or written on its own (no rclpy).
 
 mcap files go through the `mcap` library (chunk CRCs checked when present),
@@ -72,7 +86,8 @@ def channel_topic(channel, schema) -> TopicInfo:
 
 def open_storage(path, label=None) -> 'McapFile | Sqlite3File':
     """A read-only reader for a .mcap or .db3 file (BagError if it is neither). Errors name
-    `label` (default: the path), e.g. the compressed file a decompressed copy came from."""
+    `label` (default: the path), e.g. the compressed file a decompressed copy came from.
+    """
     storage = storage_of(path)
     if storage == 'mcap':
         return McapFile(path, label)
@@ -279,7 +294,8 @@ class Sqlite3File:
 def _embedded(text: str, label) -> dict | None:
     """Embedded metadata text -> the map rosbag2 decodes (the whole-document form this
     project wrote before is read too); None if there is none or it is not a map. A bomb in
-    it is refused as in metadata.yaml (RefusedBag)."""
+    it is refused as in metadata.yaml (RefusedBag).
+    """
     if not text:
         return None
     if len(text) > METADATA_MAX_BYTES:

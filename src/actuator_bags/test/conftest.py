@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Fixtures of the bag tool tests: the rosbag2 bags (copies) and small bags written here."""
 
 import pathlib
@@ -32,13 +46,13 @@ def _metadata_counts(bag_dir):
 
 @pytest.fixture(scope='session')
 def float_msg():
-    """float_msg(value) -> serialized std_msgs/Float64."""
+    """Serialized std_msgs/Float64 of `value`."""
     return _float_msg
 
 
 @pytest.fixture(scope='session')
 def metadata_counts():
-    """metadata_counts(bag_dir) -> {topic: count} as metadata.yaml says (plain YAML)."""
+    """{topic: count} of a bag as its metadata.yaml says (plain YAML)."""
     return _metadata_counts
 
 
@@ -65,7 +79,8 @@ def float_bag():
     """write(path, spacing_s, topics=('/a',), storage='mcap', qos=RELIABLE, types=None)
     -> offsets_s: Float64 messages value i at T0 + cumsum(spacing) on every topic (the
     k-th topic 1 ns after the (k-1)-th); `types` maps a topic to another type name, whose
-    payload is then a Float64 all the same (for types that are not installed)."""
+    payload is then a Float64 all the same (for types that are not installed).
+    """
     def write(path, spacing_s, topics=('/a',), storage='mcap', qos=RELIABLE, types=None,
               **writer_args):
         types = dict(types or {})

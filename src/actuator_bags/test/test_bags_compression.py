@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Compressed bags, as `ros2 bag record --compression-mode message|file` writes them.
 
 Read: the two compressed bags the real rosbag2 wrote among its test
@@ -65,7 +79,8 @@ def target_counts(name):
 @pytest.fixture
 def rosbag2_bag(tmp_path):
     """copy(name, with_metadata=True) -> a private copy of one of rosbag2's compressed
-    bags (its files as rosbag2 ships them, plus the target metadata.yaml if asked)."""
+    bags (its files as rosbag2 ships them, plus the target metadata.yaml if asked).
+    """
     def copy(name, with_metadata=True):
         target = tmp_path / name
         shutil.copytree(ROSBAG2 / name, target)
@@ -95,7 +110,8 @@ def float_msg(value):
 def write_compressed(path, storage, mode, n=40, flush_every=0, payload=float_msg,
                      **writer_args):
     """n messages on /a 0.1 s apart (split every 1 s unless told), compressed `mode`
-    ('none': not); returns the payloads."""
+    ('none': not); returns the payloads.
+    """
     writer = SplitBagWriter(path, storage, compression=Compression(mode, 'zstd'),
                             **{'max_duration_s': 1.0, **writer_args})
     writer.open()
@@ -155,7 +171,8 @@ def test_message_codec_round_trip_and_frames_rosbag2_wrote():
     conn = sqlite3.connect(f'file:{db3}?mode=ro&immutable=1', uri=True)
     try:
         blob = conn.execute("SELECT data FROM messages JOIN topics ON topics.id = topic_id "
-                            "WHERE topics.name = '/topic' ORDER BY timestamp LIMIT 1").fetchone()[0]
+                            "WHERE topics.name = '/topic' ORDER BY timestamp LIMIT 1"
+                            ).fetchone()[0]
     finally:
         conn.close()
     text = STORE.deserialize_cdr(codec.decompress(blob), STRING).data
@@ -255,7 +272,8 @@ def test_info_on_rosbag2s_compressed_bags(rosbag2_bag, name, capsys):
 def test_repair_of_rosbag2s_compressed_bags_keeps_files_and_compression(
         rosbag2_bag, name, with_metadata, capsys):
     """Without metadata.yaml (as rosbag2's own reindex test ships them) the compression is
-    found in the files: `.zstd` names, or payloads that are all zstd frames."""
+    found in the files: `.zstd` names, or payloads that are all zstd frames.
+    """
     bag_dir = rosbag2_bag(name, with_metadata)
     before = storage_digest(bag_dir)
     given = (bag_dir / 'metadata.yaml').read_bytes() if with_metadata else None
@@ -329,7 +347,8 @@ def test_round_trip_reads_back_with_three_readers(tmp_path, scratch_root, storag
 
 def test_message_mode_size_split_counts_compressed_bytes(tmp_path):
     """As rosbag2 splits by the storage file's size: what is stored, compressed."""
-    text = (lambda i: string_msg('a' * 20_000 + str(i)))
+    def text(i):
+        return string_msg('a' * 20_000 + str(i))
     for mode in ('none', 'message'):
         write_compressed(tmp_path / mode, 'mcap', mode, n=20, payload=text,
                          max_duration_s=None, max_size_bytes=100_000)
@@ -435,7 +454,8 @@ def test_an_unknown_compression_format_is_one_line_everywhere(tmp_path, float_ba
 
 def test_a_recording_killed_in_file_mode_is_repaired_compressed(tmp_path):
     """SIGKILL: the finished files are .zstd next to metadata.yaml, the open one plain in
-    its folder up to the last flush; repair adds it compressed like the others."""
+    its folder up to the last flush; repair adds it compressed like the others.
+    """
     bag_dir = tmp_path / 'bag'
     writer = SplitBagWriter(bag_dir, 'sqlite3', max_duration_s=1.0,
                             compression=Compression('file', 'zstd'))

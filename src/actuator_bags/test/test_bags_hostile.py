@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Hostile bags: a bag is data from a stranger, and no bag may turn a tool against its user.
 
 Each test is a bag built to make a tool write, create or read outside the
@@ -191,7 +205,8 @@ def run_exe(name, *args, timeout_s=20):
 @pytest.mark.parametrize('tool', ['info', 'export', 'repair', 'play'])
 def test_an_alias_bomb_is_refused_at_once(tmp_path, float_bag, tool):
     """It was: info and export ran on (about 20 MB/s) past 15 s; play and repair gave a
-    traceback. 10^9 file names in 1 kB of YAML."""
+    traceback. 10^9 file names in 1 kB of YAML.
+    """
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(5, 0.01))
     (bag / 'metadata.yaml').write_text(ALIAS_BOMB)
@@ -248,7 +263,8 @@ def _zstd_bomb(path, size):
                          ids=['info', 'export', 'repair'])
 def test_a_file_compression_bomb_is_refused(tmp_path, float_bag, tool, capsys):
     """It was: a 33,707-byte .mcap.zstd drove each tool to 1.1 GB. Here 128 MiB of zeros in
-    a few kB: refused at the limit (64 MiB floor, 1024:1)."""
+    a few kB: refused at the limit (64 MiB floor, 1024:1).
+    """
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(5, 0.01))
     storage_file(bag).unlink()
@@ -275,7 +291,8 @@ def _forged_frame(content_size):
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_a_forged_frame_header_is_refused_not_a_memory_error(tmp_path, storage, capsys):
     """It was: a MemoryError traceback (the header claimed 2^40 bytes for a 16-byte
-    message)."""
+    message).
+    """
     bag = tmp_path / 'bag'
     writer = SplitBagWriter(bag, storage)
     writer.open()
@@ -326,7 +343,8 @@ def _many_chunks(bag, storage='mcap', n=40):
 
 def test_one_corrupt_chunk_loses_only_its_messages(tmp_path, capsys):
     """It was: one flipped byte in a chunk made repair keep nothing after it (or drop the
-    file); now the chunk fails its CRC, is skipped, and every other chunk is read."""
+    file); now the chunk fails its CRC, is skipped, and every other chunk is read.
+    """
     from mcap.reader import make_reader
     bag = tmp_path / 'bag'
     _many_chunks(bag)
@@ -372,7 +390,8 @@ def test_counts_that_lie_are_warnings_and_play_reads_what_is_there(tmp_path, flo
 # -- repair never changes meaning ----------------------------------------------------------------
 def test_a_healthy_bag_is_left_byte_for_byte(tmp_path, float_bag, capsys):
     """It was: a healthy sqlite3 bag whose topics use `wrong_format` got `cdr` (and play then
-    published the bytes as CDR)."""
+    published the bytes as CDR).
+    """
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(5, 0.01), storage='sqlite3')
     set_meta(bag, lambda m: m['topics_with_message_count'][0]['topic_metadata'].update(
@@ -386,7 +405,8 @@ def test_a_healthy_bag_is_left_byte_for_byte(tmp_path, float_bag, capsys):
 
 def test_rebuilt_metadata_keeps_every_fact(tmp_path, float_bag, capsys):
     """A bag that must be rebuilt (a file not listed): formats, type names as written
-    (`pkg/Type`), QoS, hashes, custom data, distro and compression are kept."""
+    (`pkg/Type`), QoS, hashes, custom data, distro and compression are kept.
+    """
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(30, 0.01), storage='sqlite3', max_size_bytes=600,
               custom_data={'operator': 'me'})
@@ -491,7 +511,8 @@ def test_types_named_without_msg_play(tmp_path, float_bag, play_here):
 @pytest.mark.parametrize('lie', ['starting_time_0', 'stamp_years_later'])
 def test_play_does_not_wait_silently_on_lying_times(tmp_path, float_bag, play_here, lie):
     """It was: `starting_time: 0` (or one stamp years later) made play wait (for decades)
-    without a word."""
+    without a word.
+    """
     from actuator_bags.player import PlayOptions
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(4, 0.01))
@@ -518,7 +539,8 @@ def test_play_does_not_wait_silently_on_lying_times(tmp_path, float_bag, play_he
 def test_rosbag2_bags_play_every_message_after_repair_without_metadata(
         bag_copy, metadata_counts, play_here, name):
     """metadata.yaml removed, rebuilt by repair: every message plays, counts as rosbag2's
-    metadata.yaml said."""
+    metadata.yaml said.
+    """
     from actuator_bags.message_types import is_installed
     from actuator_bags.player import PlayOptions
     bag = bag_copy(name)
@@ -541,7 +563,8 @@ def test_rosbag2_bags_play_every_message_after_repair_without_metadata(
 # -- a write that fails ----------------------------------------------------------------------
 def _failing_sqlite3_writer(bag, journal_bytes):
     """A sqlite3 bag whose second write fails with a full disk, leaving a journal of these
-    bytes beside the open file (what SQLite leaves when the disk fills)."""
+    bytes beside the open file (what SQLite leaves when the disk fills).
+    """
     import errno
     writer = SplitBagWriter(bag, 'sqlite3')
     writer.open()
@@ -560,7 +583,8 @@ def _failing_sqlite3_writer(bag, journal_bytes):
 def test_a_full_disk_leaves_no_journal_outside_the_file_list(tmp_path):
     """It was: with the empty journal SQLite leaves, the db3 was moved up but not listed
     ("0 messages"), its journal left behind in the folder; now the empty journal is
-    removed and the file joins the bag with its committed rows."""
+    removed and the file joins the bag with its committed rows.
+    """
     from actuator_bags.bag_format import BagError
     bag = tmp_path / 'bag'
     writer = _failing_sqlite3_writer(bag, b'')

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`play`: order, timing, selection, loop and /clock measured on a subscriber; the
 executable's errors; pure timing and QoS rules.
 
@@ -36,7 +50,8 @@ def values(received, topic):
 @pytest.mark.parametrize('rate', [1.0, 2.0])
 def test_replay_keeps_order_and_timing(tmp_path, float_bag, play_here, rate):
     """Each message is received at or after its deadline (never early: a property load
-    cannot break), the typical one within a few ms of it, and delays do not add up."""
+    cannot break), the typical one within a few ms of it, and delays do not add up.
+    """
     spacing = np.random.default_rng(3).uniform(0.02, 0.08, size=39)   # 40 messages, ~2 s
     offsets = float_bag(tmp_path / 'bag', spacing)
     result, received, _ = play_here(PlayOptions(str(tmp_path / 'bag'), rate=rate))
@@ -123,7 +138,8 @@ def run_play(*args, timeout_s=60):
 def test_executable_plays_to_a_late_subscriber_and_names_what_it_skips(tmp_path, float_bag,
                                                                        ros_context):
     """A transient-local recording: the player's publisher keeps the messages, so the
-    subscriber gets all of them however late its side of discovery completes."""
+    subscriber gets all of them however late its side of discovery completes.
+    """
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64

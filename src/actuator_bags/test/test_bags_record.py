@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Process-level tests of `record`: the real executable, stopped by SIGINT/SIGTERM/SIGKILL.
 
 The publisher side counts what it published; a reliable publisher's
@@ -106,7 +120,8 @@ def recorder_subscription(node, topic):
 def test_stopped_recording_has_every_message_with_qos_adapted(tmp_path, publisher_node,
                                                               storage, sig, compression):
     """Compressed too: zstd on every 640x480 frame in the recorder's callback loses none;
-    in file mode the last file is compressed after the signal."""
+    in file mode the last file is compressed after the signal.
+    """
     node, spin_until = publisher_node
     latched = node.create_publisher(String, 'test_rec/latched', LATCHED)
     latched.publish(String(data='set before the recorder started'))
@@ -268,7 +283,8 @@ def test_use_sim_time_stamps_messages_with_clock_time(tmp_path, publisher_node):
 
 def test_a_full_disk_stops_the_sqlite3_recorder_with_one_line(tmp_path, publisher_node):
     """The recorder's files may not grow beyond 20 MB (RLIMIT_FSIZE; above the 16 MB
-    shared-memory segment of the Fast DDS profile): what it wrote must match metadata."""
+    shared-memory segment of the Fast DDS profile): what it wrote must match metadata.
+    """
     limit = 20 * 2**20
 
     def limited():

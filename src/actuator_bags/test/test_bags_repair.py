@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`repair`/`reindex`: metadata.yaml from what the files hold, never destroying a file (pure).
 
 A writer abandoned without close() is what SIGKILL leaves: the finished
@@ -36,7 +50,8 @@ def digests(bag):
 
 def unfinished_bag(path, storage, n, flush_at):
     """Writes n messages split every 1 s (10 per file), flushes after message flush_at,
-    and abandons the writer as a SIGKILL would (no close)."""
+    and abandons the writer as a SIGKILL would (no close).
+    """
     writer = SplitBagWriter(path, storage, max_duration_s=1.0)
     writer.open()
     writer.add_topic(TopicInfo('/angle', FLOAT64, (qos_from_values(1, 10, 1, 2),)))

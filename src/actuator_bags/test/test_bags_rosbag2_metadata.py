@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The metadata a storage file embeds, read the way rosbag2 Jazzy reads it.
 
 `MCAPStorage::read_metadata` and `SqliteStorage::read_metadata` (rosbag2
@@ -318,7 +332,8 @@ def test_recorded_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage, compres
                          ids=['mcap', 'sqlite3', 'mcap-file-compressed'])
 def test_repaired_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage, packed):
     """A file `repair` rewrites (a cut-off last split; compressed again in file mode)
-    embeds the bare map too."""
+    embeds the bare map too.
+    """
     from actuator_bags.compression import compress_file, decompress_file
     bag = _record(tmp_path / 'bag', storage, Compression('file', 'zstd') if packed else None,
                   split=True)
@@ -353,7 +368,8 @@ def test_repaired_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage, packed)
 
 def test_the_checker_refuses_the_old_embedded_form(tmp_path):
     """What the recorder embedded before: the whole metadata.yaml document. yaml-cpp reads
-    `node["version"]` of the root, which has only `rosbag2_bagfile_information`."""
+    `node["version"]` of the root, which has only `rosbag2_bagfile_information`.
+    """
     bag = _record(tmp_path / 'bag', 'mcap')
     text = embedded_texts(next(bag.glob('*.mcap')))[0][0]
     old = yaml.safe_dump({'rosbag2_bagfile_information': yaml.safe_load(text)},
@@ -401,7 +417,8 @@ def test_the_checker_accepts_what_rosbag2_and_rosbags_write(shared_bags, tmp_pat
     """rosbag2's own metadata.yaml (versions 4, 5, 7: MetadataIo::read_metadata decodes the
     map under its key with the same decode), and the embedded text of rosbags' writer (an
     independent implementation). The rosbag2 bags in the test data embed none (written
-    before rosbag2 embedded metadata: no `rosbag2` mcap record, no sqlite3 metadata table)."""
+    before rosbag2 embedded metadata: no `rosbag2` mcap record, no sqlite3 metadata table).
+    """
     seen = set()
     for path in sorted(shared_bags.rglob('metadata.yaml')):
         info = yaml.safe_load(path.read_text())['rosbag2_bagfile_information']

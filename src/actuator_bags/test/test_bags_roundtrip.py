@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Bag round trips (pure, no ROS graph): write with SplitBagWriter, read back three ways.
 
 Every storage is written into tmp_path, split by duration, then read back with
@@ -98,7 +112,8 @@ def read_mcap_library(path):
     for file in read_metadata(path)['relative_file_paths']:
         with open(path / file, 'rb') as stream:
             reader = make_reader(stream, decoder_factories=[DecoderFactory()], validate_crcs=True)
-            for _schema, channel, message, msg in reader.iter_decoded_messages(log_time_order=True):
+            for _schema, channel, message, msg in reader.iter_decoded_messages(
+                    log_time_order=True):
                 value = msg.data if channel.topic == '/angle' else int(msg.header.stamp.sec)
                 out.append((channel.topic, message.log_time, value))
     return out
@@ -376,7 +391,8 @@ def test_size_split(tmp_path):
 
 def test_a_type_only_installed_as_a_msg_file_is_described(tmp_path):
     """test_msgs is not among rosbags' Jazzy types: its definition comes from the
-    installed .msg files (with the types it uses)."""
+    installed .msg files (with the types it uses).
+    """
     from actuator_bags.message_types import is_installed
     if not is_installed('test_msgs/msg/Arrays'):
         pytest.skip('test_msgs is not installed here')

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Every tool over every bag the real rosbag2 wrote (test/data/rosbag2_bags, copies only).
 
 Counts are checked against each bag's own metadata.yaml (read with plain
@@ -49,7 +63,8 @@ def recorded_types(bag):
 
 def same_scalars(ros_msg, rosbags_msg) -> bool:
     """The top-level numbers, booleans and strings of a message decoded by rclpy equal those
-    decoded by rosbags from the bag's own definition (an independent decoder)."""
+    decoded by rosbags from the bag's own definition (an independent decoder).
+    """
     for field in ros_msg.get_fields_and_field_types():
         ours, theirs = getattr(ros_msg, field), getattr(rosbags_msg, field)
         if isinstance(ours, bytes) and len(ours) == 1:     # rclpy: byte fields as bytes
@@ -96,7 +111,8 @@ def test_info_shows_counts_and_types_as_recorded(shared_bags, metadata_counts, n
 @pytest.mark.parametrize('name', BAGS)
 def test_every_message_is_read_and_decodes(shared_bags, metadata_counts, name):
     """All messages, also those before `starting_time` (wbag), in time order; each one
-    decodes with the installed class and serializes back to the recorded bytes."""
+    decodes with the installed class and serializes back to the recorded bytes.
+    """
     bag_dir = shared_bags / name
     counts, stamps, undecoded = {}, [], set()
     with Bag(bag_dir) as bag:

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Types named by a bag resolve only among interface packages of the ament index (pure)."""
 
 import sys
@@ -29,7 +43,8 @@ def test_installed_types_resolve_to_their_classes():
 
 def test_the_index_of_the_python_environment_is_searched():
     """pip wheels register in <sys.prefix>/share/ament_index, which AMENT_PREFIX_PATH from
-    colcon's setup scripts does not list; a real install lists /opt/ros/<distro>."""
+    colcon's setup scripts does not list; a real install lists /opt/ros/<distro>.
+    """
     prefixes = index_prefixes()
     resource = Path('share/ament_index/resource_index/rosidl_interfaces/std_msgs')
     assert any((p / resource).is_file() for p in prefixes)
@@ -58,7 +73,8 @@ def test_what_the_index_does_not_list_is_never_imported(msgtype, reason):
 
 def test_a_type_without_its_middle_part_is_a_message_as_rosbag2_reads_it():
     """rosbag2_cpp's typesupport lookup reads `pkg/Type` as `pkg/msg/Type` (its own test
-    bags name `test_msgs/BasicTypes`)."""
+    bags name `test_msgs/BasicTypes`).
+    """
     from std_msgs.msg import Float64
     assert message_class('std_msgs/Float64') is Float64 and is_installed('std_msgs/Float64')
 

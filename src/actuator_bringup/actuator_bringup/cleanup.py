@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What experiments leave behind: Fast DDS shared-memory files and run directories (no rclpy).
 
 Fast DDS (2.x, what Jazzy ships; read from eProsima/Fast-DDS
@@ -201,7 +215,10 @@ def clean_shm(directory: Path = SHM_DIR, proc: Path = Path('/proc'),
 
 
 def process_start_ticks(pid: int, proc: Path = Path('/proc')) -> int | None:
-    """Start time of a process (clock ticks since boot, /proc/<pid>/stat field 22); None if gone."""
+    """Start time of a process (clock ticks since boot, /proc/<pid>/stat field 22).
+
+    None if the process is gone.
+    """
     try:
         text = (proc / str(pid) / 'stat').read_text()
     except OSError:

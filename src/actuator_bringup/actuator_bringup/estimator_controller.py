@@ -1,4 +1,18 @@
-"""`ros2 run actuator_bringup estimator_controller`: estimator and controller in one process.
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+r"""`ros2 run actuator_bringup estimator_controller`: estimator and controller in one process.
 
 The same two nodes as `ros2 run angle_estimator estimator` and `ros2 run
 operator_controller controller` (node names `estimator` and `controller`,
@@ -13,7 +27,7 @@ middleware hop (publish, delivery, wake-up, take) out of the camera frame
 
 Parameters: give each node's file as usual, e.g.
 
-    ros2 run actuator_bringup estimator_controller --ros-args \\
+    ros2 run actuator_bringup estimator_controller --ros-args \
         --params-file estimator.yaml --params-file operator.yaml
 
 A `/**` file reaches both nodes in one process; each takes the names it

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What reference a run publishes, and the highest level it may publish (no rclpy).
 
 The runner knows both sides of a simulated run: the TRUE plant (plant_sim's
@@ -117,7 +131,8 @@ class Reach:
     def describe(self) -> str:
         if not math.isfinite(self.true_max_rad):
             return (f'reachable maximum {self.top_rad:.4g} rad: on a bench the true plant is '
-                    f"not known; the controller's own reachable maximum {self.controller_max_rad:.4f}"
+                    "not known; the controller's own reachable maximum "
+                    f"{self.controller_max_rad:.4f}"
                     f' rad (its design model at its clamp, {self.clamp_pa / 1e3:.2f} kPa), '
                     f'rounded down to {RESOLUTION_RAD:g} rad.')
         if self.clamp_pa <= self.plant_max_pa:

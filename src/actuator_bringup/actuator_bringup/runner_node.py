@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The experiment runner's own node: publishes the reference, watches readiness and cross-talk.
 
 It lives in the experiment's namespace (relative topic names from
@@ -153,7 +167,8 @@ class RunnerNode:
         return self.node.resolve_topic_name(topic)
 
     def subscribers(self, topic: str) -> list:
-        return [i.node_name for i in self.node.get_subscriptions_info_by_topic(self.resolve(topic))]
+        infos = self.node.get_subscriptions_info_by_topic(self.resolve(topic))
+        return [i.node_name for i in infos]
 
     def publishers(self, topic: str) -> list:
         return [i.node_name for i in self.node.get_publishers_info_by_topic(self.resolve(topic))]

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Staircase runs over DDS: the per-step table of a bag, the loop's timing, the headless twin.
 
 No rclpy. A staircase run's bag holds the reference as the runner published
@@ -16,7 +30,8 @@ it (`actuator/angle_ref`, t = 0 its first message), the true angle
   arrival of the first command after it; without recorded images from the
   true angle's arrival, which the plant publishes after rendering and
   publishing the frame, so short by those two), the camera's phase (where
-  the frames fall within a period relative to t = 0) and the estimator's error (the estimate against the
+  the frames fall within a period relative to t = 0) and the estimator's error
+  (the estimate against the
   true angle of the same frame, the nearest in time: its standard
   deviation, robust to outliers, is the twin's measurement noise);
 - `headless_twin`: plant_sim's headless loop with the same plant and
@@ -102,7 +117,8 @@ def commands_of_frames(signals, topic: str, frame_times_s) -> np.ndarray:
 
 def run_steps(signals, schedule, max_reachable_rad: float = math.inf) -> list:
     """[StepResult] of a recorded run: true angle (the estimate on a bench), the peak of the
-    commands its frames caused (commands_of_frames)."""
+    commands its frames caused (commands_of_frames).
+    """
     from plant_sim.staircase import step_table
     used = analysis.metric_signals(signals)
     t, y = signals.get(used['angle'])
@@ -179,7 +195,8 @@ def robust_std(values) -> float:
     """1.4826 x the median absolute deviation: the standard deviation of Gaussian values,
     unmoved by a few outliers (an estimate paired with the neighbouring frame's true angle
     during a fast step: 0.5 rad off; with the plain standard deviation one run's twin got
-    0.02 rad of noise instead of 0.0004 and settled 1.8 s differently)."""
+    0.02 rad of noise instead of 0.0004 and settled 1.8 s differently).
+    """
     values = np.asarray(values, dtype=float)
     if values.size < 2:
         return 0.0
@@ -297,7 +314,10 @@ def format_steps(runs: dict, requested: tuple, left_out: dict | None = None) -> 
 
 
 def worst_row(steps) -> tuple:
-    """(worst settling [s], overshoot, sse [rad], counted steps) of plant_sim.staircase.worst_step."""
+    """(worst settling [s], overshoot, sse [rad], counted steps).
+
+    As plant_sim.staircase.worst_step gives them.
+    """
     from plant_sim.staircase import counted_steps, worst_step
     return (*worst_step(steps), len(counted_steps(steps)))
 

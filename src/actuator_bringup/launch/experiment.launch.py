@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The experiment on a real Jazzy install: `ros2 launch actuator_bringup experiment.launch.py`.
 
 Starts the same executables with the same parameter files as
@@ -10,11 +24,12 @@ step starts as soon as the controller sees its first angle.
 
 Arguments: scenario:=paper|paper_sim|paper_experiment|baseline_pi (or a YAML
 path of a step scenario; a staircase or a ramp is refused: it needs the
-runner, which publishes the reference over time), namespace:=<ns> (every node and the recorder; the shipped parameter
-files are keyed `/**` and apply in any namespace), record:=true|false,
-bag:=<directory to create>, composed:=true|false (estimator and controller in
-one process: `ros2 run actuator_bringup estimator_controller`). The domain is the shell's ROS_DOMAIN_ID (the
-experiment runner picks a free one by itself).
+runner, which publishes the reference over time), namespace:=<ns> (every
+node and the recorder; the shipped parameter files are keyed `/**` and apply
+in any namespace), record:=true|false, bag:=<directory to create>,
+composed:=true|false (estimator and controller in one process: `ros2 run
+actuator_bringup estimator_controller`). The domain is the shell's
+ROS_DOMAIN_ID (the experiment runner picks a free one by itself).
 """
 
 from launch import LaunchDescription

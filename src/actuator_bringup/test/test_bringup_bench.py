@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The bench graph: its description, its launch file, and a dry run over real processes.
 
 launch/launch_ros are not installable here, so the launch file is compiled
@@ -65,7 +79,8 @@ def test_launch_file_builds_its_nodes_from_bench_nodes(tree):
 
 def test_launch_file_passes_every_bench_option_to_bench_nodes_and_the_namespace(tree):
     """One description: the launch file hands its arguments to bench_nodes (as the
-    experiment runner does) and puts every node and the recorder in `namespace`."""
+    experiment runner does) and puts every node and the recorder in `namespace`.
+    """
     import inspect
     call = next(n for n in ast.walk(tree) if isinstance(n, ast.Call)
                 and getattr(n.func, 'id', None) == 'bench_nodes')
@@ -110,7 +125,8 @@ NODE_SPECS = {'camera': ('actuator_drivers.camera_node', 'SPECS'),
 def test_command_lines_give_each_node_the_intended_values(dry_run, tmp_path):
     """rcl parses each command line's --ros-args (files, then -p) as the node would
     see them: every value is accepted by the node's own ParamSpecs, and a camera
-    index stays the string parameter `device` ('-p device:=0' is an integer)."""
+    index stays the string parameter `device` ('-p device:=0' is an integer).
+    """
     import importlib
 
     import rclpy
@@ -169,7 +185,8 @@ def test_experiment_dry_run_rehearses_the_bench_graph(tmp_path):
     controller and the dry-run regulator in a namespace and a domain of their own,
     recorded, with metrics on the estimate and a plot; every estimated angle is one of
     the video's known angles, in the video's order; what the regulator sent stays in
-    [0, 60 kPa] and its last message, after the run stopped, is 0 Pa."""
+    [0, 60 kPa] and its last message, after the run stopped, is 0 Pa.
+    """
     from actuator_bags.bag_reader import bag_summary, decoded_messages
     result = subprocess.run(
         [resolve_executable('actuator_bringup', 'experiment'), '--dry-run', '--duration', '2',

@@ -1,4 +1,18 @@
-"""Leftovers: Fast DDS shared-memory files of dead participants, run directories of killed runners."""
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Leftovers: Fast DDS shared-memory files of dead participants, run dirs of killed runners."""
 
 import fcntl
 import os
@@ -133,7 +147,8 @@ def test_kill_9_a_participant_then_clean_removes_its_segment_only():
             assert {name, name + '_el'} <= set(report.removed)
             assert not (cleanup.SHM_DIR / name).exists()
         for name in living_segments:
-            assert (cleanup.SHM_DIR / name).exists() and (cleanup.SHM_DIR / (name + '_el')).exists()
+            assert (cleanup.SHM_DIR / name).exists()
+            assert (cleanup.SHM_DIR / (name + '_el')).exists()
         # Whatever else a living process uses stays (the survivor may still map the dead
         # one's segments until its Fast DDS watchdog lets go of them: those go, as Fast DDS
         # itself removes them).
@@ -166,7 +181,8 @@ def test_run_directories_of_gone_runners_are_removed(tmp_path):
     mine = make_run_dir('paper', parent=tmp_path)
     assert run_dir_owner_alive(mine) is True
     dead = tmp_path / f'{cleanup.RUN_DIR_PREFIX}{_dead_pid()}-123_paper_abc'
-    reused = tmp_path / f'{cleanup.RUN_DIR_PREFIX}{os.getpid()}-1_paper_def'   # same pid, other start
+    # same pid, other start
+    reused = tmp_path / f'{cleanup.RUN_DIR_PREFIX}{os.getpid()}-1_paper_def'
     foreign = tmp_path / 'experiment_paper_xyz'
     for path in (dead, reused, foreign):
         path.mkdir()

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`ros2 run actuator_bringup estimator_controller`: both nodes in one process.
 
 In-process (a private rclpy context): the parameter files of both nodes are taken as they
@@ -42,7 +56,8 @@ REFERENCE_RAD = 2.0
 
 def test_the_two_nodes_declare_no_parameter_name_in_common():
     """A `/**` file reaches both nodes of the process: a name both declared would get one
-    value meant for the other node."""
+    value meant for the other node.
+    """
     estimator = {spec.name for spec in ESTIMATOR_SPECS}
     controller = {spec.name for spec in CONTROLLER_SPECS}
     assert estimator and controller and not estimator & controller
@@ -66,7 +81,8 @@ def _frame(renderer, angle_rad, stamp_ns):
 @pytest.fixture
 def composed(wait):
     """make_nodes in a private context with both shipped files, a helper node publishing
-    frames and recording angles and commands, and an executor spinning all three."""
+    frames and recording angles and commands, and an executor spinning all three.
+    """
     from rclpy.executors import SingleThreadedExecutor
     context = _context('--params-file', ESTIMATOR_YAML, '--params-file', OPERATOR_YAML,
                        '-p', f'reference:={REFERENCE_RAD}')
@@ -129,7 +145,8 @@ def _names(helper):
 @pytest.mark.process
 def test_a_name_no_node_declares_is_refused_and_the_nodes_are_released(wait):
     """The refusal names the key; the controller built before it is destroyed (a node
-    left behind would still be in its context's graph, as built nodes are)."""
+    left behind would still be in its context's graph, as built nodes are).
+    """
     context = _context('--params-file', ESTIMATOR_YAML, '--params-file', OPERATOR_YAML,
                        '-p', 'kp_gain:=1.0')
     try:
@@ -209,7 +226,8 @@ def test_the_composed_process_in_a_namespace_closes_the_loop_and_fails_safe(ros_
     """plant + estimator_controller in a namespace: the true angle reaches the reference;
     outsiders see /arm7/estimator and /arm7/controller, the angle with rclpy's default QoS
     and one command per angle. SIGINT: 0 Pa last and exit code 0. Started again and
-    killed with SIGKILL: the plant's command timeout empties the chamber."""
+    killed with SIGKILL: the plant's command timeout empties the chamber.
+    """
     from testkit import stop_process
     from plant_sim.parameters import DEFAULTS as PLANT
     context, executor, spin_until = ros_context

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the experiment runner starts in simulation and on the bench (pure: command lines)."""
 
 import math
@@ -229,7 +243,8 @@ class FakeDriver:
 def test_the_plant_must_have_received_commands_before_the_step(tmp_path):
     """The runner receiving the controller's commands is not enough: the plant's own
     subscription can match seconds later (seen at 30 Hz: the first step then started
-    from 0 Pa, 36 % overshoot). The plant's /diagnostics count decides."""
+    from 0 Pa, 36 % overshoot). The plant's /diagnostics count decides.
+    """
     from actuator_bringup.graphs import not_ready
     graph = sim_graph(load_scenario('paper'), tmp_path, tmp_path / 'bag')
     assert not_ready(graph, FakeDriver()) == []
@@ -248,7 +263,8 @@ def _ros_args(argv):
 
 def test_composed_simulation_runs_estimator_and_controller_as_one_process(tmp_path):
     """--composed: one estimator_controller argv with the estimator's files, then the
-    controller's, the namespace once; stopped together with the plant."""
+    controller's, the namespace once; stopped together with the plant.
+    """
     scenario = load_scenario('paper')
     (tmp_path / 'a').mkdir()
     (tmp_path / 'c').mkdir()
@@ -270,7 +286,8 @@ def test_composed_simulation_runs_estimator_and_controller_as_one_process(tmp_pa
 
 def test_composed_bench_graph_drops_the_node_name_remaps(tmp_path):
     """On the bench each node argv has `-r __node:=NAME`; in one process that would rename
-    both nodes, so the composed argv has none, and the regulator still stops last."""
+    both nodes, so the composed argv has none, and the regulator still stops last.
+    """
     options = BenchOptions(dry_run=False, device='0', port='/dev/ttyUSB1', frame_rate_hz=20.0)
     graph = bench_graph(load_scenario('baseline_pi'), tmp_path, tmp_path / 'bag', options,
                         composed=True)

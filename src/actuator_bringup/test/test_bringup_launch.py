@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The launch file (launch/launch_ros are not installable here): everything it names exists.
 
 Parsed with `ast`: every Node(package=..., executable=...) must resolve the
@@ -92,7 +106,8 @@ def test_every_node_runs_in_the_namespace_argument(tree):
 
 def test_composed_argument_starts_one_unnamed_process_for_estimator_and_controller(tree):
     """composed:=true starts estimator_controller without name=: a launch name would rename
-    both nodes of the process to one name (their parameters and services would collide)."""
+    both nodes of the process to one name (their parameters and services would collide).
+    """
     declared = {ast.literal_eval(c.args[0]) for c in calls(tree, 'DeclareLaunchArgument')}
     assert 'composed' in declared
     composed = [node for node in calls(tree, 'Node')

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Two actuators side by side in one domain, /arm1 and /arm2, over real processes.
 
 One graph serves both tests: plant, estimator and controller per arm, started
@@ -37,7 +51,8 @@ ARMS = {
 }
 DEFAULTS = {node: {spec.name: spec.default for spec in module.SPECS} for node, module in (
     ('plant', plant_node), ('estimator', estimator_node), ('controller', controller_node))}
-SHIPPED = {'plant': ('plant_sim', 'plant.yaml'), 'estimator': ('angle_estimator', 'estimator.yaml')}
+SHIPPED = {'plant': ('plant_sim', 'plant.yaml'),
+           'estimator': ('angle_estimator', 'estimator.yaml')}
 
 
 def file_values(scenario, node):

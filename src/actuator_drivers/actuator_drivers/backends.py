@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Where the regulator driver sends its setpoints: a small interface and two backends.
 
 A backend turns a Setpoint (calibration.py) into hardware output. It has
@@ -33,7 +47,8 @@ class BackendError(RuntimeError):
 class BackendOptions:
     """port: device or address (serial: /dev/ttyACM0); baud_rate [Bd];
     ack_timeout_s: longest wait for a reply [s]; watchdog_ms: firmware
-    watchdog armed at open (0 = off)."""
+    watchdog armed at open (0 = off).
+    """
 
     port: str = '/dev/ttyACM0'
     baud_rate: int = 115200

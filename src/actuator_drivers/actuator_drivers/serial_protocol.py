@@ -1,7 +1,21 @@
-"""The line protocol between the regulator driver and a microcontroller with a DAC (pure).
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-ASCII, one request per line, one reply per request, lines end in '\\n' (a
-'\\r' before it is ignored), numbers are decimal integers, 115200 baud 8N1
+r"""The line protocol between the regulator driver and a microcontroller with a DAC (pure).
+
+ASCII, one request per line, one reply per request, lines end in '\n' (a
+'\r' before it is ignored), numbers are decimal integers, 115200 baud 8N1
 by default. The PC always speaks first; docs/bench.md is the reference for
 firmware writers.
 

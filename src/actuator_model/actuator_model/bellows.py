@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Pressure -> bending angle model of the bellows actuator, eqs. (10)-(13), in SI.
 
 Pressure in Pa, angle in rad. With p in Pa and E in Pa, C1 and C2 are in m^2
@@ -38,7 +52,8 @@ class Saturated(NamedTuple):
 
 def coefficients(params: ActuatorParameters) -> BellowsCoefficients:
     """C1 = (R2^4 - R1^4)/(2 l^2) (11), C2 = 3 (R2^3 - R1^3)/(4 l) (12),
-    C3 = 4 (r2^3 - (r1 + t)^3)/(E t) (13)."""
+    C3 = 4 (r2^3 - (r1 + t)^3)/(E t) (13).
+    """
     l_m = params.unit_length_m
     c1 = (params.large_radius_m**4 - params.small_radius_m**4) / (2.0 * l_m**2)
     c2 = 3.0 * (params.large_radius_m**3 - params.small_radius_m**3) / (4.0 * l_m)

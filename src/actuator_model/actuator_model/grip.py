@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Grip force from the moment balance: contact of the bent actuator with an object (pure).
 
 docs/grip.md derives everything here. In short (SI units, per bellow unit):
@@ -281,7 +295,8 @@ def contact_angle_rad(length_m: float, obj: DiscObject, max_angle_rad: float,
 def head_on_disc(contact_angle: float, radius_m: float, length_m: float,
                  stiffness_n_per_m: float = math.inf) -> DiscObject:
     """A disc the tip meets head-on at theta = contact_angle [rad]: centre = tip + radius *
-    (unit direction of the tip's motion). A placement helper for tests and scenarios."""
+    (unit direction of the tip's motion). A placement helper for tests and scenarios.
+    """
     x, y = arc_point_m(length_m, contact_angle, length_m)
     dx, dy = arc_point_dtheta_m(length_m, contact_angle, length_m)
     norm = math.hypot(dx, dy)

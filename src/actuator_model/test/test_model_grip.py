@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Grip force from the moment balance: geometry, balance, estimate, sensitivity, range."""
 
 import math
@@ -68,7 +82,8 @@ def test_arc_derivative_is_the_finite_difference(theta, s_fraction):
     s, step = s_fraction * L, 1e-7
     numeric = [(a - b) / (2 * step) for a, b in zip(arc_point_m(s, theta + step, L),
                                                    arc_point_m(s, theta - step, L))]
-    assert_allclose(arc_point_dtheta_m(s, theta, L), numeric, rtol=1e-6, atol=2e-11)  # rounding: eps L / step
+    # rounding: eps L / step
+    assert_allclose(arc_point_dtheta_m(s, theta, L), numeric, rtol=1e-6, atol=2e-11)
 
 
 def test_straight_limits():

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Parameter specifications and their validation, without rclpy.
 
 A ParamSpec says everything a node declares about one parameter: default,
@@ -53,7 +67,8 @@ class ParamSpec:
 
 def is_real(value) -> bool:
     """A real number: any numbers.Real (numpy floats and ints too; numpy.bool_ is not one), not
-    a bool. The one number check of every parameter dataclass and spec."""
+    a bool. The one number check of every parameter dataclass and spec.
+    """
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
@@ -88,9 +103,11 @@ def check_value(spec: ParamSpec, value) -> Optional[str]:
             return f'{spec.name} must be a list, got {value!r}'
         return None
     if spec.min_value is not None and value < spec.min_value:
-        return f'{spec.name} must be >= {spec.min_value:g} {spec.unit}'.rstrip() + f', got {value!r}'
+        bound = f'{spec.name} must be >= {spec.min_value:g} {spec.unit}'.rstrip()
+        return bound + f', got {value!r}'
     if spec.max_value is not None and value > spec.max_value:
-        return f'{spec.name} must be <= {spec.max_value:g} {spec.unit}'.rstrip() + f', got {value!r}'
+        bound = f'{spec.name} must be <= {spec.max_value:g} {spec.unit}'.rstrip()
+        return bound + f', got {value!r}'
     return None
 
 

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Start-up checks of a node's command line, before rcl sees it (no rclpy).
 
 rcl refuses a bad `--ros-args` part with a message meant for its developers
@@ -86,6 +100,7 @@ def rcl_error_text(exc: BaseException) -> str:
         unknown = re.findall(r"'([^']*)'", text) or [text]
         return f'unknown ROS argument(s): {" ".join(unknown)}'
     text = _RCL_WHERE.sub('', _RCL_PREFIX.sub('', text)).strip()
-    text = text.replace('. Error: error not set', ' (no value, or not a valid one)').rstrip('.').strip()
+    text = text.replace('. Error: error not set', ' (no value, or not a valid one)')
+    text = text.rstrip('.').strip()
     line = ' '.join(text.split())
     return line[:1].lower() + line[1:] if line else name

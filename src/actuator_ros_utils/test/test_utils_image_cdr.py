@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """image_cdr against rclpy's own serialization, a CDR reference built by hand, and bad input."""
 
 import struct
@@ -387,7 +401,8 @@ class Reader:
 
 def decode_careful(view: memoryview) -> CdrImage:
     """decode_image read field by field with a cursor, each check naming the field it failed
-    on: the reference the package's decoder is checked against."""
+    on: the reference the package's decoder is checked against.
+    """
     if len(view) < HEADER_SIZE:
         raise ImageCdrError(f'truncated buffer: {len(view)} B, not even the 4 B '
                             'encapsulation header')
@@ -445,7 +460,8 @@ def test_decode_image_reads_every_frame_rclpy_writes_as_the_careful_reader_does(
 
 def test_decode_image_answers_every_corrupted_frame_as_the_careful_reader_does():
     """Seeded corruption of a small frame: the same fields where the careful reader decodes,
-    the same error text where it refuses."""
+    the same error text where it refuses.
+    """
     rng = np.random.default_rng(11)
     original = np.frombuffer(small_message(LONG_FRAME_ID[:37]), np.uint8)
     answered = refused = 0

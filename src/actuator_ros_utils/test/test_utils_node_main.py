@@ -1,6 +1,21 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """run_node as a process: one-line start-up errors, and on_shutdown() runs on SIGINT/SIGTERM
 and after an error while the node can still publish (the controller's 0 Pa on stop relies on
-this), with either executor."""
+this), with either executor.
+"""
 
 import os
 import pathlib
@@ -38,7 +53,8 @@ STARTUP_ERRORS = [
 @pytest.fixture(scope='module')
 def startup_errors(tmp_path_factory):
     """Every start-up error case started at once (each is an interpreter importing rclpy:
-    side by side they overlap): index -> the Popen, its output read by the test."""
+    side by side they overlap): index -> the Popen, its output read by the test.
+    """
     tmp = tmp_path_factory.mktemp('startup')
     (tmp / 'broken.yaml').write_text('a: [1\n')
     (tmp / 'list.yaml').write_text('- 1\n')
@@ -82,7 +98,8 @@ ERROR_CASES = ['events', 'single']
 def nodes():
     """Every running node these tests stop, started at once (each in a namespace of its own,
     so their start-up and discovery overlap instead of adding up), and the test's peer
-    recording each one's `value`: key -> SimpleNamespace(proc, got, fail)."""
+    recording each one's `value`: key -> SimpleNamespace(proc, got, fail).
+    """
     from types import SimpleNamespace
 
     import rclpy

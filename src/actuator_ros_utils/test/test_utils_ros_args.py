@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """One readable line for every start-up mistake in --ros-args (pure part)."""
 
 import pytest
@@ -56,7 +70,8 @@ class UnknownROSArgsError(RuntimeError):
     (RCLError("failed to initialize rcl: Couldn't parse trailing -r flag. No remap rule found., "
               'at /project/src/rcl/arguments.c:384'),
      "couldn't parse trailing -r flag. No remap rule found"),
-    (UnknownROSArgsError("['--nonsense', '--more']"), 'unknown ROS argument(s): --nonsense --more'),
+    (UnknownROSArgsError("['--nonsense', '--more']"),
+     'unknown ROS argument(s): --nonsense --more'),
 ])
 def test_rcl_errors_become_one_readable_line(exc, expected):
     assert rcl_error_text(exc) == expected

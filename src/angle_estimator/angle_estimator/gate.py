@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Geometry gate: which red and blue blobs can be the actuator's markers (no rclpy).
 
 A blob of marker colour is only taken for a marker when the calibrated
@@ -134,7 +148,7 @@ class GeometryGate:
                 min(width, int(math.ceil(x1)) + 1), min(height, int(math.ceil(y1)) + 1))
 
     def root_region(self) -> Tuple[int, int, int, int]:
-        """(x0, y0, x1, y1) [px] where the root may be: the calibrated root's box, or everything."""
+        """(x0, y0, x1, y1) [px] where the root may be: the calibrated root's box, or all."""
         if not self._calibrated:
             return self._clip((0, 0, *self._size))
         p = self._p

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """FrameStream: what the node does per frame, without rclpy (read, measure, count, report)."""
 
 import numpy as np
@@ -21,7 +35,7 @@ def renderer():
 
 @pytest.fixture
 def cdr(renderer):
-    """cdr(angle, stamp_ns, encoding) -> the serialized Image, as a raw subscription gets it."""
+    """The serialized Image of `angle` at `stamp_ns`, as a raw subscription gets it."""
     writers = {}
 
     def make(angle, stamp_ns, encoding='rgb8'):

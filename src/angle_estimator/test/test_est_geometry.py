@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 import math
 
 import numpy as np
@@ -124,7 +138,8 @@ def test_calibration_refuses_coincident_markers():
 @pytest.mark.parametrize('beta', AXES)
 def test_the_scalar_functions_equal_their_vectorised_twins(beta):
     """scalar_* (math, one candidate) against the numpy functions, on ideal tips, noisy
-    candidates anywhere in and around the image, the root itself and exact zeros."""
+    candidates anywhere in and around the image, the root itself and exact zeros.
+    """
     rng = np.random.default_rng(3)
     root = (300.0, 400.0)
     tips = list(geometry.arc_tip_px(root, ANGLES, 250.0, beta)) \
@@ -152,7 +167,8 @@ def test_the_scalar_functions_equal_their_vectorised_twins(beta):
 @pytest.mark.parametrize('beta', AXES)
 def test_scalar_arc_tip_equals_arc_tip_px(beta):
     """Within 1e-7 px: arc_tip_px writes 1 - cos(theta), which loses digits for small
-    theta; the scalar one writes 2 sin^2(theta / 2)."""
+    theta; the scalar one writes 2 sin^2(theta / 2).
+    """
     root = (300.0, 400.0)
     angles = np.concatenate((ANGLES, [-1e-10, 1e-10, 1e-6, -1e-4]))
     expected = geometry.arc_tip_px(root, angles, 250.0, beta)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """An object in the simulator's way: contact of the bending body with a disc (pure).
 
 The physics is actuator_model.grip's (docs/grip.md): a contact force F on
@@ -49,7 +63,8 @@ class StaticLaw(NamedTuple):
 
 class ZohStep(NamedTuple):
     """theta+ = a11 theta + a12 omega + b1 T, omega+ = a21 theta + a22 omega + b2 T (exact
-    for a constant target T over dt); wn [rad/s], zeta, dt [s] for the implicit contact step."""
+    for a constant target T over dt); wn [rad/s], zeta, dt [s] for the implicit contact step.
+    """
 
     a11: float
     a12: float
@@ -134,7 +149,7 @@ class ContactDynamics:
         return max(-geometry.gap_m, 0.0), geometry.lever_arm_m
 
     def _target_slope(self, p_eff, theta):
-        """Static target theta_s(p_eff - F h / G) at theta and its slope d/dtheta (h' neglected)."""
+        """Static target theta_s(p_eff - F h / G) at theta, its slope d/dtheta (h' neglected)."""
         k, g = self.obj.stiffness_n_per_m, self._g
         depth, lever = self._penetration_lever(theta)
         p_net = p_eff - k * depth * lever / g

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Simulated pneumatic bending actuator: regulator, tube, dead zone, bending dynamics.
 
 Signal chain (all SI: Pa, rad, s), advanced with a fixed internal step dt:
@@ -281,7 +295,8 @@ class PlantSimulator:
         if params.grip_object is not None:
             self._contact = ContactDynamics(
                 params.grip_object, act, self._static_law(),
-                ZohStep(self._a11, self._a12, self._a21, self._a22, self._b1, self._b2, wn, zeta, dt))
+                ZohStep(self._a11, self._a12, self._a21, self._a22, self._b1, self._b2, wn, zeta,
+                        dt))
             self._contact.carry_over(previous)
 
     def _static_law(self) -> StaticLaw:

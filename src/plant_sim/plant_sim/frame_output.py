@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The plant's camera topics: pre-serialized raw frames and, on demand, compressed ones.
 
 Glue between the renderer and rclpy, split from plant_node.py. The renderer
@@ -70,7 +84,8 @@ class FrameOutput:
     def publish_compressed(self):
         """The same frame on /compressed if asked for and subscribed: (size [B], encoding
         time [s]), else None. Call after publish() (and after anything more urgent: a
-        JPEG takes milliseconds, see docs/plant_sim.md)."""
+        JPEG takes milliseconds, see docs/plant_sim.md).
+        """
         if self._codec is None or self._compressed is None \
                 or self._compressed.get_subscription_count() == 0:
             return None

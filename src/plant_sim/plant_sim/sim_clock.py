@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Simulation time of a plant that publishes /clock itself (no rclpy).
 
 With `publish_clock` the plant is the graph's clock: it does not follow any
@@ -75,7 +89,8 @@ class SimulationPacer:
 
     def now_ns(self, wall_s: float) -> int:
         """Simulated time at wall-clock time wall_s [s] (monotonic): the last tick plus the
-        wall time since, times real_time_factor, at most one step beyond it."""
+        wall time since, times real_time_factor, at most one step beyond it.
+        """
         if self._tick_wall_s is None:
             return self._now_ns
         since_ns = round((wall_s - self._tick_wall_s) * self.real_time_factor * _NS)

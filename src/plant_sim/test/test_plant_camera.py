@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """CameraRenderer: marker centroids on the analytic arc, geometry convention, defects, seeds."""
 
 import math
@@ -182,7 +196,8 @@ def test_plant_camera_render_into_refuses_a_wrong_buffer_and_forget_rewrites_all
 
 def test_plant_camera_scalar_arc_equals_the_closed_form_near_and_far_from_straight():
     """arc_points_px (math, sample by sample) against p(s) = base + a s sinc(x) + b s (x/2)
-    sinc(x/2)^2, x = theta s / L (numpy's sinc is finite at 0), also for |theta| < 1e-6."""
+    sinc(x/2)^2, x = theta s / L (numpy's sinc is finite at 0), also for |theta| < 1e-6.
+    """
     base, length = (320.0, 370.0), 250.0
     s = np.linspace(0.0, length, 48)
     for beta in (-math.pi / 2, 0.3):

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """PlantStatus: what /diagnostics says about frames, commands, lag and the command timeout."""
 
 import math
@@ -38,7 +52,8 @@ def test_plant_status_warns_on_timeout_clamp_low_rate_and_lag():
     for words in ('no command for 0.5 s', 'clamped', 'behind'):
         assert words in message
     assert values['last_command_clamped'] is True and values['command_timed_out'] is True
-    assert (values['commands'], values['commands_clamped'], values['commands_ignored']) == (1, 1, 1)
+    counts = values['commands'], values['commands_clamped'], values['commands_ignored']
+    assert counts == (1, 1, 1)
     status.command(clamped=False, ignored=False)
     frames(status, 1.0, 3, 0.4)  # 3 frames in 1.2 s at a set 10 Hz
     level, message, _ = status.report(2.2, **REPORT)
