@@ -170,7 +170,7 @@ DISTRACTOR_TOPIC = '/distractors/image_raw'
 
 
 def _distractors():
-    """name -> draw(rgb image): the issue's cases (a 70x40 box in a corner, a thin cable, a
+    """Case name -> draw(rgb image): the cases (a 70x40 box in a corner, a thin cable, a
     disc of the marker's size on the locus of tips) and more, of both marker colours.
     """
     camera = CameraParameters()

@@ -308,7 +308,7 @@ def test_a_restarted_regulator_driver_does_not_wind_up_the_controller(bench):
 
 def test_the_estimators_warn_period_changed_while_frames_are_rejected_does_not_kill_it(
         probe, tmp_path):
-    """rclpy's log throttle raises when a call site's period changes; ours does not."""
+    """The log throttle of rclpy raises when a call site's period changes; ours does not."""
     ns = '/safety_est'
     with probe.scope():
         rejected = probe.record(UInt64, f'{ns}/angle_estimator/rejected_frames')

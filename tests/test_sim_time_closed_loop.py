@@ -36,7 +36,7 @@ pytestmark = pytest.mark.process
 
 
 def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
-    """plant (publish_clock, half real time) + estimator + controller (use_sim_time).
+    """The graph: plant (publish_clock, half real time) + estimator + controller (use_sim_time).
 
     The loop tracks a step on simulated time; the controller measures its
     sample period on that time (0.1 s of a 10 Hz camera; on the wall clock it

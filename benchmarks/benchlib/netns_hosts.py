@@ -217,7 +217,7 @@ class SimulatedHosts:
         return f'{self.run_id}-{host}'
 
     def command(self, host: str, argv) -> list:
-        """argv run on `host` (in its network namespace)."""
+        """The argv run on `host` (in its network namespace)."""
         return ['ip', 'netns', 'exec', self.namespace(host), *map(str, argv)]
 
     # -- set-up and tear-down ---------------------------------------------------------

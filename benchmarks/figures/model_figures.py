@@ -81,7 +81,7 @@ def _curves(params, pressures_pa):
 
 
 def figure5(path, params: ActuatorParameters = TABLE1, dead_zone_pa=ILLUSTRATIVE_DEAD_ZONE_PA):
-    """theta [rad] vs p [kPa on the axis]: eq. (10), exact balance, dead-zone variant."""
+    """Figure 5-like: theta [rad] vs p [kPa]: eq. (10), exact balance, dead-zone variant."""
     plt = _pyplot()
     params = params.replace(dead_zone_pa=0.0)  # the dead zone is the separate curve
     p_crit = critical_pressure_pa(params)

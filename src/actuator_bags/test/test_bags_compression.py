@@ -109,7 +109,7 @@ def float_msg(value):
 
 def write_compressed(path, storage, mode, n=40, flush_every=0, payload=float_msg,
                      **writer_args):
-    """n messages on /a 0.1 s apart (split every 1 s unless told), compressed `mode`
+    """A bag of n messages on /a 0.1 s apart (split every 1 s unless told), compressed `mode`
     ('none': not); returns the payloads.
     """
     writer = SplitBagWriter(path, storage, compression=Compression(mode, 'zstd'),

@@ -74,7 +74,7 @@ def finish(proc, timeout_s=30.0):
 
 
 def read_back(bag):
-    """topic -> [(timestamp, value)], value: Float64 data, String text, Image frame_id."""
+    """Recorded topic -> [(timestamp, value)], value: Float64 data, String text, Image frame_id."""
     from rclpy.serialization import deserialize_message
     classes = {'std_msgs/msg/Float64': (Float64, lambda m: m.data),
                'std_msgs/msg/String': (String, lambda m: m.data),

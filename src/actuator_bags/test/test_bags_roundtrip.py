@@ -61,7 +61,7 @@ def image_msg(i):
 
 
 def write_bag(path, storage, n=45, period_ns=100_000_000, max_duration_s=1.0):
-    """n Float64 messages on /angle and one image every 3rd step; returns what was written."""
+    """Write n Float64 messages on /angle, an image every 3rd step; returns what was written."""
     writer = SplitBagWriter(path, storage, max_duration_s=max_duration_s)
     writer.open()
     writer.add_topic(TopicInfo('/angle', FLOAT64, (RELIABLE,)))

@@ -42,7 +42,7 @@ def test_installed_types_resolve_to_their_classes():
 
 
 def test_the_index_of_the_python_environment_is_searched():
-    """pip wheels register in <sys.prefix>/share/ament_index, which AMENT_PREFIX_PATH from
+    """The pip wheels register in <sys.prefix>/share/ament_index, which AMENT_PREFIX_PATH from
     colcon's setup scripts does not list; a real install lists /opt/ros/<distro>.
     """
     prefixes = index_prefixes()

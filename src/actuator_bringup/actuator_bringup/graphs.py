@@ -101,7 +101,7 @@ COMPOSED = 'estimator_controller'
 
 
 def compose(commands: dict) -> dict:
-    """commands with the estimator's and controller's argv merged into one COMPOSED process.
+    """The commands with the estimator's and controller's argv merged into one COMPOSED process.
 
     Each argv is [executable, '--ros-args', ...]; the merged one is
     actuator_bringup's estimator_controller with the estimator's ROS
@@ -181,7 +181,7 @@ def plant_camera_rate_hz(scenario) -> float:
 
 
 def node_commands(scenario, tmp: Path, namespace: str = '', composed: bool = False) -> dict:
-    """name -> argv (executable, --ros-args, --params-file ...) of the simulation's nodes.
+    """Node name -> argv (executable, --ros-args, --params-file ...) of the simulation's nodes.
 
     Each node gets its package's shipped parameter file (plant_sim's
     plant.yaml, angle_estimator's estimator.yaml, the scenario's
@@ -236,7 +236,7 @@ def sim_graph(scenario, tmp: Path, bag_dir: Path, storage: str = 'mcap',
 
 def bench_commands(scenario, tmp: Path, bench: BenchOptions, namespace: str = '',
                    composed: bool = False) -> dict:
-    """name -> argv of the bench's nodes: bench_nodes, plus the scenario's overrides.
+    """Node name -> argv of the bench's nodes: bench_nodes, plus the scenario's overrides.
 
     The controller's reference parameter stays 0: the step is the runner's
     first message on actuator/angle_ref, as in simulation. The scenario's

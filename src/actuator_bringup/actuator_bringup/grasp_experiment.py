@@ -152,7 +152,7 @@ def run_case(case: ObjectCase, out_dir: Path, env: dict, storage: str = 'mcap',
 
 
 def read_bag(bag_dir: Path) -> dict:
-    """topic -> (receive times [s], values) of the recorded Float64 / Bool topics."""
+    """Recorded topic -> (receive times [s], values) of the recorded Float64 / Bool topics."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
     out = {}

@@ -123,7 +123,7 @@ NODE_SPECS = {'camera': ('actuator_drivers.camera_node', 'SPECS'),
 @pytest.mark.node
 @pytest.mark.parametrize('dry_run', [False, True], ids=['bench', 'dry_run'])
 def test_command_lines_give_each_node_the_intended_values(dry_run, tmp_path):
-    """rcl parses each command line's --ros-args (files, then -p) as the node would
+    """Check: rcl parses each command line's --ros-args (files, then -p) as the node would
     see them: every value is accepted by the node's own ParamSpecs, and a camera
     index stays the string parameter `device` ('-p device:=0' is an integer).
     """

@@ -223,7 +223,7 @@ NAMESPACE = '/arm7'
 @pytest.mark.process
 def test_the_composed_process_in_a_namespace_closes_the_loop_and_fails_safe(ros_context,
                                                                             tmp_path):
-    """plant + estimator_controller in a namespace: the true angle reaches the reference;
+    """The plant + estimator_controller in a namespace: the true angle reaches the reference;
     outsiders see /arm7/estimator and /arm7/controller, the angle with rclpy's default QoS
     and one command per angle. SIGINT: 0 Pa last and exit code 0. Started again and
     killed with SIGKILL: the plant's command timeout empties the chamber.

@@ -167,7 +167,7 @@ BUILTIN_BACKENDS = {'dry_run': DryRunBackend, 'serial': SerialBackend}
 
 
 def available_backends() -> dict:
-    """name -> factory(options, calibration, log): built-ins plus registered entry points."""
+    """Backend name -> factory(options, calibration, log): built-ins, registered entry points."""
     found = dict(BUILTIN_BACKENDS)
     for entry in entry_points(group=ENTRY_POINT_GROUP):
         found.setdefault(entry.name, entry)

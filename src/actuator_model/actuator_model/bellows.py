@@ -176,7 +176,7 @@ def _pressure_closed_form(theta, params):
 
 
 def angle_slope_rad_per_pa(pressure_pa, params: ActuatorParameters):
-    """d theta / d p [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p_eff).
+    """The slope d theta / d p [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p_eff).
 
     Zero inside the dead zone (p < p_dead), the right derivative n C3 / C2 at
     p = p_dead (so p = 0 without a dead zone gives the small-signal slope, not 0);

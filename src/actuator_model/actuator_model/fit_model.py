@@ -119,7 +119,7 @@ def _check_data(pressure_pa, angle_rad):
 
 
 def _model_jacobian(p, params: ActuatorParameters):
-    """d theta / d E [rad/Pa] and d theta / d p_dead [rad/Pa] of the saturating eq. (10).
+    """Slopes d theta / d E [rad/Pa] and d theta / d p_dead [rad/Pa] of the saturating eq. (10).
 
     theta depends on E only through C3 p_eff (C3 ~ 1/E, eq. 13), so
     d theta / d E = -(p_eff / E) d theta / d p_eff, and

@@ -97,7 +97,7 @@ def free_effective_pressure_pa(angle_rad, params: ActuatorParameters, law: str =
 
 def free_effective_pressure_slope_pa_per_rad(angle_rad, params: ActuatorParameters,
                                              law: str = 'bellows'):
-    """d p_free_eff / d theta [Pa/rad].
+    """The slope d p_free_eff / d theta [Pa/rad].
 
     'bellows': (n C2 - 2 C1 theta) / (n^2 C3), 0 beyond theta_crit (clipped);
     'exact': central difference of the explicit inverse (step 1e-5 rad).
@@ -339,7 +339,10 @@ def tip_force_estimate_n(pressure_pa: float, angle_rad: float, params: ActuatorP
 
 def pressure_for_tip_force_pa(force_n: float, angle_rad: float, params: ActuatorParameters,
                               law: str = 'bellows') -> float:
-    """p [Pa] that presses with force_n [N] at the tip held at angle_rad (inverse of the above)."""
+    """Pressure [Pa] that presses with force_n [N] at the tip held at angle_rad.
+
+    The inverse of tip_force_estimate_n.
+    """
     h = tip_motion_m_per_rad(angle_rad, params.length_m)
     return (params.dead_zone_pa + free_effective_pressure_pa(angle_rad, params, law)
             + force_n * h / pressure_moment_per_pa_m3(params))

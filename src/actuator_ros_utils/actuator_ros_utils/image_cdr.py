@@ -111,7 +111,7 @@ _DTYPES = {(1, False): np.dtype(np.uint8), (1, True): np.dtype(np.uint8),
 
 
 def pixel_dtype(encoding: str, is_bigendian: int) -> Optional[np.dtype]:
-    """numpy dtype of one channel of `encoding` (None if unknown), byte order per the flag."""
+    """The numpy dtype of a channel of `encoding` (None if unknown), byte order per the flag."""
     fmt = PIXEL_FORMATS.get(encoding)
     return None if fmt is None else _DTYPES[fmt[1], bool(is_bigendian)]
 

@@ -191,7 +191,7 @@ class ContactDynamics:
 
 
 def static_slope_bellows(n: float, c1: float, c2: float, c3: float, p_limit_pa: float):
-    """d theta / d p_eff [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p).
+    """The slope d theta / d p_eff [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p).
 
     0 at and above the limit; n C3 / C2 at and below p = 0 (the linear continuation).
     """
