@@ -1,10 +1,24 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Image transport codecs: CDR reader/writer vs rclpy (de)serialization, publish, JPEG/PNG.
 
 One 640x480 rgb8 frame from the plant's renderer. Every time is a ratio to a
 memcpy of that frame (np.copyto into a preallocated array) measured in the
 same process of the same run. Each rclpy path runs in its own fresh process,
 twice: with glibc's default malloc (as the nodes run today) and after
-image_cdr.tune_malloc_for_frames(); page faults per call are in the notes.
+process_tuning.tune_malloc_for_frames(); page faults per call are in the notes.
 """
 
 import json
@@ -20,7 +34,8 @@ from sensor_msgs.msg import Image
 from actuator_model import TABLE1
 from actuator_ros_utils.compressed_image import (DEFAULT_JPEG_QUALITY, DEFAULT_PNG_LEVEL,
                                                  decode, encode)
-from actuator_ros_utils.image_cdr import ImageCdrWriter, decode_image, tune_malloc_for_frames
+from actuator_ros_utils.image_cdr import ImageCdrWriter, decode_image
+from actuator_ros_utils.process_tuning import tune_malloc_for_frames
 from plant_sim.camera import CameraParameters, CameraRenderer
 
 SECTION = 'image transport (actuator_ros_utils.image_cdr, compressed_image)'

@@ -1,4 +1,18 @@
-"""Camera frame -> pressure command over DDS, against the bare hops of the same run (issue 10).
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Camera frame -> pressure command over DDS, against the bare hops of the same run.
 
 The graph: plant (camera at 10, 30 or 100 Hz), estimator and controller as
 the shipped executables with their shipped YAMLs and the Fast DDS profile,
@@ -23,14 +37,14 @@ Fast DDS profile and probe-side timing (arrival = start of the callback):
   without render and estimate, the transport floor of the image hop;
 - image hop, Image messages: the same with a sensor_msgs/Image built once
   and published (rclpy serializes it) and taken as a message (rclpy
-  deserializes it), as a node without issue 10's byte paths would;
+  deserializes it), as a node without the byte paths (image_cdr) would;
 - Float64 hop: the send time as the value (the angle and command hops).
 
 The floor of the graph: a frame's answer crosses one image hop (plant ->
 estimator) and two Float64 hops (estimator -> controller, controller ->
 probe), so no three-process graph measured at a fourth process can be
 faster than image hop + 2 x Float64 hop of the same run, before render,
-estimate and control law; issue 10's ratio target (1.5 x the image hop)
+estimate and control law; the ratio target (1.5 x the image hop)
 lies below that floor wherever a Float64 hop costs more than a quarter of
 an image hop (here: about 0.4 of it). The row "vs the graph's floor" shows
 what the nodes themselves add.
@@ -55,9 +69,9 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve()
 sys.path.insert(0, str(HERE.parent))
 
-from bench_bringup import _env  # noqa: E402
+from benchlib.dds import dds_env  # noqa: E402
 
-SECTION = 'frame -> pressure command latency (issue 10)'
+SECTION = 'frame -> pressure command latency'
 RATES_HZ = (10.0, 30.0, 100.0)
 REPETITIONS = 3
 WARMUP_S = 2.0
@@ -70,7 +84,7 @@ TARGET_P99_MS = 10.0
 
 def latency_env():
     """Localhost discovery, an own domain, the shipped Fast DDS profile."""
-    return _env(True)
+    return dds_env(True)
 
 
 def _duration_s(rate_hz):
@@ -171,7 +185,8 @@ def match_commands(stamps_ns, commands_ns):
 
 class LoopResult(NamedTuple):
     """One run of the graph: latencies [ms] of the commands, frames measured, commands seen,
-    and frames that got no command (match_commands)."""
+    and frames that got no command (match_commands).
+    """
 
     latencies_ms: np.ndarray
     frames: int

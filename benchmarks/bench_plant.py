@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """plant_sim: camera frames/s, the node's per-frame publish path, compression, real-time factor."""
 
 
@@ -54,7 +68,7 @@ def _frame_path_costs(angles, frames=300):
     import rclpy
     from sensor_msgs.msg import Image
 
-    from actuator_ros_utils.image_cdr import tune_malloc_for_frames
+    from actuator_ros_utils.process_tuning import tune_malloc_for_frames
     from actuator_ros_utils.qos import IMAGE_PUB_QOS
     from plant_sim.frame_output import FrameOutput
     from plant_sim.parameters import NodeSettings

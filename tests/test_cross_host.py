@@ -1,8 +1,22 @@
-"""The closed loop split over three simulated hosts (issue 13).
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The closed loop split over three simulated hosts.
 
 Plant (with its camera) on host `plant`; estimator and controller on host
 `control`; recorder and the experiment driver (reference) on host `recorder`:
-three network namespaces on one bridge (tests/netns_hosts.py), DDS over UDP
+three network namespaces on one bridge (benchmarks/benchlib/netns_hosts.py), DDS over UDP
 between them with the shipped Fast DDS profile, the real executables started as
 the experiment runner starts them (actuator_bringup.experiment.node_commands,
 record_command) and the runner's own node driving the step (runner_node).
@@ -26,10 +40,11 @@ import pytest
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / 'benchmarks'))   # benchlib: shared with the benchmarks
 
-import netns_hosts  # noqa: E402
+from benchlib import netns_hosts  # noqa: E402
+from benchlib.netns_hosts import HostsUnavailable, SimulatedHosts  # noqa: E402
 from testkit import wait_for  # noqa: E402
-from netns_hosts import HostsUnavailable, SimulatedHosts  # noqa: E402
 from netns_roles import READY_TIMEOUT_S, message_key  # noqa: E402
 
 from actuator_ros_utils.topics import (ANGLE, ANGLE_REF, ANGLE_TRUE, CONTRACT_TOPICS,  # noqa: E402
@@ -218,7 +233,8 @@ def _cross_host_env():
 def _run_loop(hosts, tmp: pathlib.Path) -> dict:
     """Run the paper scenario over the hosts; returns what the checks need."""
     from actuator_bringup.experiment import node_commands, record_command
-    from actuator_bringup.processes import ManagedProcess, stop_all, wait_for_output
+    from actuator_bringup.processes import ManagedProcess, stop_all
+    from testkit import wait_for_output
     from actuator_bringup.scenario import load_scenario
     env = _cross_host_env()
     scenario = load_scenario('paper')

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What one experiment run starts, and what the runner waits for and checks (no rclpy).
 
 Two graphs share one runner (experiment.py), one recording, one analysis:
@@ -87,7 +101,7 @@ COMPOSED = 'estimator_controller'
 
 
 def compose(commands: dict) -> dict:
-    """commands with the estimator's and controller's argv merged into one COMPOSED process.
+    """The commands with the estimator's and controller's argv merged into one COMPOSED process.
 
     Each argv is [executable, '--ros-args', ...]; the merged one is
     actuator_bringup's estimator_controller with the estimator's ROS
@@ -167,7 +181,7 @@ def plant_camera_rate_hz(scenario) -> float:
 
 
 def node_commands(scenario, tmp: Path, namespace: str = '', composed: bool = False) -> dict:
-    """name -> argv (executable, --ros-args, --params-file ...) of the simulation's nodes.
+    """Node name -> argv (executable, --ros-args, --params-file ...) of the simulation's nodes.
 
     Each node gets its package's shipped parameter file (plant_sim's
     plant.yaml, angle_estimator's estimator.yaml, the scenario's
@@ -222,7 +236,7 @@ def sim_graph(scenario, tmp: Path, bag_dir: Path, storage: str = 'mcap',
 
 def bench_commands(scenario, tmp: Path, bench: BenchOptions, namespace: str = '',
                    composed: bool = False) -> dict:
-    """name -> argv of the bench's nodes: bench_nodes, plus the scenario's overrides.
+    """Node name -> argv of the bench's nodes: bench_nodes, plus the scenario's overrides.
 
     The controller's reference parameter stays 0: the step is the runner's
     first message on actuator/angle_ref, as in simulation. The scenario's

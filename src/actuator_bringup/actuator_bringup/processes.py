@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Start and stop the experiment's node processes (no rclpy).
 
 Each node runs as its own process (what `ros2 run` starts), in its own
@@ -15,7 +29,6 @@ import ctypes
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 from actuator_ros_utils.processes import escalate
@@ -88,18 +101,3 @@ def stop_all(processes: list, sigint_timeout_s: float = 5.0, sigterm_timeout_s: 
         proc.close_log()
         results[proc.name] = (proc.proc.poll(), proc.stopped_by)
     return results
-
-
-def wait_for_output(proc: ManagedProcess, text: str, timeout_s: float) -> bool:
-    """True once `text` appears in the process's log (False on timeout or exit)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        try:
-            if text in proc.log_path.read_text(errors='replace'):
-                return True
-        except OSError:
-            pass
-        if not proc.running():
-            return False
-        time.sleep(0.05)
-    return False

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Exact moment balance of one bellow unit, eqs. (5)-(9), solved numerically.
 
 The closed form, eq. (10), comes from eqs. (5)-(9) after expanding the
@@ -214,7 +228,7 @@ def small_strain_coefficients(params: ActuatorParameters, normalisation='paper',
 
 
 def quadratic_angle_rad(pressure_pa, coeffs: SmallStrainCoefficients, n_bellows: int):
-    """theta = n (c2 - sqrt(c2^2 - 4 c1 c3 p)) / (2 c1) [rad], the form of eq. (10).
+    """The angle theta = n (c2 - sqrt(c2^2 - 4 c1 c3 p)) / (2 c1) [rad], the form of eq. (10).
 
     NaN where the root is imaginary (beyond that quadratic's critical pressure).
     """

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Identify E and the dead zone p_dead of eq. (10) from measured (pressure, angle) pairs.
 
 Least squares (scipy.optimize.least_squares) on the angle residual
@@ -105,7 +119,7 @@ def _check_data(pressure_pa, angle_rad):
 
 
 def _model_jacobian(p, params: ActuatorParameters):
-    """d theta / d E [rad/Pa] and d theta / d p_dead [rad/Pa] of the saturating eq. (10).
+    """Slopes d theta / d E [rad/Pa] and d theta / d p_dead [rad/Pa] of the saturating eq. (10).
 
     theta depends on E only through C3 p_eff (C3 ~ 1/E, eq. 13), so
     d theta / d E = -(p_eff / E) d theta / d p_eff, and

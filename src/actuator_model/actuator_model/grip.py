@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Grip force from the moment balance: contact of the bent actuator with an object (pure).
 
 docs/grip.md derives everything here. In short (SI units, per bellow unit):
@@ -83,7 +97,7 @@ def free_effective_pressure_pa(angle_rad, params: ActuatorParameters, law: str =
 
 def free_effective_pressure_slope_pa_per_rad(angle_rad, params: ActuatorParameters,
                                              law: str = 'bellows'):
-    """d p_free_eff / d theta [Pa/rad].
+    """The slope d p_free_eff / d theta [Pa/rad].
 
     'bellows': (n C2 - 2 C1 theta) / (n^2 C3), 0 beyond theta_crit (clipped);
     'exact': central difference of the explicit inverse (step 1e-5 rad).
@@ -281,7 +295,8 @@ def contact_angle_rad(length_m: float, obj: DiscObject, max_angle_rad: float,
 def head_on_disc(contact_angle: float, radius_m: float, length_m: float,
                  stiffness_n_per_m: float = math.inf) -> DiscObject:
     """A disc the tip meets head-on at theta = contact_angle [rad]: centre = tip + radius *
-    (unit direction of the tip's motion). A placement helper for tests and scenarios."""
+    (unit direction of the tip's motion). A placement helper for tests and scenarios.
+    """
     x, y = arc_point_m(length_m, contact_angle, length_m)
     dx, dy = arc_point_dtheta_m(length_m, contact_angle, length_m)
     norm = math.hypot(dx, dy)
@@ -324,7 +339,10 @@ def tip_force_estimate_n(pressure_pa: float, angle_rad: float, params: ActuatorP
 
 def pressure_for_tip_force_pa(force_n: float, angle_rad: float, params: ActuatorParameters,
                               law: str = 'bellows') -> float:
-    """p [Pa] that presses with force_n [N] at the tip held at angle_rad (inverse of the above)."""
+    """Pressure [Pa] that presses with force_n [N] at the tip held at angle_rad.
+
+    The inverse of tip_force_estimate_n.
+    """
     h = tip_motion_m_per_rad(angle_rad, params.length_m)
     return (params.dead_zone_pa + free_effective_pressure_pa(angle_rad, params, law)
             + force_n * h / pressure_moment_per_pa_m3(params))

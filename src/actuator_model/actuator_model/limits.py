@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The pressure limit every node that applies or commands pressure starts with (pure Python).
 
 The nominal actuator (Table 1 with the nominal dead zone, the model
@@ -9,8 +23,8 @@ p_crit (eq. 10 at theta_crit) is the pressure at which the bellows reach
 their critical angle: the model's angle has no finite inverse there and the
 real bellows balloon past it (docs/safety.md, "The pressure limit"). The
 margin of 5 % keeps a command short of that point for a stiffness 5 % below
-the nominal one, and it is what the controller has clamped to since its
-first version (15.90 kPa), so every closed-loop figure stays as measured.
+the nominal one (15.90 kPa for the nominal actuator; docs/safety.md gives the
+derivation and the figures measured at it).
 The 60 kPa of the safety regulator keep their one home in `rig`.
 
 The limit is a fact of the NOMINAL actuator, computed once: a parameter

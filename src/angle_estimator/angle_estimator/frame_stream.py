@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the estimator node does with each frame, without rclpy: read, measure, count.
 
 `FrameStream` holds the AngleEstimator (composition) and everything the
@@ -119,10 +133,6 @@ class FrameStream:
     def process_compressed(self, format_text: str, data, stamp_ns: int, receive_s: float):
         """A sensor_msgs/CompressedImage's format, data and header stamp [ns]."""
         return self._frame(stamp_ns, lambda: compressed_view(format_text, data), receive_s)
-
-    def process_view(self, view: ColourView, stamp_ns: int, receive_s: float):
-        """An image already read (tests, tools): Measurement or Rejection."""
-        return self._frame(stamp_ns, lambda: view, receive_s)
 
     def _frame(self, stamp_ns: int, read: Optional[Callable[[], ColourView]], receive_s: float,
                unreadable: str = ''):

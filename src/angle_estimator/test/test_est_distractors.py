@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Objects of the markers' colours elsewhere in the frame never give a wrong angle.
 
 plant_sim frames (default camera, the estimator's default calibration) with
@@ -6,7 +20,7 @@ angles from -5.5 to 5.5 rad, for both methods: every angle that is
 published is within 0.05 rad of the truth; a frame may be rejected (the
 count of rejections is bounded so that rejecting everything cannot pass).
 Before the geometry gate, a 70x40 px red box in a corner of a 3.0 rad frame
-gave 1.37 rad (issue 14, item 7).
+gave 1.37 rad.
 """
 
 import math
@@ -82,7 +96,7 @@ def renderer():
 
 @pytest.fixture(scope='module')
 def rendered(renderer):
-    """angle -> frame, rendered once for every test of this module."""
+    """True angle -> frame, rendered once for every test of this module."""
     return {float(a): renderer.render(float(a)).image for a in np.concatenate([ANGLES, SWEEP])}
 
 

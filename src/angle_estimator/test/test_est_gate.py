@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The geometry gate: locus of tips (eqs. 22-23), root, rate, area and body checks."""
 
 import math
@@ -38,7 +52,7 @@ def test_locus_residual_agrees_with_eq22_r_theta_equals_l0():
     # On the locus R * theta = L0 (eq. 22 corrected); off it, it does not.
     bent = ANGLES[ANGLES != 0]
     tips = geometry.arc_tip_px(ROOT, bent, L0)
-    radius = geometry.radius_of_curvature_px(ROOT, tips)
+    radius = np.array([geometry.scalar_radius_of_curvature(ROOT, tip) for tip in tips])
     np.testing.assert_allclose(radius * bent, L0, rtol=1e-9)
     _, residual = geometry.locus_residual_px(ROOT, (420.0, 300.0), L0)
     assert abs(residual) > 30.0

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The real `estimator` executable, started as `ros2 run` would, fed over DDS.
 
 One graph serves several checks: a default-QoS publisher of images drives
@@ -6,7 +20,7 @@ camera/image_raw, one with image_transport:=compressed on the plant's
 camera/image_raw/compressed (JPEG at the default quality 95). Both give
 angles and joint_states at the camera rate within 0.02 rad of the truth;
 the plant's image size changes at run time and back, and both resume within
-3 frames (issue 14, item 2); /diagnostics reports what each estimator saw.
+3 frames; /diagnostics reports what each estimator saw.
 """
 
 import pathlib
@@ -29,7 +43,7 @@ PROBE_DEPTH = 200  # the probe keeps every sample even when a loaded machine sta
 CAMERA_RATE_HZ = 10.0  # the plant's default
 PRESSURE_PA = 10e3
 RESUME_WITHIN_FRAMES = 3
-ACCURACY_RAD = 0.02  # against the plant's true angle, steady at a constant pressure (issue 13)
+ACCURACY_RAD = 0.02  # against the plant's true angle, steady at a constant pressure
 #: the two estimators: node name -> its joint_states topic
 ESTIMATORS = {'estimator': 'joint_states', 'estimator_jpeg': 'jpeg/joint_states'}
 NS = 1_000_000_000

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Synthetic camera images of the bending actuator with a red tip and a blue root marker.
 
 Geometry (shared with angle_estimator): image x right, y down, pixels. The
@@ -266,12 +280,6 @@ class CameraRenderer:
         lit = image.astype(np.float32)
         cv2.multiply(lit, self._gain[y0:y1, x0:x1], dst=lit)
         return np.clip(lit, 0, 255, out=lit).astype(np.uint8)
-
-    def marker_centres_px(self, angle_rad: float):
-        """(tip_px, root_px), each (x, y) [px], for the angle [rad]."""
-        cp = self._params
-        tip = tip_px(angle_rad, self._length_px, cp.base_px, cp.base_axis_rad)
-        return tip, (float(cp.base_px[0]), float(cp.base_px[1]))
 
     def render(self, angle_rad: float) -> Frame:
         """A frame of the actuator bent to angle_rad [rad] (must be finite), in a new array."""

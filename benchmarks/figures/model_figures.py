@@ -1,6 +1,20 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Figures of the model: Figure 2 (neo-Hookean vs Hooke) and a Figure 5-like theta(p).
 
-`model_figures --out docs/figures` writes
+`python benchmarks/figures/model_figures.py --out docs/figures` writes
   fig2_neo_hookean_vs_hooke.png   stress-strain of eq. (1) and Hooke's law, E = 1
   fig5_angle_vs_pressure.png      theta(p): eq. (10), the exact balance of
                                   eqs. (5)-(9), and eq. (10) with a dead zone
@@ -14,11 +28,11 @@ import sys
 
 import numpy as np
 
-from .bellows import angle_from_pressure, critical_angle_rad, critical_pressure_pa
-from .exact_balance import (angle_from_pressure_exact, quadratic_angle_rad,
-                            small_strain_coefficients)
-from .parameters import TABLE1, ActuatorParameters
-from .rubber import hooke_stress_pa, neo_hookean_stress_pa
+from actuator_model.bellows import angle_from_pressure, critical_angle_rad, critical_pressure_pa
+from actuator_model.exact_balance import (angle_from_pressure_exact, quadratic_angle_rad,
+                                          small_strain_coefficients)
+from actuator_model.parameters import TABLE1, ActuatorParameters
+from actuator_model.rubber import hooke_stress_pa, neo_hookean_stress_pa
 
 #: Dead zone of the illustrative dead-zone curve [Pa]. Not from the paper (Figure 5
 #: shows a dead zone but the paper gives no number); fit one with `fit_model`.
@@ -67,7 +81,7 @@ def _curves(params, pressures_pa):
 
 
 def figure5(path, params: ActuatorParameters = TABLE1, dead_zone_pa=ILLUSTRATIVE_DEAD_ZONE_PA):
-    """theta [rad] vs p [kPa on the axis]: eq. (10), exact balance, dead-zone variant."""
+    """Figure 5-like: theta [rad] vs p [kPa]: eq. (10), exact balance, dead-zone variant."""
     plt = _pyplot()
     params = params.replace(dead_zone_pa=0.0)  # the dead zone is the separate curve
     p_crit = critical_pressure_pa(params)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Simulated hosts for cross-host tests: Linux network namespaces on a private bridge.
 
     with SimulatedHosts(['plant', 'control', 'recorder']) as hosts:
@@ -34,8 +48,7 @@ import shutil
 import signal
 import subprocess
 import sys
-
-from testkit import wait_for
+import time
 
 PREFIX = 'acthost'
 SWITCH = 'switch'
@@ -135,12 +148,22 @@ def delete_namespaces(names, timeout_s: float = 5.0) -> list:
                 os.kill(pid, sig)
             except ProcessLookupError:
                 pass
-        if not pids or wait_for(lambda: not [p for p in pids if not _gone(p)], timeout_s):
+        if not pids or _all_gone(pids, timeout_s):
             break
     for name in names:
         subprocess.run(['ip', 'netns', 'delete', name], capture_output=True, check=False)
     present = set(list_namespaces())
     return [name for name in names if name in present]
+
+
+def _all_gone(pids, timeout_s: float) -> bool:
+    """Poll until every pid has exited or timeout_s passes; True if they all have."""
+    deadline = time.monotonic() + timeout_s
+    while [p for p in pids if not _gone(p)]:
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.01)
+    return True
 
 
 def _gone(pid: int) -> bool:
@@ -194,7 +217,7 @@ class SimulatedHosts:
         return f'{self.run_id}-{host}'
 
     def command(self, host: str, argv) -> list:
-        """argv run on `host` (in its network namespace)."""
+        """The argv run on `host` (in its network namespace)."""
         return ['ip', 'netns', 'exec', self.namespace(host), *map(str, argv)]
 
     # -- set-up and tear-down ---------------------------------------------------------
