@@ -1,12 +1,17 @@
-"""The shipped operator-based controller and the controller factory (no rclpy).
+"""The model-inverse feed-forward with lag predictor and online adaptation, and the factory.
+
+InverseAdaptiveController (mode 'inverse_adaptive') is the former default;
+it is NOT the paper's loop (A = 0 and no tracking controller C: the only
+feedback is the online estimate) and it is not robust over the declared
+uncertainty set (docs/controller.md, "Held-out plants"). The default is
+operator_loop.OperatorLoopController (mode 'operator').
 
 Protocol (shared with plant_sim.closed_loop and the node): `reset()`,
 `update(angle_rad, reference_rad, dt_s=None) -> pressure_pa` once per
 camera sample with the newest measurement, `track(command_pa, angle_rad,
 reference_rad)` for a bumpless start, `set_sample_period(period_s) -> bool`.
 
-OperatorController is Figure 6 of the paper with the inner loop of
-Figure 7 solved on the model instead of through the lagging measurement
+InverseAdaptiveController inverts the model with an online estimate
 (docs/controller.md, sections 5-7). Per sample k:
 
     z_k     = Z(y_k),  z^_k = Z(y^_k)               [Pa]  measured / predicted
@@ -25,6 +30,7 @@ prediction towards the measurement by a fraction in (0, 1) per sample.
 """
 
 from .models import StaticModel
+from .operator_loop import LinearisedPI, OperatorLoopController
 from .parameters import (MODES, SAFETY_CAP_PA, VALID_PERIOD_RANGE_S, ControllerParameters,
                          check_reference)
 from .predictor import PlantPredictor
@@ -33,16 +39,18 @@ from .stiffness import StiffnessEstimator
 from .tracking import require_finite
 
 __all__ = ['MODES', 'SAFETY_CAP_PA', 'VALID_PERIOD_RANGE_S', 'BaselinePI', 'ControllerParameters',
-           'OperatorController', 'PaperLoopController', 'check_reference', 'make_controller',
-           'state_values']
+           'InverseAdaptiveController', 'LinearisedPI', 'OperatorLoopController',
+           'PaperLoopController', 'check_reference', 'make_controller', 'state_values']
 
 
-class OperatorController:
-    """Model-inverse operator controller with predictor and stiffness estimate (module doc)."""
+class InverseAdaptiveController:
+    """Model-inverse feed-forward with lag predictor and online adaptation (module doc)."""
 
-    def __init__(self, params: ControllerParameters = ControllerParameters()):
-        if params.mode != 'operator':
-            raise ValueError(f"OperatorController needs mode 'operator', got {params.mode!r}")
+    def __init__(self, params: ControllerParameters = ControllerParameters(
+            mode='inverse_adaptive')):
+        if params.mode != 'inverse_adaptive':
+            raise ValueError("InverseAdaptiveController needs mode 'inverse_adaptive', "
+                             f"got {params.mode!r}")
         self.params = params
         self.model: StaticModel = params.design()
         self.p_min_pa = float(params.p_min_pa)
@@ -167,7 +175,7 @@ class OperatorController:
 
 
 def make_estimator(params: ControllerParameters) -> StiffnessEstimator:
-    """The estimator of the OperatorController with these parameters."""
+    """The estimator of the InverseAdaptiveController with these parameters."""
     return StiffnessEstimator(
         params.initial_stiffness_ratio, params.stiffness_prior_std, params.angle_noise_std_rad,
         params.timing_uncertainty_s, params.stiffness_drift_per_s, params.offset_prior_std_pa,
@@ -186,7 +194,7 @@ def state_values(controller, reference_rad: float = None) -> dict:
     (k_m2_per_pa, scheduled on the reference unless fixed).
     """
     values = {'mode': controller.params.mode, 'saturated': bool(controller.saturated)}
-    if isinstance(controller, OperatorController):
+    if isinstance(controller, InverseAdaptiveController):
         reach = controller.estimated_reachable_max_rad
         values.update(stiffness_ratio=controller.stiffness_ratio, offset_pa=controller.offset_pa,
                       predicted_angle_rad=controller.predicted_angle_rad,
@@ -195,13 +203,20 @@ def state_values(controller, reference_rad: float = None) -> dict:
             values['reference_reachable'] = float(reference_rad) <= reach
     elif isinstance(controller, PaperLoopController):
         values['k_m2_per_pa'] = controller.k_m2_per_pa
+    elif isinstance(controller, OperatorLoopController):
+        values.update(integral_pa=controller.tracker.integral,
+                      rest_pairs=len(controller.rest_pairs))
     return values
 
 
 def make_controller(params: ControllerParameters):
-    """OperatorController, PaperLoopController or BaselinePI according to params.mode."""
+    """The controller of params.mode (parameters.MODES)."""
     if params.mode == 'operator':
-        return OperatorController(params)
+        return OperatorLoopController(params)
+    if params.mode == 'linearised_pi':
+        return LinearisedPI(params)
+    if params.mode == 'inverse_adaptive':
+        return InverseAdaptiveController(params)
     if params.mode == 'paper_loop':
         return PaperLoopController(params)
     return BaselinePI(params)

@@ -3,11 +3,18 @@
 ControllerParameters holds what the three control laws need (SI units);
 each law reads its own fields:
 
-* 'operator' (OperatorController, the shipped design): actuator,
+* 'operator' (OperatorLoopController, the default: the paper's loop of
+  Figs. 6-7 with A = 0, B = D^-1 and a 2-DOF C, operator_loop.py):
+  tracking_kp, tracking_ki_per_s, the feed-forward's prior and calibration.
+* 'inverse_adaptive' (InverseAdaptiveController: model-inverse feed-forward
+  with lag predictor and online adaptation, the former default): actuator,
   design_model, lag, assumed_latency_s, the stiffness estimator's fields.
 * 'paper_loop' (PaperLoopController, Fig. 6 sampled literally): K or
   k_ratio, kp, ki_per_s.
 * 'pi' (BaselinePI): pi_kp_pa_per_rad, pi_ki_pa_per_rad_s.
+* 'linearised_pi' (LinearisedPI: PI on the linearised angle Z(y) with a
+  fixed model feed-forward and anti-windup): linearised_kp,
+  linearised_ki_per_s, linearised_feedforward_gain.
 
 All share period_s (the camera period, replaced at run time through
 set_sample_period) and the command clamp [p_min_pa, max_pressure_pa].
@@ -28,14 +35,15 @@ from .predictor import LagModel
 from .stiffness import StiffnessEstimator
 
 
-MODES = ('operator', 'paper_loop', 'pi')
+MODES = ('operator', 'inverse_adaptive', 'paper_loop', 'pi', 'linearised_pi')
 
 #: Sample periods [s] over which each law was verified headless on the
 #: staircase (docs/controller.md, section 9): the operator controller meets
 #: its acceptance from 4 to 250 Hz; the paper loop and the PI, tuned at 10 Hz,
 #: behave as at 10 Hz from 8 to 100 Hz and degrade or diverge below 8 Hz.
-VALID_PERIOD_RANGE_S = {'operator': (0.004, 0.25), 'paper_loop': (0.01, 0.125),
-                        'pi': (0.01, 0.125)}
+VALID_PERIOD_RANGE_S = {'operator': (0.01, 0.125), 'inverse_adaptive': (0.004, 0.25),
+                        'paper_loop': (0.01, 0.125), 'pi': (0.01, 0.125),
+                        'linearised_pi': (0.01, 0.125)}
 
 #: The paper loop's inner loop contracts per sample iff K D'(N^-1(r)) > 1/2
 #: (docs/controller.md, section 4): k_ratio must be above this (exclusive).
@@ -48,13 +56,31 @@ NOMINAL_ACTUATOR = resolve_actuator({})
 _NUMBERS = ('k_ratio', 'kp', 'ki_per_s', 'pi_kp_pa_per_rad', 'pi_ki_pa_per_rad_s', 'period_s',
             'p_min_pa', 'pressure_margin', 'assumed_latency_s', 'initial_stiffness_ratio',
             'stiffness_prior_std', 'angle_noise_std_rad', 'timing_uncertainty_s',
-            'stiffness_drift_per_s', 'offset_prior_std_pa', 'offset_drift_pa2_per_s')
+            'stiffness_drift_per_s', 'offset_prior_std_pa', 'offset_drift_pa2_per_s',
+            'tracking_kp', 'tracking_ki_per_s', 'feedforward_gain', 'feedforward_offset_pa',
+            'feedforward_max_gain', 'rest_samples', 'rest_band_pa',
+            'reference_model_delay_samples',
+            'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki_per_s',
+            'linearised_feedforward_gain')
 
 
 @dataclass(frozen=True)
 class ControllerParameters:
     """Everything the controllers need, SI units.
 
+    tracking_kp [1], tracking_ki_per_s [1/s]: the operator loop's C (eq. 21)
+        on e~_1 = Z(r) - Z(y) [Pa] (operator_loop.py).
+    feedforward_gain, feedforward_max_gain [1], feedforward_offset_pa: C's
+        feed-forward F(r) = g0 Z(r) + b0 [Pa] before any rest pair (g0 = the
+        lowest gain E_nom/E_true of the declared set, b0 = minus the largest
+        dead-zone error: F never overshoots), the slope bounds of the
+        calibrated F; rest_samples (0 = no calibration), rest_band_pa: a level
+        is at rest after that many samples with |e~_1| <= band.
+    reference_model_delay_samples, reference_model_time_constant_s: the
+        nominal response model M through which C compares the reference
+        with the angle (e~_1 = M(Z(r)) - Z(y)).
+    linearised_kp, linearised_ki_per_s, linearised_feedforward_gain: the
+        linearised-PI baseline (the same error, F = gain Z(r), no calibration).
     actuator: the NOMINAL model (its dead_zone_pa is compensated); default
         Table 1 with the nominal 2 kPa dead zone (NOMINAL_ACTUATOR).
     design_model: static model the operator controller inverts: 'bellows'
@@ -79,6 +105,18 @@ class ControllerParameters:
     """
 
     mode: str = 'operator'
+    tracking_kp: float = 0.0
+    tracking_ki_per_s: float = 0.75
+    feedforward_gain: float = 0.6
+    feedforward_max_gain: float = 1.4
+    feedforward_offset_pa: float = -2000.0
+    rest_samples: int = 5
+    reference_model_delay_samples: int = 2
+    reference_model_time_constant_s: float = 0.15
+    rest_band_pa: float = 100.0
+    linearised_kp: float = 0.3
+    linearised_ki_per_s: float = 2.0
+    linearised_feedforward_gain: float = 0.8
     actuator: ActuatorParameters = field(default_factory=lambda: NOMINAL_ACTUATOR)
     design_model: str = 'bellows'
     lag: LagModel = field(default_factory=LagModel)
@@ -126,9 +164,22 @@ class ControllerParameters:
         for name in ('kp', 'ki_per_s', 'pi_kp_pa_per_rad', 'pi_ki_pa_per_rad_s',
                      'assumed_latency_s', 'stiffness_prior_std', 'angle_noise_std_rad',
                      'timing_uncertainty_s', 'stiffness_drift_per_s', 'offset_prior_std_pa',
-                     'offset_drift_pa2_per_s'):
+                     'offset_drift_pa2_per_s', 'tracking_kp', 'tracking_ki_per_s',
+                     'feedforward_gain', 'rest_band_pa', 'reference_model_time_constant_s',
+                     'linearised_kp', 'linearised_ki_per_s',
+                     'linearised_feedforward_gain'):
             if getattr(self, name) < 0.0:
                 raise ValueError(f'{name} must be >= 0, got {getattr(self, name)!r}')
+        if not 0.0 < self.feedforward_gain <= self.feedforward_max_gain:
+            raise ValueError(f'need 0 < feedforward_gain <= feedforward_max_gain, got '
+                             f'{self.feedforward_gain!r} and {self.feedforward_max_gain!r}')
+        if (int(self.reference_model_delay_samples) != self.reference_model_delay_samples
+                or not 0 <= self.reference_model_delay_samples <= 20):
+            raise ValueError('reference_model_delay_samples must be an integer in [0, 20], got '
+                             f'{self.reference_model_delay_samples!r}')
+        if int(self.rest_samples) != self.rest_samples or self.rest_samples < 0:
+            raise ValueError(f'rest_samples must be an integer >= 0 (0: no feed-forward '
+                             f'calibration), got {self.rest_samples!r}')
         low, high = StiffnessEstimator.STIFFNESS_RANGE
         if not low <= self.initial_stiffness_ratio <= high:
             raise ValueError(f'initial_stiffness_ratio must be in [{low:g}, {high:g}] (the '

@@ -101,7 +101,7 @@ def closed_loop_matrix(params: ControllerParameters, angle_rad: float,
     pressure_true = float(pressure_from_angle(angle_rad, true_actuator))
     slope_true = float(angle_slope_rad_per_pa(pressure_true, true_actuator))
     phi, gamma, c = lifted_plant(_with_latency(lag, latency_s), slope_true, period)
-    if params.mode == 'operator':
+    if params.mode == 'inverse_adaptive':
         return _operator_loop_matrix(params, angle_rad, pressure_true, (phi, gamma, c))
     if params.mode == 'paper_loop':
         k = params.k_m2_per_pa

@@ -51,7 +51,9 @@ def run_closed_loop(plant: PlantSimulator, controller,
                     reference_rad: Union[float, Callable[[float], float]],
                     duration_s: float, camera_period_s: float = 0.1,
                     reset: bool = True,
-                    command_latency_s: float = DEFAULT_COMMAND_LATENCY_S) -> ClosedLoopResult:
+                    command_latency_s: float = DEFAULT_COMMAND_LATENCY_S,
+                    late_samples: int = 1, jitter_s: float = 0.0,
+                    jitter_seed: int = 0) -> ClosedLoopResult:
     """Run plant and controller for duration_s [s] sampled every camera_period_s [s].
 
     reference_rad is a constant [rad] or a callable t_s -> rad (t = 0 is the
@@ -66,6 +68,14 @@ def run_closed_loop(plant: PlantSimulator, controller,
     the end of the run are dropped). The command stored
     in row k is what the controller returned (before the plant clamps it);
     pressure_pa is the chamber pressure at t_k.
+
+    late_samples d >= 1: the controller at t_k gets the measurement taken at
+    t_{k-d+1} (d = 1: the newest frame, the loop above; the first d - 1
+    samples repeat the first measurement, the plant being at rest). jitter_s
+    >= 0: each command's latency is command_latency_s plus a uniform draw in
+    [0, jitter_s] (generator seeded with jitter_seed); commands reach the plant
+    in the order of their arrival. angle_measured_rad holds what the
+    controller was given.
     """
     if not (math.isfinite(camera_period_s) and camera_period_s > 0):
         raise ValueError(f'camera_period_s must be > 0, got {camera_period_s!r}')
@@ -73,7 +83,13 @@ def run_closed_loop(plant: PlantSimulator, controller,
         raise ValueError(f'duration_s must be >= 0, got {duration_s!r}')
     if not (math.isfinite(command_latency_s) and command_latency_s >= 0):
         raise ValueError(f'command_latency_s must be finite and >= 0, got {command_latency_s!r}')
+    if isinstance(late_samples, bool) or int(late_samples) != late_samples or late_samples < 1:
+        raise ValueError(f'late_samples must be an integer >= 1, got {late_samples!r}')
+    if not (math.isfinite(jitter_s) and jitter_s >= 0):
+        raise ValueError(f'jitter_s must be finite and >= 0, got {jitter_s!r}')
     step_s = plant.params.internal_step_s
+    jitter_rng = np.random.default_rng(int(jitter_seed)) if jitter_s > 0 else None
+    measurements = []
     reference = reference_rad if callable(reference_rad) else (
         lambda _t, value=float(reference_rad): value)
     if reset:
@@ -97,11 +113,16 @@ def run_closed_loop(plant: PlantSimulator, controller,
 
     for k in range(count):
         t = sample_steps[k] * step_s
-        measured = plant.measure_angle_rad()
+        measurements.append(plant.measure_angle_rad())
+        measured = measurements[max(k - int(late_samples) + 1, 0)]
         ref = float(reference(t))
         command = float(controller.update(measured, ref))
         rows[k] = (t, plant.angle_rad, measured, ref, command, plant.pressure_pa)
-        pending.append((sample_steps[k] + latency_steps, command))
+        due = sample_steps[k] + latency_steps
+        if jitter_rng is not None:
+            due += int(round(jitter_rng.uniform(0.0, jitter_s) / step_s))
+        pending.append((due, command))
+        pending.sort(key=lambda item: item[0])
         advance_to(sample_steps[k])  # applies it now if the latency is 0
         if k < count - 1:
             # Advance to an absolute step count so rounding never accumulates.

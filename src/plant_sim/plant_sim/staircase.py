@@ -204,10 +204,26 @@ def true_reachable_max_rad(plant: PlantSimulator, max_pressure_pa: float) -> flo
     return plant.static_angle_rad(min(float(max_pressure_pa), plant.params.max_setpoint_pa))
 
 
+def clip_levels(schedule: Schedule, max_level_rad: float) -> Schedule:
+    """schedule with every level above max_level_rad [rad] replaced by max_level_rad.
+
+    How a plant set runs one staircase on plants of different reach: a stiff
+    plant (E x1.4) under the pressure limit cannot reach the nominal maximum,
+    so its levels beyond its own reach become its reachable maximum; a level
+    that equals the one before after clipping is no step (counted_steps skips it).
+    """
+    top = float(max_level_rad)
+    if not math.isfinite(top) or top <= 0.0:
+        raise ValueError(f'max_level_rad must be finite and > 0, got {max_level_rad!r}')
+    return Schedule(schedule.step_times_s, tuple(min(v, top) for v in schedule.levels_rad),
+                    min(schedule.initial_rad, top), schedule.end_s)
+
+
 def run_staircase(plant: PlantSimulator, controller, schedule: Schedule,
                   camera_period_s: float = 0.1,
                   command_latency_s: float = DEFAULT_COMMAND_LATENCY_S,
-                  max_pressure_pa: float = math.inf, reachable_margin_rad: float = 0.02):
+                  max_pressure_pa: float = math.inf, reachable_margin_rad: float = 0.02,
+                  late_samples: int = 1, jitter_s: float = 0.0, jitter_seed: int = 0):
     """Headless staircase: (ClosedLoopResult, [StepResult]) on the TRUE angle, peak command.
 
     Runs run_closed_loop from t = 0 to the end of the schedule (the last
@@ -215,11 +231,13 @@ def run_staircase(plant: PlantSimulator, controller, schedule: Schedule,
     least reachable_margin_rad below what the true plant holds at
     max_pressure_pa [Pa] (the controller's clamp); pass the same schedule and
     this function's arguments to compare with a recorded run (step_table).
+    late_samples, jitter_s, jitter_seed: see plant_sim.closed_loop.run_closed_loop.
     """
     samples = int(math.floor((schedule.end_s - 1e-9) / camera_period_s))
     result: ClosedLoopResult = run_closed_loop(
         plant, controller, schedule, samples * camera_period_s, camera_period_s,
-        command_latency_s=command_latency_s)
+        command_latency_s=command_latency_s, late_samples=late_samples, jitter_s=jitter_s,
+        jitter_seed=jitter_seed)
     reach = true_reachable_max_rad(plant, max_pressure_pa) - reachable_margin_rad
     return result, step_table(result.time_s, result.angle_true_rad, schedule, result.command_pa,
                               max_reachable_rad=reach)

@@ -1,0 +1,275 @@
+"""The paper's loop (Figs. 6-7) with the Bezout pair A = 0, B = D^-1: the default controller.
+
+Operators (operators.Operators on the NOMINAL Table 1 actuator, SI units;
+docs/controller.md, "The shipped loop"):
+
+    N(w)      = (n C2 - w) / (2 C1)                 eq. (17)   m^2 -> rad
+    D^-1(u)   = n sqrt(C2^2 - 4 C1 C3 (u - p_dead))  eq. (18)   Pa -> m^2 (continued below p_dead)
+    A         = 0,   B = D^-1                       A N + B D = D^-1 D = I (eq. 14, M = I)
+    Z(y)      = D(N^-1(y)) - p_dead                 the model's effective pressure of an angle [Pa]
+    e~_1      = Z(r) - Z(y)                         eq. (21)'s error, in Pa
+    C(e~)     = D^-1(p_dead + F(r) + kp e~_1 + ki int e~_1)   eq. (21) in Pa, then to w [m^2]
+    F(r)      = g^ Z(r) + b^                        feed-forward part of C (2-DOF) [Pa]
+    u         = B^-1(C(e~) - A(y)) = D(C(e~))       = p_dead + F(r) + kp e~_1 + x   [Pa]
+
+clamped to [p_min, p_max]. Why this pair: with the angle sampled late, the
+inner loop of the paper (A != 0) feeds y back statically through A and
+fails (docs/controller.md, section 4); A = 0 removes that path and the
+Bezout identity still holds, so the inner loop is the exact static inverse
+of the model and the plant seen by C is, in the Z domain, a gain
+E_nominal / E_true times the plant's lag, delay and bending (plus an offset
+for a dead-zone error): nearly linear over the whole declared set, so a
+fixed-gain PI designed for that set holds everywhere.
+
+Two small named elements, both covered by the stability argument (the PI
+loop's, which does not depend on them; docs/controller.md):
+
+* anti-windup: conditional integration with back-calculation: when the
+  unclamped command passes a limit, the integral is set so that the command
+  lies exactly on it;
+* feed-forward calibration: F's (g^, b^) start at the nominal prior and are
+  refined at every level where the loop has come to rest (reference held,
+  |e~_1| inside a band for rest_samples samples, not saturated): the rest
+  command's effective pressure s = u - p_dead satisfies s = g Z(r) + b for
+  the true plant, and a two-parameter Bayesian least-squares fit of the rest
+  pairs (prior g^ ~ N(g0, sg^2), b^ ~ N(b0, sb^2)) gives the new F. F acts on
+  the reference only, outside the feedback loop; a change of F is
+  compensated in the integral (the command does not jump).
+"""
+
+import math
+
+import numpy as np
+
+from .operators import Operators
+from .parameters import ControllerParameters, check_reference
+from .tracking import PITracker, require_finite
+
+
+class OperatorLoopController:
+    """Figs. 6-7 with A = 0, B = D^-1 and the 2-DOF tracking controller C (module doc)."""
+
+    MODE = 'operator'
+
+    def __init__(self, params: ControllerParameters = ControllerParameters()):
+        if params.mode != self.MODE:
+            raise ValueError(f'{type(self).__name__} needs mode {self.MODE!r}, '
+                             f'got {params.mode!r}')
+        self.params = params
+        kp, ki, prior, rest, model = self._design(params)
+        self._model_delay, self._model_tau_s = model
+        # K of B(u) = K u is not used (B = D^-1); Operators needs one for its B methods.
+        self.operators = Operators(params.actuator, -1.0)
+        ops = self.operators
+        self.p_dead_pa = ops.p_dead_pa
+        self.p_min_pa = float(params.p_min_pa)
+        self.p_max_pa = params.max_pressure_pa
+        self._theta_crit = ops.theta_crit_rad
+        self.tracker = PITracker(kp, ki, params.period_s)
+        self._rest_samples = rest
+        self._prior = np.array(prior)
+        self._gain_bounds = (params.feedforward_gain, params.feedforward_max_gain)
+        self.reset()
+
+    @staticmethod
+    def _design(params):
+        """(kp, ki [1/s], (g0, b0 [Pa]), rest samples) of this law."""
+        return (params.tracking_kp, params.tracking_ki_per_s,
+                (params.feedforward_gain, params.feedforward_offset_pa), params.rest_samples,
+                (int(params.reference_model_delay_samples),
+                 params.reference_model_time_constant_s))
+
+    # --- operators that run ------------------------------------------------------------
+    def z_pa(self, angle_rad: float) -> float:
+        """Z(y) = D(N^-1(y)) - p_dead [Pa], y clipped to [0, theta_crit]."""
+        y = min(max(float(angle_rad), 0.0), self._theta_crit)
+        ops = self.operators
+        return float(ops.d_op(ops.n_inv(y))) - self.p_dead_pa
+
+    def a_op(self, angle_rad: float) -> float:
+        """A(y) = 0 [m^2] for every y (the Bezout pair of this loop)."""
+        return 0.0
+
+    def b_op(self, pressure_pa: float) -> float:
+        """B(u) = D^-1(u) [m^2]: eq. (18) continued below p_dead (sqrt of a larger number)."""
+        ops = self.operators
+        root = ops.c2_m2 ** 2 - 4.0 * ops.c1_m2 * ops.c3_m2_per_pa * (float(pressure_pa)
+                                                                       - self.p_dead_pa)
+        if root < 0.0:
+            raise ValueError(f'pressure {pressure_pa!r} Pa is above p_dead + p_crit: '
+                             'D^-1 (eq. 18) has no real value')
+        return ops.n * math.sqrt(root)
+
+    def b_inv(self, w_m2: float) -> float:
+        """B^-1(w) = D(w) = p_dead + (n^2 C2^2 - w^2) / (4 C1 C3 n^2) [Pa]."""
+        return float(self.operators.d_op(float(w_m2)))
+
+    def feedforward_pa(self, reference_rad: float) -> float:
+        """F(r) [Pa]: the feed-forward part of C (base_pa of Z(r))."""
+        return self.base_pa(self.z_pa(reference_rad))
+
+    # --- state -------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Integral 0, feed-forward back to its prior, no rest pairs."""
+        self.tracker.reset()
+        self._model_queue = []
+        self._model_pa = None
+        self._rest_count = 0
+        self._rest_sum = 0.0
+        self._calibrated_reference = None
+        self._last_reference = None
+        self.rest_pairs = []
+        self.saturated = False
+        self.last_command_pa = 0.0
+
+    @property
+    def period_s(self) -> float:
+        return self.tracker.period_s
+
+    @property
+    def valid_period_range_s(self):
+        return self.params.valid_period_range_s
+
+    def set_sample_period(self, period_s: float) -> bool:
+        """Use period_s [s] from the next sample on; False if outside valid_period_range_s."""
+        period = require_finite('period_s', period_s, 's')
+        if period <= 0.0:
+            raise ValueError(f'period_s must be > 0, got {period_s!r} s')
+        self.tracker.period_s = period
+        low, high = self.valid_period_range_s
+        return low <= period <= high
+
+    # --- one sample ----------------------------------------------------------------------
+    def command_from_operators(self, angle_rad: float, reference_rad: float, expected_pa: float,
+                               integral_pa: float) -> float:
+        """u = B^-1(C(e~) - A(y)) composed from the operators, unclamped [Pa] (test path).
+
+        C(e~) = B(p_dead + F(r) + kp e~_1 + integral), e~_1 = expected_pa - Z(y)
+        (expected_pa = M(Z(r)), see expected_pa); the integral already includes
+        this sample's increment.
+        """
+        e = float(expected_pa) - self.z_pa(angle_rad)
+        s = self.feedforward_pa(reference_rad) + self.tracker.kp * e + integral_pa
+        w = self.b_op(min(self.p_dead_pa + s, self.p_max_pa))
+        return self.b_inv(w - self.a_op(angle_rad))
+
+    def update(self, angle_rad: float, reference_rad: float, dt_s: float = None) -> float:
+        """One sample: measured angle [rad], reference [rad] -> clamped pressure command [Pa].
+
+        dt_s is accepted for the common protocol and ignored (the integral
+        uses the scheduled period, set_sample_period).
+        """
+        y = require_finite('angle', angle_rad, 'rad')
+        r = check_reference(self.params, reference_rad)
+        if r != self._last_reference:
+            self._rest_count, self._rest_sum = 0, 0.0
+            self._last_reference = r
+        z_r = self.z_pa(r)
+        e = self.expected_pa(z_r) - self.z_pa(y)
+        tracker = self.tracker
+        base = self.p_dead_pa + self.base_pa(z_r)
+        frozen = base + tracker.output(e, freeze=True)
+        raw = base + tracker.output(e)
+        low, high = self.p_min_pa, self.p_max_pa
+        self.saturated = raw > high or raw < low
+        if self.saturated:
+            limit = high if raw > high else low
+            tracker.reset(tracker.integral + (limit - frozen))   # du/dx = 1
+            command = limit
+        else:
+            tracker.step(e)
+            command = raw
+            self._watch_rest(r, z_r, e, command)
+        self.last_command_pa = command
+        return command
+
+    def _watch_rest(self, r: float, z_r: float, e: float, command: float) -> None:
+        """Feed-forward calibration: one rest pair per level (module doc)."""
+        params = self.params
+        if self._rest_samples <= 0 or r == self._calibrated_reference:
+            return
+        if abs(e) > params.rest_band_pa:
+            self._rest_count, self._rest_sum = 0, 0.0
+            return
+        self._rest_count += 1
+        self._rest_sum += command - self.p_dead_pa
+        if self._rest_count < self._rest_samples:
+            return
+        s = self._rest_sum / self._rest_count
+        self._calibrated_reference = r
+        old = self.base_pa(z_r)
+        self.rest_pairs = sorted([p for p in self.rest_pairs if abs(p[0] - z_r) > 1e-9]
+                                 + [(z_r, s)])
+        # Bumpless: the command at this reference stays what it was.
+        self.tracker.reset(self.tracker.integral + old - self.base_pa(z_r))
+
+    def base_pa(self, z_r: float) -> float:
+        """F at an effective reference pressure z_r [Pa] (module doc, feed-forward calibration).
+
+        No rest pair: g0 z + b0. One pair (z1, s1): s1 + g_lo (z - z1), the
+        slope of the softest plant of the set, which never overshoots in
+        either direction. Two or more: the least-squares line through them,
+        its slope clipped to [g_lo, g_hi].
+        """
+        pairs = self.rest_pairs
+        if not pairs:
+            return float(self._prior[0] * z_r + self._prior[1])
+        low, high = self._gain_bounds
+        if len(pairs) == 1:
+            z1, s1 = pairs[0]
+            return float(s1 + low * (z_r - z1))
+        z = np.array([p[0] for p in pairs])
+        v = np.array([p[1] for p in pairs])
+        zm, vm = float(z.mean()), float(v.mean())
+        slope = float(np.dot(z - zm, v - vm) / np.dot(z - zm, z - zm))
+        slope = min(max(slope, low), high)
+        return float(vm + slope * (z_r - zm))
+
+    def expected_pa(self, z_r: float) -> float:
+        """M(Z(r)) [Pa]: the reference through the nominal response model (one sample on).
+
+        M = delay of reference_model_delay_samples samples, then a first-order
+        lag of reference_model_time_constant_s (exact for a held input); what
+        the angle's Z should show if the plant were nominal. At rest M(Z(r)) = Z(r).
+        """
+        if self._model_pa is None:
+            self._model_pa = z_r
+            self._model_queue = [z_r] * self._model_delay
+        queue = self._model_queue
+        queue.append(z_r)
+        target = queue.pop(0)
+        if self._model_tau_s > 0.0:
+            alpha = -math.expm1(-self.tracker.period_s / self._model_tau_s)
+            self._model_pa += alpha * (target - self._model_pa)
+        else:
+            self._model_pa = target
+        return self._model_pa
+
+    def track(self, command_pa: float, angle_rad: float, reference_rad: float) -> None:
+        """Bumpless start: the integral makes the command for (angle, reference) command_pa."""
+        u = require_finite('command', command_pa, 'Pa')
+        y = require_finite('angle', angle_rad, 'rad')
+        r = check_reference(self.params, reference_rad)
+        z_r = self.z_pa(r)
+        self._model_pa = None
+        e = z_r - self.z_pa(y)
+        self.tracker.track(u - self.p_dead_pa - self.base_pa(z_r), e)
+        self.last_command_pa = u
+
+
+class LinearisedPI(OperatorLoopController):
+    """Baseline: PI on the linearised angle Z(y) (eq. 10 inverted) + fixed feed-forward.
+
+    u = p_dead + f Z(r) + kp (Z(r) - Z(y)) + x, clamped, the same anti-windup;
+    f = linearised_feedforward_gain (0.8: a feed-forward at 0.8 x the nominal
+    stiffness), no calibration. What a practitioner would write from the same
+    model; the operator loop differs only in its designed gains and the
+    calibrated feed-forward.
+    """
+
+    MODE = 'linearised_pi'
+
+    @staticmethod
+    def _design(params):
+        return (params.linearised_kp, params.linearised_ki_per_s,
+                (params.linearised_feedforward_gain, 0.0), 0, (0, 0.0))
