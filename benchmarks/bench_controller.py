@@ -12,7 +12,7 @@ experiment runner's benchmark (issue 12).
 from benchlib import median_time_s
 
 from actuator_model import TABLE1
-from operator_controller import BaselinePI, ControllerParameters, OperatorController
+from operator_controller import BaselinePI, ControllerParameters, InverseAdaptiveController
 from operator_controller.sampled_loops import PaperLoopController
 
 TARGET_US = 100.0  # 1 % of the 10 ms period at 100 Hz
@@ -40,15 +40,15 @@ def _step_costs(report):
     bare_s = median_time_s(_stepper(type('B', (), {'update': staticmethod(bare)})(), angles),
                            repeat=7, number=number)
     cases = (
-        ('operator controller, 10 Hz (20 predictor substeps)', OperatorController(
-            ControllerParameters(actuator=nominal, period_s=0.1)), None),
-        ('operator controller, 100 Hz (2 predictor substeps)', OperatorController(
-            ControllerParameters(actuator=nominal, period_s=0.01)), None),
+        ('operator controller, 10 Hz (20 predictor substeps)', InverseAdaptiveController(
+            ControllerParameters(mode='inverse_adaptive', actuator=nominal, period_s=0.1)), None),
+        ('operator controller, 100 Hz (2 predictor substeps)', InverseAdaptiveController(
+            ControllerParameters(mode='inverse_adaptive', actuator=nominal, period_s=0.01)), None),
         ('paper loop', PaperLoopController(ControllerParameters(mode='paper_loop',
                                                                 actuator=nominal)), None),
         ('baseline PI', BaselinePI(ControllerParameters(mode='pi', actuator=nominal)), None),
-        ('operator controller, 10 Hz, reference changing every step', OperatorController(
-            ControllerParameters(actuator=nominal)), [0.5 + 0.025 * k for k in range(100)]),
+        ('operator controller, 10 Hz, reference changing every step', InverseAdaptiveController(
+            ControllerParameters(mode='inverse_adaptive', actuator=nominal)), [0.5 + 0.025 * k for k in range(100)]),
     )
     for name, controller, refs in cases:
         value = median_time_s(_stepper(controller, angles, refs), repeat=7, number=number)

@@ -174,10 +174,13 @@ def lipschitz_series(signals: RunSignals, controller_values: dict):
     The parameter values become ControllerParameters through the node's own
     mapping (operator_controller.node_parameters.build_parameters, with the
     actuator override rule of actuator_model.overrides), so the analysis and
-    the node never disagree on precedence or defaults. For the shipped
-    operator controller (A = 0, eq. 15 holds trivially) this is eq. (15) of
-    the paper loop's operators: a measure of dN (docs/controller.md, section
-    8). None for the baseline PI (no A operator) and if the values are invalid.
+    the node never disagree on precedence or defaults. The operators are
+    those that RAN: for the modes with A = 0 (operator, inverse_adaptive)
+    A(N + dN) - A N is identically 0, and so is the series (eq. 15 holds for
+    every dN; their stability argument is C's, docs/controller.md). None for
+    the PI baselines (no A operator) and if the values are invalid. A value
+    from records is a LOWER bound of the norm (only the pairs the run
+    visited): >= 1 shows eq. 15 fails, < 1 cannot show that it holds.
     """
     from operator_controller.node_parameters import build_parameters
     from operator_controller.operators import Operators, deadbeat_k_m2_per_pa
@@ -188,12 +191,16 @@ def lipschitz_series(signals: RunSignals, controller_values: dict):
         params = build_parameters(values)
     except (ValueError, OSError):
         return None
-    if params.mode == 'pi':
+    if params.mode in ('pi', 'linearised_pi'):
         return None
     angle_topic = ANGLE_EST if signals.has(ANGLE_EST) else ANGLE_TRUE
     pressure_topic = next((t for t in APPLIED_PRESSURES if signals.has(t)), None)
     if not (signals.has(angle_topic) and pressure_topic):
         return None
+    if params.mode in ('operator', 'inverse_adaptive'):   # A = 0
+        t = signals.get(angle_topic)[0]
+        t = t[t >= 0.0]
+        return (t, np.zeros_like(t)) if t.size else None
     k = params.k_m2_per_pa
     if k is None:
         reference = (float(np.max(signals.get(ANGLE_REF)[1])) if signals.has(ANGLE_REF)

@@ -4,7 +4,9 @@ Issue 12's comparison, with plant_sim's headless loop (plant_sim.closed_loop:
 regulator lag 0.05 s, tube delay 0.02 s, bending 30 rad/s zeta 0.7, dead
 zone 2 kPa, camera noise 0.005 rad, the frame -> command latency of DDS):
 
-* 'operator': the shipped OperatorController on the bellows model (eq. 10);
+* 'operator': the InverseAdaptiveController (mode inverse_adaptive, the
+  former default; the key keeps its old name for the study's records) on the
+  bellows model (eq. 10);
 * 'stand_in': the same design on the previous-model stand-in (Hooke's law
   in the same moment balance, slope fitted to eq. 10 up to the pressure
   limit; docs/controller.md, section 12);
@@ -49,13 +51,14 @@ ACCEPT_OVERSHOOT = 0.05
 ACCEPT_SSE_RAD = 0.01
 
 CASES = {
-    'operator': ControllerParameters(actuator=NOMINAL),
+    'operator': ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL),
     # The stand-in with its own result of the same tuning procedure (TUNING_RULE).
-    'stand_in': ControllerParameters(actuator=NOMINAL, design_model='hooke_fit',
+    'stand_in': ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL,
+                                     design_model='hooke_fit',
                                      assumed_latency_s=0.009),
     'pi': ControllerParameters(mode='pi', actuator=NOMINAL),
 }
-CASE_TITLES = {'operator': 'operator (bellows model, eq. 10)',
+CASE_TITLES = {'operator': 'inverse_adaptive (bellows model, eq. 10)',
                'stand_in': 'operator on the previous-model stand-in (Hooke)',
                'pi': 'baseline PI'}
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from actuator_bringup.controller_study import NOMINAL
 from actuator_model.rig import NOMINAL_DEAD_ZONE_PA
-from operator_controller import (BellowsModel, ControllerParameters, OperatorController,
+from operator_controller import (BellowsModel, ControllerParameters, InverseAdaptiveController,
                                  Operators, deadbeat_k_m2_per_pa)
 from operator_controller.robust import (lipschitz_for_plant, lipschitz_from_signals,
                                         slope_spread_for_plant)
@@ -92,7 +92,8 @@ def signal_runs(ops: Operators, reference_rad: float, ramp_s: float = 8.0,
     for f in (0.8, 1.0, 1.2):
         plant = PlantSimulator(PlantParameters(actuator=true_plant(f), static_model='exact',
                                                noise_std_rad=0.005, seed=1))
-        controller = OperatorController(ControllerParameters(actuator=NOMINAL))
+        controller = InverseAdaptiveController(ControllerParameters(mode='inverse_adaptive',
+                                                                   actuator=NOMINAL))
         top = controller.params.max_reference_rad
         with warnings.catch_warnings():
             warnings.simplefilter('ignore')

@@ -213,6 +213,20 @@ def report(results, log=print) -> None:
             + (f', peak of {pressure}' if pressure else ''))
 
 
+def lipschitz_verdict(value: float, mode: str) -> str:
+    """What a record-based eq. (15) value can say, for this value and mode (no fixed text)."""
+    if mode in ('operator', 'inverse_adaptive'):
+        return ('; A = 0: A(N + dN) - A N is identically 0, eq. 15 holds for every dN and says '
+                'nothing about this loop, whose stability rests on C (docs/controller.md)')
+    if not math.isfinite(value):
+        return '; no pair of samples far enough apart: no estimate'
+    if value >= 1.0:
+        return ('; >= 1: the condition of eq. 15 FAILS (a record gives a lower bound of the '
+                'norm, so a value >= 1 is conclusive)')
+    return ('; < 1 on the pairs this run visited: a record gives only a lower bound of the norm, '
+            'so this does not show that eq. 15 holds (model-based value: robust_stability)')
+
+
 def report_single(result, log=print) -> None:
     """A run after the comparison: its metrics and, for Fig. 14, the final eq. (15) estimate."""
     from actuator_bringup import staircase_analysis as sa
@@ -221,14 +235,15 @@ def report_single(result, log=print) -> None:
         lines.append(f'  {result.notes["loop"]}')
     if result.lipschitz is not None:
         final = float(result.lipschitz[1][-1])
-        text = (f"  eq. (15) from the records with the paper loop's operators, final running "
-                f'estimate {final:.3g} over DDS')
+        mode = result.params.mode if result.params is not None else '?'
+        text = (f'  eq. (15) from the records with the operators that ran (mode {mode}), final '
+                f'running estimate {final:.3g} over DDS')
         if result.timing is not None:
             twin = sa.lipschitz_twin(result.params, result.plan, result.timing,
                                      controller_values(result.scenario))
             if twin is not None:
                 text += (f', {float(twin[1][-1]):.3g} in its headless twin '
                          f'({result.timing.describe()})')
-        lines.append(text + ' (< 1: the condition of eq. 15 holds on this record)')
+        lines.append(text + lipschitz_verdict(final, mode))
     lines.append(f'  plot: {result.bag_dir / (result.scenario.name + ".png")}')
     log('\n'.join(lines))

@@ -148,12 +148,12 @@ def test_bench_metrics_are_on_the_estimate_and_say_so(tmp_path):
                                                     (True, 'actuator/pressure_measured')])
 def test_bench_lipschitz_uses_the_measured_else_the_sent_pressure(with_measured, applied):
     signals = bench_signals(with_measured)
-    got = analysis.lipschitz_series(signals, {'mode': 'operator'})
+    got = analysis.lipschitz_series(signals, {'mode': 'paper_loop'})
     assert got is not None
     as_plant = analysis.RunSignals('same', 0, {k: v for k, v in signals.series.items()
                                                if k != applied})
     as_plant.series['plant/pressure'] = signals.get(applied)
-    want = analysis.lipschitz_series(as_plant, {'mode': 'operator'})
+    want = analysis.lipschitz_series(as_plant, {'mode': 'paper_loop'})
     np.testing.assert_allclose(got[1], want[1], rtol=0, atol=0)
 
 
@@ -203,11 +203,11 @@ def test_lipschitz_parameters_follow_the_nodes_mapping(tmp_path):
     soft = TABLE1.replace(youngs_modulus_pa=0.8 * TABLE1.youngs_modulus_pa, dead_zone_pa=2000.0)
     soft.to_yaml(tmp_path / 'soft.yaml')
     from_file = analysis.lipschitz_series(signals, {
-        'mode': 'operator', 'actuator_yaml': str(tmp_path / 'soft.yaml'),
+        'mode': 'paper_loop', 'actuator_yaml': str(tmp_path / 'soft.yaml'),
         'youngs_modulus_pa': TABLE1.youngs_modulus_pa, 'dead_zone_pa': 2000.0})
-    direct = analysis.lipschitz_series(signals, {'mode': 'operator',
+    direct = analysis.lipschitz_series(signals, {'mode': 'paper_loop',
                                                  'youngs_modulus_pa': soft.youngs_modulus_pa})
-    nominal = analysis.lipschitz_series(signals, {'mode': 'operator'})
+    nominal = analysis.lipschitz_series(signals, {'mode': 'paper_loop'})
     np.testing.assert_allclose(from_file[1], direct[1], rtol=1e-12)
     assert abs(from_file[1][-1] - nominal[1][-1]) > 0.01        # the model matters
     # K: scheduled with the mapping's k_ratio default, or the K parameter itself.
@@ -215,7 +215,20 @@ def test_lipschitz_parameters_follow_the_nodes_mapping(tmp_path):
     from operator_controller.operators import deadbeat_k_m2_per_pa
     k = ControllerParameters().k_ratio * deadbeat_k_m2_per_pa(
         TABLE1.replace(dead_zone_pa=2000.0), 3.0)
-    explicit = analysis.lipschitz_series(signals, {'mode': 'operator', 'K': k})
+    explicit = analysis.lipschitz_series(signals, {'mode': 'paper_loop', 'K': k})
     np.testing.assert_allclose(explicit[1], nominal[1], rtol=1e-9)
     assert analysis.lipschitz_series(signals, {'mode': 'pi'}) is None
-    assert analysis.lipschitz_series(signals, {'mode': 'operator', 'k_ratio': 0.4}) is None
+    assert analysis.lipschitz_series(signals, {'mode': 'paper_loop', 'k_ratio': 0.4}) is None
+
+
+def test_lipschitz_is_for_the_operators_that_ran_and_the_verdict_follows_the_value():
+    from actuator_bringup.run_report import lipschitz_verdict
+    signals = bench_signals(True)
+    for mode in ('operator', 'inverse_adaptive'):   # A = 0: identically 0
+        t, values = analysis.lipschitz_series(signals, {'mode': mode})
+        assert t.size and np.all(values == 0.0)
+        assert 'identically 0' in lipschitz_verdict(0.0, mode)
+    assert analysis.lipschitz_series(signals, {'mode': 'linearised_pi'}) is None
+    assert 'FAILS' in lipschitz_verdict(1.2, 'paper_loop')
+    low = lipschitz_verdict(0.3, 'paper_loop')
+    assert 'lower bound' in low and 'does not show that eq. 15 holds' in low

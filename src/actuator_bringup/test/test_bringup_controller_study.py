@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from actuator_bringup import controller_study as study
-from operator_controller import (ControllerParameters, LagModel, OperatorController,
+from operator_controller import (ControllerParameters, LagModel, InverseAdaptiveController,
                                  PaperLoopController)
 from operator_controller.stability import spectral_radius
 from plant_sim.closed_loop import run_closed_loop
@@ -64,7 +64,7 @@ def test_refused_levels_keep_the_previous_one():
 def test_predictor_agrees_with_plant_sim():
     """The controller's model of the lag, run on its own commands, against the real simulator."""
     params = OPERATOR.replace(initial_stiffness_ratio=1.0, assumed_latency_s=0.009)
-    ctrl = OperatorController(params)
+    ctrl = InverseAdaptiveController(params)
     plant = PlantSimulator(PlantParameters(actuator=NOMINAL))
     predicted = []
 

@@ -43,6 +43,14 @@ FIELDS = {
     'stiffness_drift_per_s': 'stiffness_drift_per_s',
     'offset_prior_std_pa': 'offset_prior_std_pa',
     'offset_drift_pa2_per_s': 'offset_drift_pa2_per_s',
+    'tracking_kp': 'tracking_kp', 'tracking_ki': 'tracking_ki_per_s',
+    'feedforward_gain': 'feedforward_gain', 'feedforward_max_gain': 'feedforward_max_gain',
+    'feedforward_offset_pa': 'feedforward_offset_pa', 'rest_samples': 'rest_samples',
+    'rest_band_pa': 'rest_band_pa',
+    'reference_model_delay_samples': 'reference_model_delay_samples',
+    'reference_model_time_constant_s': 'reference_model_time_constant_s',
+    'linearised_kp': 'linearised_kp', 'linearised_ki': 'linearised_ki_per_s',
+    'linearised_feedforward_gain': 'linearised_feedforward_gain',
 }
 #: Node parameters that are fields of ControllerParameters.lag (LagModel), same names.
 LAG_FIELDS = ('regulator_time_constant_s', 'tube_delay_s', 'natural_frequency_rad_s',
@@ -58,32 +66,54 @@ def _spec(name, description, unit='', low=None, high=None, **kwargs):
 _STIFFNESS_LOW, _STIFFNESS_HIGH = StiffnessEstimator.STIFFNESS_RANGE
 
 SPECS = (
-    _spec('mode', 'Control law: operator (shipped), paper_loop (Fig. 6 sampled literally), pi',
+    _spec('mode', 'Control law: operator (the paper\'s loop, Figs. 6-7: A = 0, B = D^-1, 2-DOF '
+          'C), inverse_adaptive (model-inverse feed-forward with lag predictor and online '
+          'adaptation), paper_loop (Fig. 6 sampled literally), pi, linearised_pi',
           choices=MODES),
-    _spec('design_model', 'operator: static model the controller inverts: bellows (eq. 10), '
-          'hooke / hooke_fit (previous-model stand-in)', choices=DESIGN_MODELS),
-    # --- operator: the predictor's plant dynamics and the stiffness/offset estimate -----
-    _spec('regulator_time_constant_s', 'operator: nominal regulator lag (predictor)', 's',
+    # --- operator: C of eq. (21) on e~_1 = M(Z(r)) - Z(y) [Pa] ---------------------------
+    _spec('tracking_kp', 'operator: proportional gain of C (eq. 21) on the effective-pressure '
+          'error', '1', 0.0, 10.0),
+    _spec('tracking_ki', 'operator: integral gain of C (eq. 21)', '1/s', 0.0, 100.0),
+    _spec('feedforward_gain', 'operator: slope of C\'s feed-forward before calibration and its '
+          'lowest calibrated slope (E_nominal / E_true of the softest plant)', '1', 0.0, 1.0),
+    _spec('feedforward_max_gain', 'operator: highest calibrated slope of the feed-forward', '1',
+          1.0, 10.0),
+    _spec('feedforward_offset_pa', 'operator: offset of the feed-forward before calibration',
+          'Pa', -30e3, 30e3),
+    _spec('rest_samples', 'operator: samples at rest that calibrate the feed-forward at a level '
+          '(0 = no calibration)', '', 0, 1000),
+    _spec('rest_band_pa', 'operator: |error| at rest', 'Pa', 0.0, 10e3),
+    _spec('reference_model_delay_samples', 'operator: delay of the nominal response model M',
+          'samples', 0, 20),
+    _spec('reference_model_time_constant_s', 'operator: lag of the nominal response model M',
+          's', 0.0, 5.0),
+    _spec('linearised_kp', 'linearised_pi: proportional gain on Z(r) - Z(y)', '1', 0.0, 10.0),
+    _spec('linearised_ki', 'linearised_pi: integral gain', '1/s', 0.0, 100.0),
+    _spec('linearised_feedforward_gain', 'linearised_pi: feed-forward f Z(r)', '1', 0.0, 10.0),
+    _spec('design_model', 'inverse_adaptive: static model the controller inverts: bellows '
+          '(eq. 10), hooke / hooke_fit (previous-model stand-in)', choices=DESIGN_MODELS),
+    # --- inverse_adaptive: the predictor's plant dynamics and the stiffness/offset estimate
+    _spec('regulator_time_constant_s', 'inverse_adaptive: nominal regulator lag (predictor)', 's',
           1e-4, 5.0),
-    _spec('tube_delay_s', 'operator: nominal tube delay (predictor)', 's', 0.0, 1.0),
-    _spec('natural_frequency_rad_s', 'operator: nominal bending natural frequency (predictor)',
+    _spec('tube_delay_s', 'inverse_adaptive: nominal tube delay (predictor)', 's', 0.0, 1.0),
+    _spec('natural_frequency_rad_s', 'inverse_adaptive: nominal bending natural frequency (predictor)',
           'rad/s', 0.1, 1e4),
-    _spec('damping_ratio', 'operator: nominal bending damping ratio (predictor)', '1',
+    _spec('damping_ratio', 'inverse_adaptive: nominal bending damping ratio (predictor)', '1',
           0.01, 10.0),
-    _spec('assumed_latency_s', 'operator: frame -> command latency the predictor assumes', 's',
+    _spec('assumed_latency_s', 'inverse_adaptive: frame -> command latency the predictor assumes', 's',
           0.0, 1.0),
-    _spec('initial_stiffness_ratio', 'operator: prior E_true / E_nominal of the estimate', '1',
+    _spec('initial_stiffness_ratio', 'inverse_adaptive: prior E_true / E_nominal of the estimate', '1',
           _STIFFNESS_LOW, _STIFFNESS_HIGH),
-    _spec('stiffness_prior_std', 'operator: 1-sigma of the prior compliance ratio g', '1',
+    _spec('stiffness_prior_std', 'inverse_adaptive: 1-sigma of the prior compliance ratio g', '1',
           0.0, 10.0),
-    _spec('angle_noise_std_rad', 'operator: camera angle noise the estimate assumes', 'rad',
+    _spec('angle_noise_std_rad', 'inverse_adaptive: camera angle noise the estimate assumes', 'rad',
           0.0, 1.0),
-    _spec('timing_uncertainty_s', 'operator: timing uncertainty between plant and predictor',
+    _spec('timing_uncertainty_s', 'inverse_adaptive: timing uncertainty between plant and predictor',
           's', 0.0, 1.0),
-    _spec('stiffness_drift_per_s', 'operator: random-walk drift of g', '1/s', 0.0, 1.0),
-    _spec('offset_prior_std_pa', 'operator: 1-sigma of the prior offset b (the dead zone\'s '
+    _spec('stiffness_drift_per_s', 'inverse_adaptive: random-walk drift of g', '1/s', 0.0, 1.0),
+    _spec('offset_prior_std_pa', 'inverse_adaptive: 1-sigma of the prior offset b (the dead zone\'s '
           'uncertainty)', 'Pa', 0.0, 30e3),
-    _spec('offset_drift_pa2_per_s', 'operator: random-walk drift of b', 'Pa^2/s', 0.0, 1e8),
+    _spec('offset_drift_pa2_per_s', 'inverse_adaptive: random-walk drift of b', 'Pa^2/s', 0.0, 1e8),
     # --- paper_loop (eqs. 19-21) and pi ---------------------------------------------------
     ParamSpec('K', 0.0, 'paper_loop: K of B(u) = K u (eq. 19); 0 = scheduled on the '
               'reference, K = k_ratio / D\'(N^-1(r)); K > 0 diverges (per-sample gain '

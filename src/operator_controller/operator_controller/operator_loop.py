@@ -165,7 +165,11 @@ class OperatorLoopController:
             self._rest_count, self._rest_sum = 0, 0.0
             self._last_reference = r
         z_r = self.z_pa(r)
-        e = self.expected_pa(z_r) - self.z_pa(y)
+        z_y = self.z_pa(y)
+        if self._model_pa is None:   # M starts at rest at the first reference (tuned so)
+            self._model_pa = z_r
+            self._model_queue = [z_r] * self._model_delay
+        e = self.expected_pa(z_r) - z_y
         tracker = self.tracker
         base = self.p_dead_pa + self.base_pa(z_r)
         frozen = base + tracker.output(e, freeze=True)
@@ -230,11 +234,11 @@ class OperatorLoopController:
 
         M = delay of reference_model_delay_samples samples, then a first-order
         lag of reference_model_time_constant_s (exact for a held input); what
-        the angle's Z should show if the plant were nominal. At rest M(Z(r)) = Z(r).
+        the angle's Z should show if the plant were nominal. At rest M(Z(r)) = Z(r);
+        after reset() or track() M starts at rest at the first reference (so the first
+        step's error is Z(r) - Z(y) at once; starting M at the angle measured worse
+        on the tuning set: 9 plants of 24 passed instead of 13).
         """
-        if self._model_pa is None:
-            self._model_pa = z_r
-            self._model_queue = [z_r] * self._model_delay
         queue = self._model_queue
         queue.append(z_r)
         target = queue.pop(0)

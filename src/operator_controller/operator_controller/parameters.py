@@ -105,16 +105,16 @@ class ControllerParameters:
     """
 
     mode: str = 'operator'
-    tracking_kp: float = 0.0
-    tracking_ki_per_s: float = 0.75
+    tracking_kp: float = 0.15
+    tracking_ki_per_s: float = 2.0
     feedforward_gain: float = 0.6
     feedforward_max_gain: float = 1.4
     feedforward_offset_pa: float = -2000.0
     rest_samples: int = 5
-    reference_model_delay_samples: int = 2
-    reference_model_time_constant_s: float = 0.15
+    reference_model_delay_samples: int = 3
+    reference_model_time_constant_s: float = 0.05
     rest_band_pa: float = 100.0
-    linearised_kp: float = 0.3
+    linearised_kp: float = 0.1
     linearised_ki_per_s: float = 2.0
     linearised_feedforward_gain: float = 0.8
     actuator: ActuatorParameters = field(default_factory=lambda: NOMINAL_ACTUATOR)
@@ -170,8 +170,9 @@ class ControllerParameters:
                      'linearised_feedforward_gain'):
             if getattr(self, name) < 0.0:
                 raise ValueError(f'{name} must be >= 0, got {getattr(self, name)!r}')
-        if not 0.0 < self.feedforward_gain <= self.feedforward_max_gain:
-            raise ValueError(f'need 0 < feedforward_gain <= feedforward_max_gain, got '
+        if not 0.0 < self.feedforward_gain <= 1.0 <= self.feedforward_max_gain:
+            raise ValueError(f'need 0 < feedforward_gain <= 1 <= feedforward_max_gain (the '
+                             f'lowest and highest E_nominal / E_true), got '
                              f'{self.feedforward_gain!r} and {self.feedforward_max_gain!r}')
         if (int(self.reference_model_delay_samples) != self.reference_model_delay_samples
                 or not 0 <= self.reference_model_delay_samples <= 20):

@@ -13,7 +13,8 @@ holds y on the TRUE plant.
 
 From the rest levels met so far:
 
-* 'operator' (A = 0: eq. 15 holds trivially, docs/controller.md section 7a):
+* 'operator' (A = 0): eq. 15's operator is identically 0 (lipschitz_eq15 = 0).
+* 'inverse_adaptive' (A = 0: eq. 15 holds trivially, docs/controller.md section 7a):
   the loop's own condition, section 7c, max S / min S - 1 < 1 with S the
   slopes h' of h(u_eff) = Z(y) between neighbouring levels (secants: the
   mean of h' between them) and the prior g0 = 1 / initial_stiffness_ratio;
@@ -163,7 +164,10 @@ def robustness_values(rest: RestLevels, controller) -> dict:
     levels = rest.current()
     values = {'rest_levels': len(levels)}
     estimator = getattr(controller, 'estimator', None)
-    if estimator is not None:  # OperatorController
+    if controller.params.mode == 'operator':
+        # A = 0: A(N + dN) - A N is identically 0, whatever the levels (docs/controller.md).
+        values['lipschitz_eq15'] = 0.0
+    elif estimator is not None:  # InverseAdaptiveController
         spread = slope_spread_from_levels(levels, controller.model, estimator.initial_g)
         learnt = slope_spread_from_levels(levels, controller.model)
         values['slope_spread'] = UNKNOWN if spread is None else spread

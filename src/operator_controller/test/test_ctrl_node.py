@@ -295,7 +295,7 @@ def test_diagnostics_report_state_counters_estimate_and_the_measured_period(rig)
     assert spin_until(lambda: latest().get('angles_accepted') == '9', 5.0)
     values = latest()
     assert statuses[-1].name.endswith('controller: control loop')
-    assert statuses[-1].level == DiagnosticStatus.WARN  # the period is outside [4, 250] ms
+    assert statuses[-1].level == DiagnosticStatus.WARN  # the period is outside [10, 125] ms
     assert values['mode'] == 'operator' and values['state'] == 'running'
     assert float(values['reference_rad']) == 3.0 and float(values['last_command_pa']) > 0.0
     assert values['angles_rejected_nonfinite'] == '1'
@@ -304,16 +304,14 @@ def test_diagnostics_report_state_counters_estimate_and_the_measured_period(rig)
     assert float(values['measured_sample_period_s']) > 0.3
     assert values['sample_period_in_force_s'] == values['measured_sample_period_s']
     assert values['sample_period_valid'] == 'false' and values['valid_period_range_s'] == \
-        '[0.004, 0.25]'
-    estimate = node.controller
-    assert float(values['stiffness_ratio']) == pytest.approx(estimate.stiffness_ratio, rel=1e-5)
-    assert float(values['predicted_angle_rad']) == pytest.approx(
-        estimate.predicted_angle_rad, rel=1e-5, abs=1e-6)
-    assert 0.0 < float(values['estimated_reachable_max_rad']) < 5.72
-    # The angle rested at 0.8 rad for more than settle_s: one level, no slope yet.
-    assert values['rest_levels'] == '1' and values['slope_spread'] == 'unknown'
-    assert {'saturated', 'offset_pa', 'reference_reachable', 'watchdog_trips',
-            'control_step_failures', 'sample_gaps', 'samples_lost'} <= set(values)
+        '[0.01, 0.125]'
+    loop = node.controller
+    assert float(values['integral_pa']) == pytest.approx(loop.tracker.integral, rel=1e-5)
+    assert int(values['rest_pairs']) == len(loop.rest_pairs)
+    # The angle rested at 0.8 rad for more than settle_s: one level; A = 0, eq. 15's operator is 0.
+    assert values['rest_levels'] == '1' and float(values['lipschitz_eq15']) == 0.0
+    assert {'saturated', 'watchdog_trips', 'control_step_failures', 'sample_gaps',
+            'samples_lost'} <= set(values)
 
 
 @pytest.mark.node

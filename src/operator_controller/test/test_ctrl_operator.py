@@ -1,4 +1,4 @@
-"""The shipped OperatorController: structure (fixed point of Fig. 7), estimate, refusal, tracking."""
+"""The InverseAdaptiveController (the former default): structure (fixed point of Fig. 7), estimate, refusal, tracking."""
 
 import math
 
@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from actuator_model import TABLE1, angle_from_pressure, pressure_from_angle
-from operator_controller import (BellowsModel, ControllerParameters, OperatorController,
+from operator_controller import (BellowsModel, ControllerParameters, InverseAdaptiveController,
                                  Operators, PlantPredictor, check_reference,
                                  deadbeat_k_m2_per_pa)
 from operator_controller.stability import closed_loop_matrix, spectral_radius
 
 DEAD = TABLE1.replace(dead_zone_pa=2000.0)
-OP = ControllerParameters(actuator=DEAD)
+OP = ControllerParameters(mode='inverse_adaptive', actuator=DEAD)
 NEUTRAL = OP.replace(initial_stiffness_ratio=1.0)
 
 
@@ -29,7 +29,7 @@ def test_fig7_inner_loop_solved_on_the_model_is_the_shipped_command(k_ratio, v):
     u = DEAD.dead_zone_pa
     for _ in range(200):
         u = float(ops.b_inv(ops.n_inv(v) - ops.a_op(ops.n_op(ops.d_inv(u)))))
-    ctrl = OperatorController(NEUTRAL)
+    ctrl = InverseAdaptiveController(NEUTRAL)
     assert u == pytest.approx(ctrl.feedforward_pa(v), rel=1e-9)
     assert ctrl.update(0.0, v) == pytest.approx(float(pressure_from_angle(v, DEAD)), rel=1e-12)
 
@@ -37,7 +37,7 @@ def test_fig7_inner_loop_solved_on_the_model_is_the_shipped_command(k_ratio, v):
 def _run_family(factor, levels, period_s=0.1, dwell_s=1.5):
     """The true plant is of the model's family with exactly the modelled lag and latency."""
     params = OP.replace(period_s=period_s)
-    ctrl = OperatorController(params)
+    ctrl = InverseAdaptiveController(params)
     plant = PlantPredictor(BellowsModel(_true(factor)), params.lag, params.assumed_latency_s)
     angles = []
     for level in levels:
@@ -73,7 +73,7 @@ def test_reference_refusal_gives_the_reachable_maximum():
     lower = OP.replace(p_max_pa=12000.0)
     assert lower.max_reference_rad == pytest.approx(float(angle_from_pressure(12000.0, DEAD)))
     with pytest.raises(ValueError, match='reachable maximum'):
-        OperatorController(lower).update(0.0, 3.5)
+        InverseAdaptiveController(lower).update(0.0, 3.5)
     hooke = OP.replace(design_model='hooke_fit')
     assert hooke.max_reference_rad < top  # the stand-in's own (linear) model reaches less
     with pytest.raises(ValueError, match='>= 0'):
@@ -82,7 +82,7 @@ def test_reference_refusal_gives_the_reachable_maximum():
 
 @pytest.mark.parametrize('angle', [1.0, 3.0])
 def test_track_is_bumpless(angle):
-    ctrl = OperatorController(OP)
+    ctrl = InverseAdaptiveController(OP)
     command = float(pressure_from_angle(angle, _true(1.1)))  # what a stiffer plant needs
     ctrl.track(command, angle, angle)
     assert ctrl.stiffness_ratio == pytest.approx(1.1, rel=1e-9)
@@ -92,13 +92,13 @@ def test_track_is_bumpless(angle):
 def test_reset_restarts_like_a_fresh_controller():
     ctrl, _ = _run_family(1.2, (3.0,))
     ctrl.reset()
-    assert ctrl.update(0.0, 3.0) == pytest.approx(OperatorController(OP).update(0.0, 3.0))
+    assert ctrl.update(0.0, 3.0) == pytest.approx(InverseAdaptiveController(OP).update(0.0, 3.0))
     ctrl.track(0.0, 0.0, 3.0)  # at 0 Pa nothing is learnt: g keeps its value
     assert ctrl.stiffness_ratio == pytest.approx(OP.initial_stiffness_ratio)
 
 
 def test_saturated_command_leaves_no_memory():
-    ctrl = OperatorController(OP)
+    ctrl = InverseAdaptiveController(OP)
     commands = [ctrl.update(1.0, 4.4) for _ in range(50)]  # actuator stuck at 1 rad
     assert max(commands) == pytest.approx(OP.max_pressure_pa) and min(commands) >= 0.0
     assert ctrl.saturated
@@ -110,7 +110,7 @@ def test_saturated_command_leaves_no_memory():
 
 
 def test_elapsed_time_and_sample_period():
-    ctrl = OperatorController(OP)
+    ctrl = InverseAdaptiveController(OP)
     ctrl.update(0.0, 1.0)
     ctrl.update(0.0, 1.0, dt_s=0.05)
     assert ctrl.predictor.time_s == pytest.approx(0.05)
@@ -122,8 +122,8 @@ def test_elapsed_time_and_sample_period():
         ctrl.update(0.0, 1.0, dt_s=0.0)
     with pytest.raises(ValueError, match='angle must be finite'):
         ctrl.update(math.inf, 1.0)
-    with pytest.raises(ValueError, match="needs mode 'operator'"):
-        OperatorController(OP.replace(mode='pi'))
+    with pytest.raises(ValueError, match="needs mode 'inverse_adaptive'"):
+        InverseAdaptiveController(OP.replace(mode='pi'))
 
 
 def test_estimated_reachable_maximum_follows_the_stiffness():
@@ -138,7 +138,7 @@ def test_linearised_loop_decouples_when_the_lag_is_known(factor):
     """Matched lag and latency: eigenvalues = the two plants' and 1 - H K of the estimate."""
     m = closed_loop_matrix(OP, 3.0, _true(factor), latency_s=OP.assumed_latency_s)
     eig = np.linalg.eigvals(m)
-    ctrl = OperatorController(OP)
+    ctrl = InverseAdaptiveController(OP)
     ctrl.estimator.g = 1.0 / factor
     u_eff = float(pressure_from_angle(3.0, _true(factor))) - 2000.0
     k_g, k_b = ctrl.estimator.steady_gain(u_eff, ctrl.model.slope_pa_per_rad(3.0), OP.period_s)
@@ -156,8 +156,9 @@ def test_linearised_loop_stays_stable_with_the_wrong_latency(latency, angle):
 
 
 @pytest.mark.parametrize('mode, extra', [
-    ('operator', {'stiffness_ratio', 'offset_pa', 'predicted_angle_rad',
-                  'estimated_reachable_max_rad'}),
+    ('inverse_adaptive', {'stiffness_ratio', 'offset_pa', 'predicted_angle_rad',
+                          'estimated_reachable_max_rad'}),
+    ('operator', {'integral_pa', 'rest_pairs'}),
     ('paper_loop', {'k_m2_per_pa'}), ('pi', set())])
 def test_state_values_say_what_each_law_knows(mode, extra):
     from operator_controller.controller import make_controller, state_values
@@ -165,7 +166,7 @@ def test_state_values_say_what_each_law_knows(mode, extra):
     ctrl.update(0.0, 3.0)
     values = state_values(ctrl)
     assert set(values) == {'mode', 'saturated'} | extra and values['mode'] == mode
-    if mode == 'operator':
+    if mode == 'inverse_adaptive':
 
         assert values['stiffness_ratio'] == ctrl.stiffness_ratio == pytest.approx(0.8)
         assert values['estimated_reachable_max_rad'] == ctrl.estimated_reachable_max_rad

@@ -31,6 +31,11 @@ DATACLASS_EDGES = {
     ('timing_uncertainty_s', 'min'): 'closed', ('stiffness_drift_per_s', 'min'): 'closed',
     ('offset_prior_std_pa', 'min'): 'closed', ('offset_drift_pa2_per_s', 'min'): 'closed',
     ('tube_delay_s', 'min'): 'closed', ('dead_zone_pa', 'min'): 'closed',
+    ('tracking_kp', 'min'): 'closed', ('tracking_ki', 'min'): 'closed',
+    ('feedforward_gain', 'min'): 'open', ('feedforward_gain', 'max'): 'closed',
+    ('feedforward_max_gain', 'min'): 'closed', ('rest_band_pa', 'min'): 'closed',
+    ('reference_model_time_constant_s', 'min'): 'closed', ('linearised_kp', 'min'): 'closed',
+    ('linearised_ki', 'min'): 'closed', ('linearised_feedforward_gain', 'min'): 'closed',
 }
 #: Other values an edge needs to be valid at all (the clamp must stay above p_min, and only a
 #: stiff actuator has its model limit at the 60 kPa cap).

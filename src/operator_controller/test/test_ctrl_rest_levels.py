@@ -77,7 +77,7 @@ def test_a_level_close_to_an_old_one_replaces_it():
 @pytest.mark.parametrize('e_factor, with_prior, learnt', [(0.8, 0.0, 0.0), (1.0, 0.25, 0.0),
                                                           (1.2, 0.5, 0.0)])
 def test_slope_spread_from_levels_matches_the_model_for_an_e_error(e_factor, with_prior, learnt):
-    ctrl = make_controller(ControllerParameters(actuator=NOMINAL))
+    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL))
     true_plant = NOMINAL.replace(youngs_modulus_pa=e_factor * NOMINAL.youngs_modulus_pa)
     model = slope_spread_for_plant(ctrl.model, true_plant, ctrl.p_max_pa, prior_g=1.25)
     assert model == pytest.approx(with_prior, abs=1e-9)  # docs/controller.md, section 8
@@ -90,7 +90,7 @@ def test_slope_spread_from_levels_matches_the_model_for_an_e_error(e_factor, wit
 
 
 def test_slope_spread_from_levels_is_a_lower_bound_for_a_shape_error():
-    ctrl = make_controller(ControllerParameters(actuator=NOMINAL))
+    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL))
 
     def exact(p):
         return angle_from_pressure_exact(p, NOMINAL)
@@ -101,7 +101,7 @@ def test_slope_spread_from_levels_is_a_lower_bound_for_a_shape_error():
 
 
 def test_slope_spread_needs_two_slopes_and_flags_a_falling_map():
-    ctrl = make_controller(ControllerParameters(actuator=NOMINAL))
+    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL))
     one = [RestLevel(6000.0, 1.0, 10)]
     assert slope_spread_from_levels(one, ctrl.model, 1.25) is None
     assert slope_spread_from_levels(one + [RestLevel(9000.0, 2.0, 10)], ctrl.model) is None

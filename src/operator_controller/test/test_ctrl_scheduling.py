@@ -32,7 +32,7 @@ def test_warns_once_per_excursion_and_reschedules(mode):
 
 def test_a_burst_of_queued_samples_is_no_excursion():
     """Ten angles queued while the node started, then handled back to back (seen over DDS)."""
-    ctrl = make_controller(ControllerParameters(actuator=DEAD))
+    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD))
     timing = SampleTiming(ctrl)
     times = [k * 0.0003 for k in range(10)] + [0.1 + k / 30.0 for k in range(30)]
     messages = [timing.arrive(t)[1] for t in times]
@@ -45,7 +45,7 @@ def test_a_burst_of_queued_samples_is_no_excursion():
 
 
 def test_sample_timing_gives_arrival_intervals_and_schedules_the_median():
-    ctrl = make_controller(ControllerParameters(actuator=DEAD))  # period_s 0.1 until measured
+    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD))  # period_s 0.1 until measured
     timing = SampleTiming(ctrl)
     period = 1.0 / 30.0
     times = [k * period for k in range(14)]
@@ -74,14 +74,14 @@ def test_sample_timing_before_any_measurement_uses_sample_period_s():
 
 
 def test_a_new_controller_is_scheduled_on_the_period_measured_so_far():
-    timing = SampleTiming(make_controller(ControllerParameters(actuator=DEAD)))
+    timing = SampleTiming(make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD)))
     for k in range(8):
-        timing.arrive(k * 0.2)  # 5 Hz: valid for the operator controller, not for the PI
+        timing.arrive(k * 0.2)  # 5 Hz: valid for inverse_adaptive, not for the PI
     assert timing.period_s is None  # a median of 8 intervals at least (module doc)
     timing.arrive(8 * 0.2)
     assert not timing.watch.outside
     pi = make_controller(ControllerParameters(mode='pi', actuator=DEAD))
     message = timing.watch.attach(pi)
     assert pi.period_s == pytest.approx(0.2) and 'outside' in message and timing.watch.outside
-    back = timing.watch.attach(make_controller(ControllerParameters(actuator=DEAD)))
+    back = timing.watch.attach(make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD)))
     assert 'back inside' in back and not timing.watch.outside

@@ -1,0 +1,148 @@
+"""The default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C): operators, composition, anti-windup,
+feed-forward calibration, and the linearised-PI baseline."""
+
+import math
+
+import numpy as np
+import pytest
+
+from actuator_model import TABLE1, pressure_from_angle
+from operator_controller import (ControllerParameters, LinearisedPI, OperatorLoopController,
+                                 make_controller)
+
+DEAD = TABLE1.replace(dead_zone_pa=2000.0)
+PARAMS = ControllerParameters(actuator=DEAD)
+
+
+def test_the_default_mode_is_the_operator_loop():
+    assert ControllerParameters().mode == 'operator'
+    assert type(make_controller(ControllerParameters())) is OperatorLoopController
+    assert type(make_controller(ControllerParameters(mode='linearised_pi'))) is LinearisedPI
+
+
+@pytest.mark.parametrize('angle', [0.1, 0.5, 1.0, 2.0, 3.0, 4.0, 4.4])
+def test_operators_satisfy_the_bezout_identity_and_z_is_eq10_inverted(angle):
+    ctrl = OperatorLoopController(PARAMS)
+    ops = ctrl.operators
+    w = float(ops.n_inv(angle))
+    # A N + B D = 0 + D^-1 D = I on the range of D (eq. 14 with M = I).
+    assert ctrl.a_op(float(ops.n_op(w))) + ctrl.b_op(float(ops.d_op(w))) == \
+        pytest.approx(w, rel=1e-12)
+    assert ctrl.b_inv(ctrl.b_op(7000.0)) == pytest.approx(7000.0, rel=1e-12)
+    assert ctrl.b_inv(ctrl.b_op(500.0)) == pytest.approx(500.0, rel=1e-9)   # continued below p_dead
+    assert ctrl.z_pa(angle) == pytest.approx(float(pressure_from_angle(angle, DEAD)) - 2000.0,
+                                             rel=1e-9)
+    with pytest.raises(ValueError, match='no real value'):
+        ctrl.b_op(2000.0 + ops.p_crit_pa * 1.01)
+
+
+def _recorded_inputs():
+    """(angle, reference) pairs of a plausible run: noisy first-order approach to a staircase."""
+    rng = np.random.default_rng(5)
+    refs = np.repeat([0.5, 1.0, 2.0, 1.5], 15)
+    y, out = 0.0, []
+    for r in refs:
+        out.append((y + 0.005 * rng.standard_normal(), float(r)))
+        y += 0.3 * (r - y)
+    return out
+
+
+def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
+    """u_k = B^-1(C(e~)_k - A(y_k)) with C = B(p_dead + F(r) + kp e~ + ki T sum e~),
+    e~ = M(Z(r)) - Z(y), M = 3 samples delay then the first-order lag: rebuilt here."""
+    params = PARAMS.replace(rest_samples=0)
+    ctrl = OperatorLoopController(params)
+    ops, period = ctrl.operators, params.period_s
+    z = lambda y: float(ops.d_op(ops.n_inv(min(max(y, 0.0), ops.theta_crit_rad)))) - 2000.0
+    alpha = -math.expm1(-period / params.reference_model_time_constant_s)
+    delay = params.reference_model_delay_samples
+    queue, model, integral = None, None, 0.0
+    for y, r in _recorded_inputs():
+        zr = z(r)
+        if queue is None:   # M starts at rest at the first reference
+            queue, model = [zr] * delay, zr
+        queue.append(zr)
+        model += alpha * (queue.pop(0) - model)
+        e = model - z(y)
+        integral += params.tracking_ki_per_s * period * e
+        ff = params.feedforward_gain * zr + params.feedforward_offset_pa
+        w = ctrl.b_op(2000.0 + ff + params.tracking_kp * e + integral)   # C's output [m^2]
+        expected = ctrl.b_inv(w - ctrl.a_op(y))                           # u = B^-1(C - A(y))
+        expected = min(max(expected, params.p_min_pa), params.max_pressure_pa)
+        got = ctrl.update(y, r)
+        assert not ctrl.saturated
+        assert got == pytest.approx(expected, rel=1e-9, abs=1e-6)
+        assert got == pytest.approx(ctrl.command_from_operators(y, r, model,
+                                                                ctrl.tracker.integral),
+                                    rel=1e-9, abs=1e-6)
+
+
+def test_anti_windup_puts_the_command_on_the_limit_and_recovers_at_once():
+    ctrl = OperatorLoopController(PARAMS.replace(rest_samples=0))
+    top = PARAMS.max_pressure_pa
+    commands = [ctrl.update(0.0, 4.4) for _ in range(100)]  # the angle never moves
+    assert commands[-80:] == [pytest.approx(top)] * 80 and ctrl.saturated
+    # Back-calculation: the integral holds exactly what puts the command on the limit.
+    base = 2000.0 + ctrl.base_pa(ctrl.z_pa(4.4))
+    e = ctrl._model_pa - ctrl.z_pa(0.0)
+    assert base + ctrl.tracker.kp * e + ctrl.tracker.integral == pytest.approx(top, rel=1e-9)
+    # The angle arrives: the command leaves the limit within a few samples, not after the
+    # hundred samples of wind-up a plain integral would have stored.
+    left = [ctrl.update(4.4, 4.4) < top for _ in range(3)]
+    assert any(left)
+
+
+def test_feed_forward_calibration_learns_the_true_line_without_a_jump():
+    """A plant with E x1.25 (s = 1.25 Z) and 1 kPa more dead zone (b = 1000 Pa) at rest."""
+    ctrl = OperatorLoopController(PARAMS.replace(rest_samples=3))
+    truth = lambda zr: 1.25 * zr + 1000.0
+    for level in (0.5, 1.0, 2.0):
+        zr = ctrl.z_pa(level)
+        # Hold the plant at the level with the command it needs (set the integral to it).
+        ctrl.track(2000.0 + truth(zr), level, level)
+        before = ctrl.update(level, level)
+        for _ in range(5):
+            after = ctrl.update(level, level)
+        assert after == pytest.approx(before, abs=1e-6)           # bumpless calibration
+    assert len(ctrl.rest_pairs) == 3
+    for level in (3.0, 4.0):   # the calibrated F predicts unseen levels
+        assert ctrl.feedforward_pa(level) == pytest.approx(truth(ctrl.z_pa(level)), rel=1e-6)
+
+
+def test_one_rest_pair_extrapolates_with_the_softest_slope():
+    ctrl = OperatorLoopController(PARAMS)
+    ctrl.rest_pairs = [(3000.0, 4000.0)]
+    g_lo = PARAMS.feedforward_gain
+    assert ctrl.base_pa(5000.0) == pytest.approx(4000.0 + g_lo * 2000.0)
+    assert ctrl.base_pa(1000.0) == pytest.approx(4000.0 - g_lo * 2000.0)
+    ctrl.reset()
+    assert ctrl.rest_pairs == [] and ctrl.base_pa(1000.0) == pytest.approx(
+        g_lo * 1000.0 + PARAMS.feedforward_offset_pa)
+
+
+def test_linearised_pi_is_a_pi_on_z_with_a_fixed_feed_forward():
+    params = PARAMS.replace(mode='linearised_pi')
+    ctrl = LinearisedPI(params)
+    z1, z0 = ctrl.z_pa(1.0), ctrl.z_pa(0.3)
+    e = z1 - z0
+    expected = 2000.0 + params.linearised_feedforward_gain * z1 + params.linearised_kp * e + \
+        params.linearised_ki_per_s * params.period_s * e
+    assert ctrl.update(0.3, 1.0) == pytest.approx(expected, rel=1e-12)
+    for _ in range(30):
+        ctrl.update(1.0, 1.0)
+    assert ctrl.rest_pairs == []   # no calibration in the baseline
+
+
+@pytest.mark.parametrize('change', [{'feedforward_gain': 0.0}, {'feedforward_gain': 1.2},
+                                    {'feedforward_max_gain': 0.9}, {'rest_samples': -1},
+                                    {'reference_model_delay_samples': 2.5},
+                                    {'tracking_ki_per_s': -1.0}])
+def test_bad_parameters_raise(change):
+    with pytest.raises(ValueError):
+        ControllerParameters(**change)
+
+
+def test_track_gives_a_bumpless_start():
+    ctrl = OperatorLoopController(PARAMS)
+    ctrl.track(6000.0, 1.0, 1.0)
+    assert ctrl.update(1.0, 1.0) == pytest.approx(6000.0, abs=1e-6)
