@@ -26,7 +26,7 @@ scenario:
   controller:
     config: operator.yaml
     parameters:
-      mode: operator
+      mode: inverse_adaptive   # the former default (issue 12 study); the default loop: mode operator
   record:
     images: true
     image_decimation: 10       # the frame stamps time the loop (its headless twin)

@@ -22,7 +22,7 @@ scenario:
   controller:
     config: operator.yaml
     parameters:
-      mode: operator
+      mode: inverse_adaptive   # the former default (issue 12 study); the default loop: mode operator
       design_model: hooke_fit
       assumed_latency_s: 0.009   # controller_study.CASES['stand_in'] (TUNING_RULE)
   record:

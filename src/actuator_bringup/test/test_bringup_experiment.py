@@ -76,7 +76,9 @@ def test_paper_scenario_over_dds_tracks_3_rad(tmp_path):
     metrics = json.loads((bag / 'metrics.json').read_text())['paper']
     assert metrics['steady_state_error_rad'] < 0.03
     assert metrics['overshoot_fraction'] < 0.05
-    assert metrics['settling_time_s'] < 1.35 + 0.1 + 0.15
+    # The default loop's first step from rest starts from the feed-forward of the softest
+    # plant with no dead zone (docs/controller.md, section 0): 2.1 s headless for 0 -> 3 rad.
+    assert metrics['settling_time_s'] < 2.1 + 0.3 + 0.15
     assert metrics['peak_pressure_pa'] <= 60e3
     for name in ('paper.csv', 'paper.png', 'run/plant.log', 'run/estimator.log',
                  'run/controller.log', 'run/recorder.log', 'run/plant_scenario.yaml'):
