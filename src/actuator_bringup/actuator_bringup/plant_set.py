@@ -73,7 +73,7 @@ def run_plant(params: ControllerParameters, case: PlantCase, rate_hz: float = RA
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')  # plant_sim warns once if the true plant saturates
         _result, steps = run_staircase(plant, controller, schedule, period, latency_s,
-                                       params.max_pressure_pa, late_samples=case.late_samples,
+                                       params.max_pressure_pa, late_samples=case.loop_late_samples,
                                        jitter_s=case.jitter_s, jitter_seed=case.seed + 7)
     settle, over, sse = worst_step(steps)
     return PlantRun(case, settle, over, sse, tuple(counted_steps(steps)), top)

@@ -30,7 +30,7 @@ from .plant_set import DWELL_S, OVERSHOOT_LIMIT, SETTLE_LIMIT_S, run_plant
 
 #: y dimensions: name -> (PlantCase field, default grid, axis label, scale for the label).
 Y_DIMENSIONS = {
-    'late_samples': ('late_samples', (1, 2, 3), 'angle late [samples]', 1.0),
+    'late_samples': ('late_samples', (0, 1, 2, 3), 'angle late [extra samples]', 1.0),
     'regulator_lag': ('regulator_time_constant_s', (0.02, 0.05, 0.1, 0.15),
                       'regulator lag [ms]', 1e3),
     'dead_zone': ('dead_zone_pa', (0.0, 1000.0, 2000.0, 3000.0, 4000.0), 'dead zone [kPa]', 1e-3),
@@ -136,8 +136,8 @@ def _parse(argv):
     if args.dwell <= 0 or any(not 0.1 <= e <= 5.0 for e in args.e_factors):
         parser.error('--dwell must be > 0 and every E factor in [0.1, 5]')
     if args.y == 'late_samples' and args.y_values:
-        if any(v != int(v) or v < 1 for v in args.y_values):
-            parser.error('late_samples values must be integers >= 1')
+        if any(v != int(v) or v < 0 for v in args.y_values):
+            parser.error('late_samples values must be integers >= 0')
         args.y_values = [int(v) for v in args.y_values]
     return args
 

@@ -34,6 +34,7 @@
     publish_clock: false
     clock_rate_hz: 100.0
     real_time_factor: 1.0
+    camera_latency_frames: 0
     compressed: false
     compressed_format: 'jpeg'
     jpeg_quality: 95

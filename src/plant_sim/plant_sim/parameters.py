@@ -40,6 +40,8 @@ CLOCK_RATE_RANGE_HZ = (1.0, 1000.0)
 #: Simulated seconds per wall-clock second. Message latencies grow with it in simulated
 #: time; up to 2x the closed loop was measured as at 1x (docs/plant_sim.md, "Simulation time").
 REAL_TIME_FACTOR_RANGE = (0.05, 2.0)
+#: Camera latency in frames: 0 (the image shows the plant at its frame time) to 5.
+CAMERA_LATENCY_RANGE_FRAMES = (0, 5)
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,10 @@ class NodeSettings:
     publish_clock: the plant publishes /clock and runs on its own simulation
         time; clock_rate_hz /clock messages per simulated second (at least
         camera_rate_hz); real_time_factor simulated seconds per wall-clock second.
+    camera_latency_frames: d >= 0: the image published at frame k is rendered
+        from the plant's angle at frame k - d and stamped with that frame's
+        capture time (a real camera's latency; the first d frames show the
+        first state); plant/angle_true and plant/pressure_true stay current.
     compressed: also publish camera/image_raw/compressed (while subscribed);
         compressed_format, jpeg_quality, png_level as image_transport's
         compressed plugin names them (actuator_ros_utils.compressed_image).
@@ -67,6 +73,7 @@ class NodeSettings:
     compressed_format: str = compressed_image.DEFAULT_CODEC
     jpeg_quality: int = compressed_image.DEFAULT_JPEG_QUALITY
     png_level: int = compressed_image.DEFAULT_PNG_LEVEL
+    camera_latency_frames: int = 0
 
     def __post_init__(self):
         for name, (low, high) in (('camera_rate_hz', CAMERA_RATE_RANGE_HZ),
@@ -90,6 +97,12 @@ class NodeSettings:
             if not (isinstance(value, numbers.Integral) and not isinstance(value, bool)
                     and low <= value <= high):
                 raise ValueError(f'{name} must be an integer in [{low}, {high}], got {value!r}')
+        low, high = CAMERA_LATENCY_RANGE_FRAMES
+        value = self.camera_latency_frames
+        if not (isinstance(value, numbers.Integral) and not isinstance(value, bool)
+                and low <= value <= high):
+            raise ValueError(f'camera_latency_frames must be an integer in [{low}, {high}], '
+                             f'got {value!r}')
         if self.publish_clock and self.camera_rate_hz > self.clock_rate_hz:
             raise ValueError(f'camera_rate_hz ({self.camera_rate_hz:g}) must not exceed '
                              f'clock_rate_hz ({self.clock_rate_hz:g}) with publish_clock: a frame '
@@ -162,6 +175,9 @@ SPECS = (
               '(with publish_clock)', 'Hz', *CLOCK_RATE_RANGE_HZ, read_only=True),
     ParamSpec('real_time_factor', _NODE.real_time_factor, 'Simulated seconds per wall-clock '
               'second (with publish_clock)', '', *REAL_TIME_FACTOR_RANGE, read_only=True),
+    ParamSpec('camera_latency_frames', _NODE.camera_latency_frames, 'Camera latency: the image '
+              'published at frame k shows the plant at frame k - d, stamped with that capture '
+              'time (ground-truth topics stay current)', 'frames', *CAMERA_LATENCY_RANGE_FRAMES),
     ParamSpec('compressed', _NODE.compressed, 'Also publish camera/image_raw/compressed '
               '(encoded only while someone subscribes)'),
 ) + compressed_image.COMPRESSION_SPECS

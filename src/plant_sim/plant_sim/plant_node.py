@@ -10,6 +10,7 @@ or with publish_clock the plant's own simulation time, published on /clock.
 (dynamics, camera, parameters, sim_clock, plant_status); this file glues them.
 """
 
+import collections
 import sys
 
 from rclpy.node import Node
@@ -62,6 +63,7 @@ class PlantNode(Node):
         self._status = PlantStatus(s.camera_rate_hz,
                                    s.real_time_factor if s.publish_clock else 1.0)
         self._sim_clock = self._timer = self._timeout_timer = self._pending = None
+        self._captures = collections.deque()  # (stamp_ns, angle) of recent frames (latency)
         if s.publish_clock:
             # We are the clock, never waiting on /clock ourselves; our own node clock
             # (diagnostics) follows what we publish.
@@ -204,16 +206,29 @@ class PlantNode(Node):
 
     def _render(self, stamp_ns: int):
         angle, pressure = self._plant.angle_rad, self._plant.pressure_pa
-        frame = self._camera.render_into(angle, self._frames.pixels)
-        return stamp_ns, frame.dropped, angle, pressure
+        # Camera latency: the image shows (and is stamped at) the capture d frames back.
+        # While the pipeline fills (fewer than d earlier frames) no image is published.
+        captures = self._captures
+        latency = self._settings.camera_latency_frames
+        captures.append((stamp_ns, angle))
+        while len(captures) > latency + 1:
+            captures.popleft()
+        if len(captures) <= latency:
+            return stamp_ns, False, angle, pressure, None
+        capture_ns, shown = captures[0]
+        frame = self._camera.render_into(shown, self._frames.pixels)
+        return stamp_ns, frame.dropped, angle, pressure, capture_ns
 
-    def _publish(self, stamp_ns: int, dropped: bool, angle: float, pressure: float):
-        self._status.frame(stamp_ns * 1e-9, dropped)
-        if not dropped:
-            self._frames.publish(stamp_ns)  # first: the loop's latency starts here
+    def _publish(self, stamp_ns: int, dropped: bool, angle: float, pressure: float,
+                 capture_ns: int):
+        """capture_ns: stamp of the image (camera latency); None: no image yet."""
+        if capture_ns is not None:
+            self._status.frame(stamp_ns * 1e-9, dropped)
+        if capture_ns is not None and not dropped:
+            self._frames.publish(capture_ns)  # first: the loop's latency starts here
         self._angle_pub.publish(Float64(data=float(angle)))
         self._pressure_pub.publish(Float64(data=float(pressure)))
-        compressed = None if dropped else self._frames.publish_compressed()
+        compressed = None if dropped or capture_ns is None else self._frames.publish_compressed()
         if compressed is not None:
             self._status.compressed(*compressed)
 

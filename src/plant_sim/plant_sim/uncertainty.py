@@ -13,16 +13,23 @@ regulator lag tau      20 ... 150 ms         uniform in log(tau)
 tube delay             0 ... 30 ms           uniform
 bending omega_n        15 ... 300 rad/s      uniform in log(omega_n)
 bending zeta           0.4 ... 1.0           uniform
-angle late             1 ... 3 samples       integer, uniform
+angle late             1 ... 3 samples       integer, uniform (extra, beyond the rig's)
 angle noise            0.005 rad             fixed (1-sigma, Gaussian)
 sample jitter          0 ... 15 ms           uniform (the amplitude; each sample draws its own)
 =====================  ====================  =================================================
 
-"The angle is d samples late" counts the one sample every sampled loop
-has: the command computed from the frame of t_k acts until the next
-command (plant_sim.closed_loop). d = 1 is the project's rig; d = 2 or 3
-hands the controller the angle of t_{k-1} or t_{k-2} at t_k (an estimator
-that needs a frame period, a queue). Jitter: the command of sample k reaches
+"The angle is d samples late" is read strictly: the angle reaches the
+controller d camera periods after its frame, IN ADDITION to the rig's own
+frame -> command latency (the one sample every sampled loop has: the command
+computed from the frame of t_k acts until the next command,
+plant_sim.closed_loop, plus the DDS latency). d = 0 is the project's rig
+(nominal(); it is judged on its own at E x0.8/1.0/1.2); d = 1, 2, 3 (the
+set) hand the controller at t_k the angle of t_{k-1}, t_{k-2}, t_{k-3} (a
+camera with a frame of latency, an estimator that needs a frame period, a
+queue): in plant_sim.closed_loop's count that is late_samples = d + 1
+(PlantCase.loop_late_samples). A former reading counted the rig's own sample
+as "1 late" (the set's d = 1..3 was 0..2 extra samples); docs/controller.md
+gives the figures under both readings. Jitter: the command of sample k reaches
 the plant after the loop's latency plus a uniform draw in [0, jitter_s]
 (frame-to-command latency varies; the samples stay on the camera's clock).
 
@@ -72,7 +79,7 @@ class PlantCase:
     tube_delay_s: float = PlantParameters.tube_delay_s
     natural_frequency_rad_s: float = PlantParameters.natural_frequency_rad_s
     damping_ratio: float = PlantParameters.damping_ratio
-    late_samples: int = 1
+    late_samples: int = 0
     noise_std_rad: float = NOISE_STD_RAD
     jitter_s: float = 0.0
     seed: int = 1
@@ -84,8 +91,9 @@ class PlantCase:
                 raise ValueError(f'{name} must be a finite number, got {value!r}')
         if not self.e_factor > 0.0:
             raise ValueError(f'e_factor must be > 0, got {self.e_factor!r}')
-        if int(self.late_samples) != self.late_samples or self.late_samples < 1:
-            raise ValueError(f'late_samples must be an integer >= 1, got {self.late_samples!r}')
+        if int(self.late_samples) != self.late_samples or self.late_samples < 0:
+            raise ValueError(f'late_samples must be an integer >= 0 (extra samples beyond the '
+                             f'rig\'s), got {self.late_samples!r}')
         for name in ('dead_zone_pa', 'tube_delay_s', 'noise_std_rad', 'jitter_s'):
             if getattr(self, name) < 0.0:
                 raise ValueError(f'{name} must be >= 0, got {getattr(self, name)!r}')
@@ -100,6 +108,11 @@ class PlantCase:
             natural_frequency_rad_s=float(self.natural_frequency_rad_s),
             damping_ratio=float(self.damping_ratio), noise_std_rad=float(self.noise_std_rad),
             seed=int(self.seed))
+
+    @property
+    def loop_late_samples(self) -> int:
+        """plant_sim.closed_loop's late_samples: the rig's own sample + the extra ones."""
+        return int(self.late_samples) + 1
 
     def label(self) -> str:
         """A short human-readable description."""
@@ -116,7 +129,7 @@ class PlantCase:
 
 
 def nominal() -> PlantCase:
-    """The project's rig: nominal E, 2 kPa, plant_sim's default dynamics, 1 sample late."""
+    """The project's rig: nominal E, 2 kPa, plant_sim's default dynamics, no extra sample late."""
     return PlantCase()
 
 

@@ -341,3 +341,35 @@ def test_plant_node_follows_someone_elses_clock_with_use_sim_time(ros_context, c
     behind_s = now_ns[0] * 1e-9 - 1000.0 - plant.simulator.time_s
     assert 0.0 <= behind_s <= 0.15, behind_s  # the last tick or two, not 1000 s
     assert 'skipped ahead' not in capfd.readouterr().err
+
+
+
+def test_plant_node_camera_latency_shows_the_state_d_frames_back(ros_context):
+    """camera_latency_frames = 2: the image of tick k is the render of the true angle of
+    tick k - 2 and carries that tick's capture stamp; ground truth stays current; no image
+    before the pipeline holds a capture that old."""
+    import numpy as np
+
+    from plant_sim.camera import CameraRenderer
+    context, _executor, _ = ros_context
+    node = PlantNode(context=context, parameter_overrides=[
+        Parameter('camera_latency_frames', value=2)])  # not spun: ticks driven by hand
+    renderer = CameraRenderer(build_parameters({})[1], TABLE1.length_m)
+    node.simulator.set_command(12000.0)
+    ticks = []
+    for k in range(8):
+        node.simulator.advance(0.05)
+        stamp, _dropped, angle, _pressure, capture = node._render(1_000_000_000 + k * 50_000_000)
+        ticks.append((stamp, angle, capture, node._frames.pixels.copy()))
+    assert ticks[0][2] is None and ticks[1][2] is None  # pipeline filling: nothing published
+    for k in range(2, 8):
+        stamp, angle, capture, pixels = ticks[k]
+        assert capture == ticks[k - 2][0]
+        assert np.array_equal(pixels.reshape(480, 640, 3),
+                              renderer.render(ticks[k - 2][1]).image)
+        assert not np.array_equal(pixels.reshape(480, 640, 3), renderer.render(angle).image)
+    assert node.simulator.angle_rad == ticks[-1][1]
+    node.destroy_node()
+    with pytest.raises(Exception):
+        PlantNode(context=context, parameter_overrides=[
+            Parameter('camera_latency_frames', value=9)])

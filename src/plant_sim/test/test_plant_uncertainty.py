@@ -36,12 +36,14 @@ def test_draws_cover_the_ranges():
 
 def test_nominal_is_the_rig_and_in_the_set():
     case = u.nominal()
-    assert u.in_set(case)
+    # The rig is judged on its own (no extra sample late); one extra sample puts it in the set.
+    assert case.late_samples == 0 and case.loop_late_samples == 1 and not u.in_set(case)
+    assert u.in_set(case.replace(late_samples=1))
     params = case.plant_parameters()
     assert params.actuator.dead_zone_pa == 2000.0 and params.noise_std_rad == u.NOISE_STD_RAD
 
 
-@pytest.mark.parametrize('change', [{'late_samples': 0}, {'e_factor': -1.0},
+@pytest.mark.parametrize('change', [{'late_samples': -1}, {'e_factor': -1.0},
                                     {'jitter_s': math.nan}, {'late_samples': 1.5}])
 def test_bad_cases_raise(change):
     with pytest.raises(ValueError):
