@@ -81,6 +81,39 @@ def compute_map(modes=('operator', 'linearised_pi'), x_values=E_GRID, y_name='la
     return MapResult(tuple(modes), tuple(x_values), y_name, y_values, settle, over)
 
 
+#: The main job's small map (run_report): E x0.6/1.0/1.4 against 0/1/3 extra samples late.
+REPORT_GRID = {'x_values': (0.6, 1.0, 1.4), 'y_name': 'late_samples', 'y_values': (0, 1, 3)}
+
+
+def format_text(result: MapResult) -> str:
+    """Markdown: worst settling [s] / worst overshoot [%] per mode, y (rows) and E (columns)."""
+    _field, _default, label, scale = Y_DIMENSIONS[result.y_name]
+    lines = []
+    for mode in result.modes:
+        lines += [f'{mode}: worst settling [s] / worst overshoot [%] (* = outside '
+                  f'{SETTLE_LIMIT_S:g} s / {100 * OVERSHOOT_LIMIT:g} %)', '',
+                  f'| {label} | ' + ' | '.join(f'E x{x:g}' for x in result.x_values) + ' |',
+                  '|---|' + '---:|' * len(result.x_values)]
+        for i, y in enumerate(result.y_values):
+            cells = []
+            for j in range(len(result.x_values)):
+                t, o = result.settling_s[mode][i, j], result.overshoot[mode][i, j]
+                bad = not (t <= SETTLE_LIMIT_S and o <= OVERSHOOT_LIMIT)
+                cells.append(('never' if not math.isfinite(t) else f'{t:.2f}')
+                             + f' / {100 * o:.0f}' + ('*' if bad else ''))
+            lines.append(f'| {y * scale:g} | ' + ' | '.join(cells) + ' |')
+        lines.append('')
+    return '\n'.join(lines)
+
+
+def report_map(directory: Path, modes=('operator', 'linearised_pi')):
+    """The main job's small map (REPORT_GRID) headless: (text, PNG path); JSON beside it."""
+    result = compute_map(tuple(modes), **REPORT_GRID)
+    path = draw_map(result, Path(directory) / 'robustness_map.png')
+    path.with_suffix('.json').write_text(json.dumps(result.to_json(), indent=1))
+    return format_text(result), path
+
+
 def draw_map(result: MapResult, path: Path, settle_cap_s: float = 3.0) -> Path:
     """Heat maps (worst settling | worst overshoot), one row per mode, saved to path (PNG)."""
     import matplotlib

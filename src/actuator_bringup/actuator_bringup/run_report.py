@@ -199,6 +199,8 @@ def report(results, log=print) -> None:
         (head / 'staircase.json').write_text(json.dumps(data, indent=2) + '\n')
         log(text)
         log(f'staircase tables: {head / "staircase.json"}')
+        if results[0].notes.get('mode') == SIM:
+            log(robustness_text(head))
         return
     step_runs = [r for r in results if r.metrics is not None]
     if len(step_runs) > 1:
@@ -211,6 +213,20 @@ def report(results, log=print) -> None:
         log(f'metrics on {angle}' + (' (the estimate: a bench has no ground truth)'
                                      if angle == analysis.ANGLE_EST else '')
             + (f', peak of {pressure}' if pressure else ''))
+
+
+def robustness_text(directory: Path) -> str:
+    """A small robustness map (headless, the default loop and the linearised-PI baseline,
+    robustness_map.REPORT_GRID of the declared set), drawn into directory."""
+    from actuator_bringup import robustness_map
+    text, path = robustness_map.report_map(directory)
+    grid = robustness_map.REPORT_GRID
+    return ('Robustness map (headless staircase at 10 Hz, a fresh controller per plant; E x'
+            + '/'.join(f'{x:g}' for x in grid['x_values']) + ' against '
+            + '/'.join(str(y) for y in grid['y_values'])
+            + ' extra samples late, the rest at the nominal rig; the full map: '
+            'python -m actuator_bringup.robustness_map):\n\n' + text
+            + f'robustness map: {path}')
 
 
 def lipschitz_verdict(value: float, mode: str) -> str:

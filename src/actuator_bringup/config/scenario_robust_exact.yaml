@@ -26,7 +26,7 @@ scenario:
   controller:
     config: operator.yaml
     parameters:
-      mode: inverse_adaptive   # the former default (issue 12 study); the default loop: mode operator
+      mode: operator           # the default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C)
   record:
     images: true
     image_decimation: 10       # the frame stamps time the loop (its headless twin)

@@ -1,5 +1,5 @@
-# The main job (issue 12): the former default, mode inverse_adaptive (operator.yaml: Fig. 6 with
-# the inner loop solved on the bellows model, eq. 10) over the whole range, up and down:
+# The main job (issue 12): the default loop, mode operator (the paper's Figs. 6-7 with A = 0,
+# B = D^-1 and a 2-DOF tracking controller C on the bellows model, eq. 10) over the whole range, up and down:
 # 0.5, 1, 2, 3, 4, the reachable maximum, 2.5, 0.5 rad, 2.5 s per level. Run after it
 # (compare_with): the same design on the previous-model stand-in, and the baseline PI,
 # same true plant, same staircase; then (followed_by) Fig. 14 with real model error.
@@ -27,7 +27,7 @@ scenario:
   controller:
     config: operator.yaml      # a file of operator_controller/config/
     parameters:
-      mode: inverse_adaptive   # the former default (issue 12 study); the default loop: mode operator
+      mode: operator           # the default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C)
   record:
     images: true
     image_decimation: 10       # one frame a second: enough to look at, and the frame stamps

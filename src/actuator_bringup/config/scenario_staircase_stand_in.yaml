@@ -1,7 +1,7 @@
 # Issue 12, Fig. 12/13 analog: the operator design of scenario_staircase.yaml on the
 # previous-model stand-in (design_model hooke_fit: the same moment balance with Hooke's law,
-# slope fitted to eq. 10 up to the clamp; docs/controller.md section 12), with its own result
-# of the one tuning procedure (assumed latency 9 ms). Its model reaches only 3.65 rad at the
+# slope fitted to eq. 10 up to the clamp; docs/controller.md section 12): the default loop
+# with Z of the Hooke model instead of eq. 10's operators, the same gains. Its model reaches only 3.65 rad at the
 # clamp, so the controller refuses 4 rad and above: the runner leaves those levels out.
 scenario:
   name: staircase_stand_in
@@ -22,9 +22,8 @@ scenario:
   controller:
     config: operator.yaml
     parameters:
-      mode: inverse_adaptive   # the former default (issue 12 study); the default loop: mode operator
+      mode: operator           # the default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C)
       design_model: hooke_fit
-      assumed_latency_s: 0.009   # controller_study.CASES['stand_in'] (TUNING_RULE)
   record:
     images: true
     image_decimation: 10

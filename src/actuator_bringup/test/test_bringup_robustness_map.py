@@ -39,3 +39,23 @@ def test_map_runs_every_mode_and_draws(tmp_path):
                                 '--e-factors', '1.0', '--dwell', '2',
                                 '--out', str(tmp_path / 'cli.png')]) == 0
     assert (tmp_path / 'cli.json').is_file()
+
+
+def test_report_map_is_small_and_marks_failures(tmp_path):
+    """The main job's map: the REPORT_GRID for the default and the baseline, PNG + JSON + a
+    text table whose cells carry * exactly where a plant fails the acceptance."""
+    text, path = robustness_map.report_map(tmp_path)
+    grid = robustness_map.REPORT_GRID
+    assert path.exists() and path.with_suffix('.json').exists()
+    data = json.loads(path.with_suffix('.json').read_text())
+    assert data['modes'] == ['operator', 'linearised_pi']
+    assert data['y_values'] == list(grid['y_values'])
+    rows = [line for line in text.splitlines() if line.startswith('| ') and 'E x' not in line]
+    assert len(rows) == 2 * len(grid['y_values'])
+    for mode_index, mode in enumerate(data['modes']):
+        for i, _y in enumerate(data['y_values']):
+            cells = rows[mode_index * len(grid['y_values']) + i].split('|')[2:-1]
+            for j, cell in enumerate(cells):
+                t, o = data['settling_s'][mode][i][j], data['overshoot'][mode][i][j]
+                failed = t is None or t > 1.5 or o > 0.05
+                assert cell.strip().endswith('*') == failed, (mode, i, j, cell)

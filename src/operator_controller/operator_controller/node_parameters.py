@@ -49,6 +49,7 @@ FIELDS = {
     'rest_band_pa': 'rest_band_pa',
     'reference_model_delay_samples': 'reference_model_delay_samples',
     'reference_model_time_constant_s': 'reference_model_time_constant_s',
+    'feedforward_time_constant_s': 'feedforward_time_constant_s',
     'linearised_kp': 'linearised_kp', 'linearised_ki': 'linearised_ki_per_s',
     'linearised_feedforward_gain': 'linearised_feedforward_gain',
 }
@@ -87,6 +88,8 @@ SPECS = (
           'samples', 0, 20),
     _spec('reference_model_time_constant_s', 'operator: lag of the nominal response model M',
           's', 0.0, 5.0),
+    _spec('feedforward_time_constant_s', 'operator: first-order prefilter of Z(r) in the '
+          'feed-forward (0 = none)', 's', 0.0, 5.0),
     _spec('linearised_kp', 'linearised_pi: proportional gain on Z(r) - Z(y)', '1', 0.0, 10.0),
     _spec('linearised_ki', 'linearised_pi: integral gain', '1/s', 0.0, 100.0),
     _spec('linearised_feedforward_gain', 'linearised_pi: feed-forward f Z(r)', '1', 0.0, 10.0),

@@ -65,6 +65,9 @@ class OperatorLoopController:
         self.p_min_pa = float(params.p_min_pa)
         self.p_max_pa = params.max_pressure_pa
         self._theta_crit = ops.theta_crit_rad
+        # Z of another static design model (the previous-model stand-in, models.py): the
+        # same loop with N^-1 and D of that model; 'bellows' keeps the operators of eq. 17-18.
+        self._stand_in = params.design() if params.design_model != 'bellows' else None
         self.tracker = PITracker(kp, ki, params.period_s)
         self._rest_samples = rest
         self._prior = np.array(prior)
@@ -83,6 +86,8 @@ class OperatorLoopController:
     def z_pa(self, angle_rad: float) -> float:
         """Z(y) = D(N^-1(y)) - p_dead [Pa], y clipped to [0, theta_crit]."""
         y = min(max(float(angle_rad), 0.0), self._theta_crit)
+        if self._stand_in is not None:
+            return float(self._stand_in.effective_pressure_pa(y))
         ops = self.operators
         return float(ops.d_op(ops.n_inv(y))) - self.p_dead_pa
 
@@ -121,6 +126,7 @@ class OperatorLoopController:
         self.rest_pairs = []
         self.saturated = False
         self.last_command_pa = 0.0
+        self._z_ff = None          # Z(r) through the feed-forward's prefilter [Pa]
 
     @property
     def period_s(self) -> float:
@@ -145,11 +151,12 @@ class OperatorLoopController:
         """u = B^-1(C(e~) - A(y)) composed from the operators, unclamped [Pa] (test path).
 
         C(e~) = B(p_dead + F(r) + kp e~_1 + integral), e~_1 = expected_pa - Z(y)
-        (expected_pa = M(Z(r)), see expected_pa); the integral already includes
-        this sample's increment.
+        (expected_pa = M(Z(r)), see expected_pa; F of this sample's prefiltered
+        Z(r)); the integral already includes this sample's increment.
         """
         e = float(expected_pa) - self.z_pa(angle_rad)
-        s = self.feedforward_pa(reference_rad) + self.tracker.kp * e + integral_pa
+        z_f = self._z_ff if self._z_ff is not None else self.z_pa(reference_rad)
+        s = self.base_pa(z_f) + self.tracker.kp * e + integral_pa
         w = self.b_op(min(self.p_dead_pa + s, self.p_max_pa))
         return self.b_inv(w - self.a_op(angle_rad))
 
@@ -171,7 +178,7 @@ class OperatorLoopController:
             self._model_queue = [z_r] * self._model_delay
         e = self.expected_pa(z_r) - z_y
         tracker = self.tracker
-        base = self.p_dead_pa + self.base_pa(z_r)
+        base = self.p_dead_pa + self.base_pa(self._prefilter(z_r))
         frozen = base + tracker.output(e, freeze=True)
         raw = base + tracker.output(e)
         low, high = self.p_min_pa, self.p_max_pa
@@ -186,6 +193,15 @@ class OperatorLoopController:
             self._watch_rest(r, z_r, e, command)
         self.last_command_pa = command
         return command
+
+    def _prefilter(self, z_r: float) -> float:
+        """Z(r) through the first-order prefilter of F (feedforward_time_constant_s) [Pa]."""
+        tau = self.params.feedforward_time_constant_s
+        if self._z_ff is None or tau <= 0.0:
+            self._z_ff = z_r
+        else:
+            self._z_ff += -math.expm1(-self.tracker.period_s / tau) * (z_r - self._z_ff)
+        return self._z_ff
 
     def _watch_rest(self, r: float, z_r: float, e: float, command: float) -> None:
         """Feed-forward calibration: one rest pair per level (module doc)."""
@@ -212,7 +228,8 @@ class OperatorLoopController:
 
         No rest pair: g0 z + b0. One pair (z1, s1): s1 + g_lo (z - z1), the
         slope of the softest plant of the set, which never overshoots in
-        either direction. Two or more: the least-squares line through them,
+        either direction (moving it towards s1 / z1 did not help on the
+        tuning set). Two or more: the least-squares line through them,
         its slope clipped to [g_lo, g_hi].
         """
         pairs = self.rest_pairs
@@ -256,6 +273,7 @@ class OperatorLoopController:
         r = check_reference(self.params, reference_rad)
         z_r = self.z_pa(r)
         self._model_pa = None
+        self._z_ff = z_r
         e = z_r - self.z_pa(y)
         self.tracker.track(u - self.p_dead_pa - self.base_pa(z_r), e)
         self.last_command_pa = u

@@ -59,7 +59,7 @@ _NUMBERS = ('k_ratio', 'kp', 'ki_per_s', 'pi_kp_pa_per_rad', 'pi_ki_pa_per_rad_s
             'stiffness_drift_per_s', 'offset_prior_std_pa', 'offset_drift_pa2_per_s',
             'tracking_kp', 'tracking_ki_per_s', 'feedforward_gain', 'feedforward_offset_pa',
             'feedforward_max_gain', 'rest_samples', 'rest_band_pa',
-            'reference_model_delay_samples',
+            'reference_model_delay_samples', 'feedforward_time_constant_s', 
             'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki_per_s',
             'linearised_feedforward_gain')
 
@@ -76,6 +76,8 @@ class ControllerParameters:
         dead-zone error: F never overshoots), the slope bounds of the
         calibrated F; rest_samples (0 = no calibration), rest_band_pa: a level
         is at rest after that many samples with |e~_1| <= band.
+    feedforward_time_constant_s [s]: first-order prefilter of Z(r) in F
+        (0 = none): F(r) = g Z_f + b, Z_f the filtered Z(r).
     reference_model_delay_samples, reference_model_time_constant_s: the
         nominal response model M through which C compares the reference
         with the angle (e~_1 = M(Z(r)) - Z(y)).
@@ -105,15 +107,16 @@ class ControllerParameters:
     """
 
     mode: str = 'operator'
-    tracking_kp: float = 0.15
-    tracking_ki_per_s: float = 2.0
-    feedforward_gain: float = 0.6
+    tracking_kp: float = 0.16
+    tracking_ki_per_s: float = 1.645
+    feedforward_gain: float = 0.7146
     feedforward_max_gain: float = 1.4
-    feedforward_offset_pa: float = -2000.0
-    rest_samples: int = 5
-    reference_model_delay_samples: int = 3
-    reference_model_time_constant_s: float = 0.05
-    rest_band_pa: float = 100.0
+    feedforward_offset_pa: float = -2183.0
+    rest_samples: int = 4
+    reference_model_delay_samples: int = 4
+    reference_model_time_constant_s: float = 0.0544
+    rest_band_pa: float = 120.0
+    feedforward_time_constant_s: float = 0.1
     linearised_kp: float = 0.1
     linearised_ki_per_s: float = 2.0
     linearised_feedforward_gain: float = 0.8
@@ -178,6 +181,9 @@ class ControllerParameters:
                 or not 0 <= self.reference_model_delay_samples <= 20):
             raise ValueError('reference_model_delay_samples must be an integer in [0, 20], got '
                              f'{self.reference_model_delay_samples!r}')
+        if not 0.0 <= self.feedforward_time_constant_s <= 5.0:
+            raise ValueError(f'feedforward_time_constant_s must be in [0, 5] s, got '
+                             f'{self.feedforward_time_constant_s!r}')
         if int(self.rest_samples) != self.rest_samples or self.rest_samples < 0:
             raise ValueError(f'rest_samples must be an integer >= 0 (0: no feed-forward '
                              f'calibration), got {self.rest_samples!r}')

@@ -31,7 +31,8 @@ from .operators import Operators
 from .parameters import ControllerParameters
 from .predictor import LagModel
 
-__all__ = ['LagModel', 'closed_loop_matrix', 'lifted_plant', 'spectral_radius']
+__all__ = ['LagModel', 'closed_loop_matrix', 'lifted_plant', 'pi_loop_matrix', 'pi_loop_spectral_radius',
+           'spectral_radius']
 
 
 def lifted_plant(lag: LagModel, slope_rad_per_pa: float, period_s: float):
@@ -180,3 +181,51 @@ def spectral_radius(params: ControllerParameters, angle_rad: float,
     """Largest |eigenvalue| of closed_loop_matrix: < 1 means locally stable at angle_rad."""
     return float(np.max(np.abs(np.linalg.eigvals(
         closed_loop_matrix(params, angle_rad, true_actuator, lag, latency_s)))))
+
+
+def pi_loop_matrix(kp: float, ki_per_s: float, period_s: float, loop_gain: float,
+                   lag: LagModel = LagModel(), latency_s: float = 0.0,
+                   late_samples: int = 0):
+    """State matrix of the operator loop's PI on the effective-pressure error, linearised.
+
+    With A = 0, B = D^-1 the plant seen by C is, in the Z domain, the static
+    gain loop_gain = dZ(y)/ds of the true plant (E_nominal / E_true for an E
+    error; 1 for the nominal rig) times the plant's lag, tube delay and
+    bending (lifted_plant with that gain), plus latency_s [s] and
+    late_samples extra camera periods on the measurement. The feed-forward
+    F(r) and the reference model M(Z(r)) enter as exogenous signals, so the
+    loop's stability is that of:
+        e_k = -Z_{k - late},  x_k = x_{k-1} + ki T e_k,  s_k = kp e_k + x_k.
+    State: [plant at t_k; Z_{k-1} .. Z_{k-late}; x_{k-1}].
+    """
+    late = int(late_samples)
+    if late < 0:
+        raise ValueError(f'late_samples must be >= 0, got {late_samples!r}')
+    phi, gamma, c = lifted_plant(_with_latency(lag, latency_s), float(loop_gain), period_s)
+    n = phi.shape[0]
+    size = n + late + 1
+    ki_t = ki_per_s * period_s
+    meas = np.zeros(size)       # the measurement the controller gets at t_k
+    if late:
+        meas[n + late - 1] = 1.0
+    else:
+        meas[:n] = c
+    m = np.zeros((size, size))
+    ix = size - 1
+    # s_k = -(kp + ki T) meas + x_{k-1}
+    s_row = -(kp + ki_t) * meas
+    s_row[ix] += 1.0
+    m[:n, :n] = phi
+    m[:n, :] += np.outer(gamma, s_row)
+    if late:
+        m[n, :n] = c                      # newest stored value: Z_k
+        for i in range(1, late):
+            m[n + i, n + i - 1] = 1.0
+    m[ix, :] = -ki_t * meas
+    m[ix, ix] += 1.0
+    return m
+
+
+def pi_loop_spectral_radius(*args, **kwargs) -> float:
+    """Largest |eigenvalue| of pi_loop_matrix (same arguments): < 1 means stable."""
+    return float(np.max(np.abs(np.linalg.eigvals(pi_loop_matrix(*args, **kwargs)))))

@@ -49,23 +49,28 @@ def _recorded_inputs():
 
 def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
     """u_k = B^-1(C(e~)_k - A(y_k)) with C = B(p_dead + F(r) + kp e~ + ki T sum e~),
-    e~ = M(Z(r)) - Z(y), M = 3 samples delay then the first-order lag: rebuilt here."""
+    e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
+    prefiltered Z(r): rebuilt here."""
     params = PARAMS.replace(rest_samples=0)
     ctrl = OperatorLoopController(params)
     ops, period = ctrl.operators, params.period_s
     z = lambda y: float(ops.d_op(ops.n_inv(min(max(y, 0.0), ops.theta_crit_rad)))) - 2000.0
     alpha = -math.expm1(-period / params.reference_model_time_constant_s)
     delay = params.reference_model_delay_samples
-    queue, model, integral = None, None, 0.0
+    tau_f = params.feedforward_time_constant_s
+    assert tau_f > 0.0   # the default prefilters F's reference
+    beta = -math.expm1(-period / tau_f)
+    queue, model, integral, zf = None, None, 0.0, None
     for y, r in _recorded_inputs():
         zr = z(r)
-        if queue is None:   # M starts at rest at the first reference
-            queue, model = [zr] * delay, zr
+        if queue is None:   # M and the prefilter start at rest at the first reference
+            queue, model, zf = [zr] * delay, zr, zr
         queue.append(zr)
         model += alpha * (queue.pop(0) - model)
+        zf += beta * (zr - zf)
         e = model - z(y)
         integral += params.tracking_ki_per_s * period * e
-        ff = params.feedforward_gain * zr + params.feedforward_offset_pa
+        ff = params.feedforward_gain * zf + params.feedforward_offset_pa
         w = ctrl.b_op(2000.0 + ff + params.tracking_kp * e + integral)   # C's output [m^2]
         expected = ctrl.b_inv(w - ctrl.a_op(y))                           # u = B^-1(C - A(y))
         expected = min(max(expected, params.p_min_pa), params.max_pressure_pa)
@@ -136,7 +141,8 @@ def test_linearised_pi_is_a_pi_on_z_with_a_fixed_feed_forward():
 @pytest.mark.parametrize('change', [{'feedforward_gain': 0.0}, {'feedforward_gain': 1.2},
                                     {'feedforward_max_gain': 0.9}, {'rest_samples': -1},
                                     {'reference_model_delay_samples': 2.5},
-                                    {'tracking_ki_per_s': -1.0}])
+                                    {'tracking_ki_per_s': -1.0},
+                                    {'feedforward_time_constant_s': -0.1}])
 def test_bad_parameters_raise(change):
     with pytest.raises(ValueError):
         ControllerParameters(**change)
@@ -146,3 +152,36 @@ def test_track_gives_a_bumpless_start():
     ctrl = OperatorLoopController(PARAMS)
     ctrl.track(6000.0, 1.0, 1.0)
     assert ctrl.update(1.0, 1.0) == pytest.approx(6000.0, abs=1e-6)
+
+
+def test_stand_in_design_model_changes_only_z():
+    """design_model hooke_fit: the same loop with Z of the Hooke stand-in (models.py)."""
+    stand_in = PARAMS.replace(design_model='hooke_fit')
+    ctrl = OperatorLoopController(stand_in)
+    model = stand_in.design()
+    for angle in (0.5, 2.0, 3.5):
+        assert ctrl.z_pa(angle) == pytest.approx(model.effective_pressure_pa(angle), rel=1e-12)
+        assert ctrl.z_pa(angle) != pytest.approx(OperatorLoopController(PARAMS).z_pa(angle),
+                                                 rel=1e-3)
+
+
+def test_pi_loop_stability_at_the_corners_of_the_set():
+    """The linearised sampled PI loop (stability.pi_loop_matrix): the default gains are
+    stable at the worst corner of the declared set (largest loop gain, lag, tube delay,
+    extra samples and latency + jitter); four times the integral gain is not."""
+    from operator_controller.stability import LagModel, pi_loop_spectral_radius
+    p = ControllerParameters()
+    worst = LagModel(0.15, 0.03, 15.0, 1.0)
+    rho = pi_loop_spectral_radius(p.tracking_kp, p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
+                                  0.024, 3)
+    assert rho < 1.0
+    assert pi_loop_spectral_radius(p.tracking_kp, 4 * p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
+                                   0.024, 3) > 1.0
+    # A pure integrator on a static plant: y_{k+1} = k x_k, so the pole is 1 - ki T k; one
+    # extra sample late: z^2 - z + ki T k = 0.
+    fast = LagModel(1e-4, 0.0, 1e4, 1.0)
+    assert pi_loop_spectral_radius(0.0, 2.0, 0.1, 1.0, fast, 0.0, 0) == pytest.approx(0.8,
+                                                                                      abs=0.01)
+    assert pi_loop_spectral_radius(0.0, 2.0, 0.1, 1.0, fast, 0.0, 1) == pytest.approx(
+        abs(np.roots([1.0, -1.0, 0.2])).max(), abs=0.01)
+
