@@ -9,9 +9,11 @@ settles within 1.5 s with overshoot <= 5 %, the median and worst of the
 per-plant worst settling, and the project's rig at E x0.8/1.0/1.2 against
 1.0 s / 5 %. About 2-4 minutes on 2 cores.
 
-The DDS counterpart (a fresh controller process per plant over DDS) is NOT
-implemented here: the declared set's "angle d samples late" and jitter have
-no DDS node to produce them yet (see docs/BENCHMARKS.md).
+"The angle d samples late" is read strictly (plant_sim.uncertainty): d
+camera periods beyond the rig's own frame -> command latency; the rig is
+d = 0. --margins prints the PI loop's spectral radius at the corners of the
+set instead. The DDS counterpart (a fresh controller process per plant,
+plant_sim's camera latency for d) is benchmarks/bench_robustness_dds.py.
 """
 
 import argparse
@@ -26,6 +28,25 @@ MODES = ('operator', 'linearised_pi', 'inverse_adaptive', 'pi')
 RIG_E = (0.8, 1.0, 1.2)
 
 
+def margins(kp, ki_per_s, period_s=0.1, latency_s=0.009 + 0.015):
+    """Spectral radius of the linearised sampled PI loop (stability.pi_loop_matrix) at the
+    corners of the declared set: per (extra samples late, loop gain) the worst over the
+    corners of lag, tube delay, bending omega_n and zeta; latency = DDS 9 ms + 15 ms jitter."""
+    import itertools
+    from operator_controller.stability import LagModel, pi_loop_spectral_radius
+    from plant_sim import uncertainty as u
+    rows = []
+    for late in (0, 1, 2, 3):
+        for gain in (1 / u.E_FACTOR_RANGE[1], 1.0, 1 / u.E_FACTOR_RANGE[0]):
+            worst = max(pi_loop_spectral_radius(kp, ki_per_s, period_s, gain,
+                                                LagModel(lag, tube, wn, zeta), latency_s, late)
+                        for lag, tube, wn, zeta in itertools.product(
+                            u.REGULATOR_LAG_RANGE_S, u.TUBE_DELAY_RANGE_S,
+                            u.NATURAL_FREQUENCY_RANGE_RAD_S, u.DAMPING_RANGE))
+            rows.append((late, gain, worst))
+    return rows
+
+
 def _fmt(value):
     return 'never' if not math.isfinite(value) else f'{value:.2f}'
 
@@ -34,7 +55,19 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--modes', nargs='+', default=list(MODES))
     parser.add_argument('--plants', type=int, default=24, help='plants per set')
+    parser.add_argument('--margins', action='store_true',
+                        help='only the PI-loop spectral radius at the corners of the set')
     args = parser.parse_args(argv)
+    if args.margins:
+        print('| mode | extra samples late | loop gain dZ/ds | worst spectral radius |')
+        print('|---|---:|---:|---:|')
+        for mode in ('operator', 'linearised_pi'):
+            p = ControllerParameters(mode=mode)
+            kp, ki = ((p.tracking_kp, p.tracking_ki_per_s) if mode == 'operator'
+                      else (p.linearised_kp, p.linearised_ki_per_s))
+            for late, gain, rho in margins(kp, ki):
+                print(f'| {mode} (kp {kp:g}, ki {ki:g} /s) | {late} | {gain:.2f} | {rho:.3f} |')
+        return
     print('| mode | set | passed | median worst settling [s] | worst settling [s] | '
           'median worst overshoot [%] | worst overshoot [%] |')
     print('|---|---|---:|---:|---:|---:|---:|')

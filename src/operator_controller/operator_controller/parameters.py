@@ -117,9 +117,9 @@ class ControllerParameters:
     reference_model_time_constant_s: float = 0.0544
     rest_band_pa: float = 120.0
     feedforward_time_constant_s: float = 0.1
-    linearised_kp: float = 0.1
-    linearised_ki_per_s: float = 2.0
-    linearised_feedforward_gain: float = 0.8
+    linearised_kp: float = 0.0406
+    linearised_ki_per_s: float = 1.37
+    linearised_feedforward_gain: float = 0.0188
     actuator: ActuatorParameters = field(default_factory=lambda: NOMINAL_ACTUATOR)
     design_model: str = 'bellows'
     lag: LagModel = field(default_factory=LagModel)
