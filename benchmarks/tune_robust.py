@@ -39,7 +39,7 @@ SPACES = {
     'operator': [('tracking_kp', 0.0, 0.6, 0.05, False),
                  ('tracking_ki_per_s', 0.2, 4.0, 0.3, False),
                  ('feedforward_gain', 0.5, 1.0, 0.05, False),
-                 ('feedforward_offset_pa', -3000.0, 1000.0, 400.0, False),
+                 ('feedforward_offset_pa', -3000.0, 3000.0, 400.0, False),
                  ('reference_model_delay_samples', 0, 8, 1, True),
                  ('reference_model_time_constant_s', 0.0, 0.5, 0.05, False),
                  ('feedforward_time_constant_s', 0.0, 0.5, 0.05, False),

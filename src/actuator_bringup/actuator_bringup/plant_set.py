@@ -14,6 +14,8 @@ below the clamp (so a stiff plant at E x1.4 runs its own staircase up to
 what it can hold, and its "max" step is a real, reachable step). Every step
 whose level changed counts; a plant passes when every counted step settles
 within SETTLE_LIMIT_S with overshoot <= OVERSHOOT_LIMIT (the acceptance).
+Before the first step the controller runs PRE_ROLL_S at reference 0, as the
+node does over DDS before the staircase starts.
 """
 
 from __future__ import annotations
@@ -37,6 +39,11 @@ OVERSHOOT_LIMIT = 0.05
 REACH_MARGIN_RAD = 0.05
 DWELL_S = 3.0
 RATE_HZ = 10.0
+#: The controller runs this long at reference 0 before the first step [s]: over DDS the
+#: node computes from its first angle on with its reference parameter (0 rad) until the
+#: staircase starts, so its reference model and prefilter start at rest at 0, not at the
+#: first level (a headless run that starts at the first level favours the first step).
+PRE_ROLL_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -59,7 +66,7 @@ def schedule_for(params: ControllerParameters, plant: PlantSimulator, dwell_s: f
     """The staircase for this controller and plant, levels clipped to the plant's reach."""
     reach = true_reachable_max_rad(plant, params.max_pressure_pa) - REACH_MARGIN_RAD
     top = floor_level_rad(min(params.max_reference_rad, reach))
-    return clip_levels(staircase(top, dwell_s), top), top
+    return clip_levels(staircase(top, dwell_s, start_s=PRE_ROLL_S), top), top
 
 
 def run_plant(params: ControllerParameters, case: PlantCase, rate_hz: float = RATE_HZ,

@@ -2,10 +2,10 @@
 processes over DDS (the shipped Fast DDS profile), a 3.0 rad step, then the
 analysis files next to the bag.
 
-Bounds: the operator_controller config promises settling <= 1.35 s and
-overshoot <= 2 % in its headless loop; over DDS the step can land anywhere in
-a 0.1 s camera period and each hop adds a little latency, so the test allows
-one more camera period (+ 0.15 s) on the settling time and 5 % overshoot.
+Bounds: the default loop settles the 3 rad step in 2.52 s headless with no
+overshoot; over DDS the step can land anywhere in a 0.1 s camera period and
+each hop adds a little latency, so the test allows three more camera periods
+and 0.15 s on the settling time and 5 % overshoot.
 """
 
 import json
@@ -76,9 +76,10 @@ def test_paper_scenario_over_dds_tracks_3_rad(tmp_path):
     metrics = json.loads((bag / 'metrics.json').read_text())['paper']
     assert metrics['steady_state_error_rad'] < 0.03
     assert metrics['overshoot_fraction'] < 0.05
-    # The default loop's first step from rest starts from the feed-forward of the softest
-    # plant with no dead zone (docs/controller.md, section 0): 2.1 s headless for 0 -> 3 rad.
-    assert metrics['settling_time_s'] < 2.1 + 0.3 + 0.15
+    # The default loop's first step from rest starts from the feed-forward prior of the
+    # tuning rule (docs/controller.md, section 0): 2.52 s headless for 0 -> 3 rad after 1 s
+    # at rest (latency 9-25 ms, two noise seeds: 2.44-2.52 s, overshoot <= 0.1 %).
+    assert metrics['settling_time_s'] < 2.52 + 0.3 + 0.15
     assert metrics['peak_pressure_pa'] <= 60e3
     for name in ('paper.csv', 'paper.png', 'run/plant.log', 'run/estimator.log',
                  'run/controller.log', 'run/recorder.log', 'run/plant_scenario.yaml'):

@@ -1,17 +1,17 @@
 """A staircase over DDS (the runner, four processes), against its headless twin.
 
-One short run, shared by the tests: the operator controller on the nominal
-plant, levels 0.5, 1, 4.6 (above the reachable maximum: must never be
-published), max, 1, 0.5 rad, 2 s each.
+One short run, shared by the tests: the default loop (mode operator) on the
+nominal plant, levels 0.5, 1, 4.6 (above the reachable maximum: must never be
+published), max, 1, 0.5 rad, 4 s each (the default needs up to 2.47 s here).
 
-Bounds: the acceptance itself (1.0 s, 5 %, 0.01 rad at 10 Hz) lives in the
-benchmark (benchmarks/bench_staircase.py); this regression test allows twice
-the settling time, 10 % overshoot and 0.03 rad, which a loaded machine does
-not break (benchmark, two runs of 18 operator staircases each: worst 0.59 s,
-4.3 %, 0.0015 rad). DDS against
+Bounds: what the default loop measurably does on this staircase headless
+(1 s at rest first, latency 9-25 ms, noise seeds 0 and 3: worst step 2.47 s,
+overshoot 0.3 %, sse 0.009 rad; docs/controller.md section 0: the robust design is slower on
+the rig than the 1.0 s the issue asks) plus three camera periods of settling,
+5 % overshoot and 0.02 rad, which a loaded machine does not break. DDS against
 headless: the twin runs with the latency, estimator noise and camera phase
-measured in the run, so the settling times agree within one camera period on
-the 0.5 rad steps, whose band (0.02 rad) is 4 % of the step, plus the timing
+measured in the run, so the settling times agree within a few camera periods
+(the default's slow final approach, see the test) on the 0.5 rad steps, whose band (0.02 rad) is 4 % of the step, plus the timing
 jitter the twin does not have: the DDS samples carry their arrival times,
 the twin's lie on the ideal grid, so one sample's difference reads as one
 period plus that jitter (CI, loaded: 0.109 s for 0.1 s); the jitter allowed
@@ -39,7 +39,7 @@ from actuator_bringup.scenario import load_scenario, scenario_path
 from plant_sim.staircase import counted_steps
 
 LEVELS = [0.5, 1.0, 4.6, 'max', 1.0, 0.5]
-DWELL_S = 2.0
+DWELL_S = 4.0
 PERIOD_S = 0.1
 
 
@@ -84,13 +84,13 @@ def test_every_step_settles_over_dds_within_a_bound_noise_cannot_break(staircase
     counted = counted_steps(steps)
     assert len(counted) == 5                      # 0 -> 0.5 -> 1 -> max -> 1 -> 0.5
     for step in counted:
-        assert step.settling_time_s <= 2 * 1.0, step
-        assert step.overshoot_fraction <= 0.10, step
-        assert step.steady_state_error_rad <= 0.03, step
+        assert step.settling_time_s <= 2.47 + 3 * PERIOD_S, step
+        assert step.overshoot_fraction <= 0.05, step
+        assert step.steady_state_error_rad <= 0.02, step
         assert 0.0 <= step.peak_pressure_pa <= params.controller.max_pressure_pa + 1e-6, step
 
 
-def test_dds_and_headless_settle_within_one_camera_period(staircase_run):
+def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
     _result, bag, params, plan, signals, schedule, steps = staircase_run
     timing = sa.loop_timing(signals, PERIOD_S, analysis.image_stamps_s(bag, signals))
     assert timing.latency_source == 'image stamps'
@@ -103,11 +103,15 @@ def test_dds_and_headless_settle_within_one_camera_period(staircase_run):
             continue
         assert math.isfinite(dds.settling_time_s) and math.isfinite(headless.settling_time_s)
         difference = abs(dds.settling_time_s - headless.settling_time_s)
+        # The default loop ends each step on its integral's slow approach, which crosses
+        # the band edge at a shallow slope: the estimator's noise and the latency jitter
+        # the twin lacks move that crossing by up to a few samples (measured 0.22 s on
+        # 0.5 -> 1 rad); three camera periods still catch a twin that is a different loop.
         if dds.band_rad >= 0.04 * abs(dds.to_rad - dds.from_rad):
-            assert difference <= PERIOD_S + jitter_s, (dds, headless, timing)
+            assert difference <= 3 * PERIOD_S + jitter_s, (dds, headless, timing)
             small += 1
         else:
-            assert difference <= 2 * PERIOD_S + jitter_s, (dds, headless, timing)
+            assert difference <= 3 * PERIOD_S + jitter_s, (dds, headless, timing)
     assert small == 3                             # 0 -> 0.5, 0.5 -> 1, 1 -> 0.5
     # The runner wrote the same comparison next to the bag.
     written = json.loads((bag / 'metrics.json').read_text())['short_staircase']

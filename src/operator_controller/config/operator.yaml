@@ -1,19 +1,12 @@
-# Shipped operator-based controller (docs/controller.md, sections 5-9): Fig. 6 of the
-# paper with the inner loop of Fig. 7 solved on the model. Every camera sample:
-# u = p_dead + (Z(r) - b) / g, Z = D(N^-1(.)) - p_dead of eq. (10); (g, b) estimated
-# online from the measured angle against a predictor of the known lag (regulator
-# 0.05 s, tube 0.02 s, bending 30 rad/s zeta 0.7, assumed frame -> command latency
-# 15 ms). No gains to tune for the camera rate: the same file works at 10, 30 and
-# 100 Hz (sample_period_s is only the period assumed until the node has measured it
-# from the angle samples; section 15).
-# Headless staircase 0.5-1-2-3-4-4.43-2.5-0.5 rad, E x0.8/1.0/1.2, 9 ms latency:
-# worst step 0.59 s / 1.2 % at 10 Hz, 0.46 s at 30 Hz, 0.40 s at 100 Hz (section 10).
-# Over DDS, 3.0 rad step, true angle at the camera rate: 0.63 / 0.47 / 0.43 s, no
-# overshoot at 10 / 30 / 100 Hz (tests/test_controller_camera_rates.py).
-# The plant's dynamics below are what the predictor assumes: on a bench, identify them
-# (a regulator step, an angle step). The estimator's settings (initial_stiffness_ratio,
-# stiffness_prior_std, angle_noise_std_rad, timing_uncertainty_s, ...) are parameters
-# too, at ControllerParameters' defaults (`controller --help` lists them).
+# Default controller (docs/controller.md, section 0): mode operator, the paper's loop of
+# Figs. 6-7 with the Bezout pair A = 0, B = D^-1 and a 2-DOF tracking controller C (eq. 21)
+# on the error in the model's effective pressure Z = D(N^-1(.)) - p_dead of eq. (10):
+# u = p_dead + F(r) + kp e + ki int e, e = M(Z(r)) - Z(y), F calibrated at rest levels.
+# Its gains are ControllerParameters' defaults, tuned by one rule on the tuning plants of
+# the declared uncertainty set (benchmarks/tune_robust.py); `controller --help` lists them.
+# The plant dynamics below (regulator lag, tube delay, bending, assumed latency) and the
+# estimator settings are read only by mode inverse_adaptive (the former default).
+# sample_period_s is only the period assumed until the node has measured it.
 /**:  # any node name and namespace: the file is for whichever node it is given to
   ros__parameters:
     mode: 'operator'

@@ -283,7 +283,7 @@ class LinearisedPI(OperatorLoopController):
     """Baseline: PI on the linearised angle Z(y) (eq. 10 inverted) + fixed feed-forward.
 
     u = p_dead + f Z(r) + kp (Z(r) - Z(y)) + x, clamped, the same anti-windup;
-    f = linearised_feedforward_gain (tuned by the same rule: 0.0188, i.e. hardly any; the
+    f = linearised_feedforward_gain (tuned by the same rule: 0.08, i.e. hardly any; the
     issue's practitioner used 0.8 x the nominal
     stiffness), no calibration. What a practitioner would write from the same
     model; the operator loop differs only in its designed gains and the

@@ -71,11 +71,11 @@ class ControllerParameters:
     tracking_kp [1], tracking_ki_per_s [1/s]: the operator loop's C (eq. 21)
         on e~_1 = Z(r) - Z(y) [Pa] (operator_loop.py).
     feedforward_gain, feedforward_max_gain [1], feedforward_offset_pa: C's
-        feed-forward F(r) = g0 Z(r) + b0 [Pa] before any rest pair (g0 = the
-        lowest gain E_nom/E_true of the declared set, b0 = minus the largest
-        dead-zone error: F never overshoots), the slope bounds of the
-        calibrated F; rest_samples (0 = no calibration), rest_band_pa: a level
-        is at rest after that many samples with |e~_1| <= band.
+        feed-forward F(r) = g0 Z(r) + b0 [Pa] before any rest pair (both tuned
+        by the rule on the tuning set, docs/controller.md section 0), the
+        slope bounds of the calibrated F; rest_samples (0 = no calibration),
+        rest_band_pa: a level is at rest after that many samples with
+        |e~_1| <= band.
     feedforward_time_constant_s [s]: first-order prefilter of Z(r) in F
         (0 = none): F(r) = g Z_f + b, Z_f the filtered Z(r).
     reference_model_delay_samples, reference_model_time_constant_s: the
@@ -108,18 +108,18 @@ class ControllerParameters:
 
     mode: str = 'operator'
     tracking_kp: float = 0.16
-    tracking_ki_per_s: float = 1.645
-    feedforward_gain: float = 0.7146
+    tracking_ki_per_s: float = 1.72
+    feedforward_gain: float = 0.7021
     feedforward_max_gain: float = 1.4
-    feedforward_offset_pa: float = -2183.0
-    rest_samples: int = 4
+    feedforward_offset_pa: float = 1000.0
+    rest_samples: int = 12
     reference_model_delay_samples: int = 4
-    reference_model_time_constant_s: float = 0.0544
-    rest_band_pa: float = 120.0
+    reference_model_time_constant_s: float = 0.1044
+    rest_band_pa: float = 200.0
     feedforward_time_constant_s: float = 0.1
-    linearised_kp: float = 0.0406
+    linearised_kp: float = 0.0422
     linearised_ki_per_s: float = 1.37
-    linearised_feedforward_gain: float = 0.0188
+    linearised_feedforward_gain: float = 0.0813
     actuator: ActuatorParameters = field(default_factory=lambda: NOMINAL_ACTUATOR)
     design_model: str = 'bellows'
     lag: LagModel = field(default_factory=LagModel)
