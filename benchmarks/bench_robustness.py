@@ -55,6 +55,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--modes', nargs='+', default=list(MODES))
     parser.add_argument('--plants', type=int, default=24, help='plants per set')
+    parser.add_argument('--former-reading', action='store_true',
+                        help='"late" as the first round read it: 0-2 extra samples')
     parser.add_argument('--margins', action='store_true',
                         help='only the PI-loop spectral radius at the corners of the set')
     args = parser.parse_args(argv)
@@ -74,8 +76,10 @@ def main(argv=None):
     rig_lines = []
     for mode in args.modes:
         params = ControllerParameters(mode=mode)
+        shift = 1 if args.former_reading else 0
         for name, cases in (('tuning', tuning_set(args.plants)),
                             ('held-out', held_out_set(args.plants))):
+            cases = [c.replace(late_samples=c.late_samples - shift) for c in cases]
             s = summarise(run_set(params, cases))
             print(f'| {mode} | {name} | {s.passed}/{s.plants} ({100 * s.fraction:.0f} %) | '
                   f'{_fmt(s.median_settling_s)} | {_fmt(s.worst_settling_s)} | '

@@ -5,7 +5,7 @@ scenario:
   description: Baseline PI on the angle error, staircase
   staircase:
     levels: [0.5, 1.0, 2.0, 3.0, 4.0, max, 2.5, 0.5]
-    dwell_s: 2.5
+    dwell_s: 3.0                # the same staircase as scenario_staircase.yaml
   plant:                       # TRUE plant (plant_sim node parameters over plant_sim/config/plant.yaml)
     youngs_modulus_pa: 960000.0
     dead_zone_pa: 2000.0

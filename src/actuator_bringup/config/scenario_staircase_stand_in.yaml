@@ -8,7 +8,7 @@ scenario:
   description: Operator design on the previous-model stand-in (Hooke), staircase
   staircase:
     levels: [0.5, 1.0, 2.0, 3.0, 4.0, max, 2.5, 0.5]
-    dwell_s: 2.5
+    dwell_s: 3.0                # the default loop needs up to 2.5 s on the rig (docs/controller.md section 0)
   plant:                       # TRUE plant (plant_sim node parameters over plant_sim/config/plant.yaml)
     youngs_modulus_pa: 960000.0
     dead_zone_pa: 2000.0

@@ -32,7 +32,7 @@ def test_the_nominal_staircase_tops_out_where_the_true_plant_stops():
     assert plan.reach.pressure_pa == pytest.approx(clamp_pa())
     assert plan.requested == (0.5, 1.0, 2.0, 3.0, 4.0, plan.reach.top_rad, 2.5, 0.5)
     assert plan.left_out == () and plan.schedule.levels_rad == plan.requested
-    assert plan.schedule.step_times_s == tuple(i * 2.5 for i in range(8))
+    assert plan.schedule.step_times_s == tuple(i * 3.0 for i in range(8))
     text = plan.describe()
     assert "the controller's clamp" in text and '4.41 rad' in text and 'true plant' in text
 
@@ -113,9 +113,9 @@ def test_the_controller_gets_the_camera_period_as_the_runner_passes_it():
 
 def test_value_and_change_times_of_each_kind():
     stair = plan_reference(load_scenario('staircase'))
-    assert stair.value(0.0) == 0.5 and stair.value(2.49) == 0.5 and stair.value(2.5) == 1.0
-    assert stair.next_change_s(0.0) == 2.5 and stair.next_change_s(2.5) == 5.0
-    assert math.isinf(stair.next_change_s(17.6))
+    assert stair.value(0.0) == 0.5 and stair.value(2.99) == 0.5 and stair.value(3.0) == 1.0
+    assert stair.next_change_s(0.0) == 3.0 and stair.next_change_s(3.0) == 6.0
+    assert math.isinf(stair.next_change_s(21.1))
     ramp = plan_reference(load_scenario('robust_exact'))
     assert ramp.value(0.0) == 0.0 and ramp.value(3.0) == pytest.approx(1.25)
     assert ramp.value(6.5) == 2.5
