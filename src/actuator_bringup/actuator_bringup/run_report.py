@@ -251,7 +251,7 @@ def report_single(result, log=print) -> None:
         lines.append(f'  {result.notes["loop"]}')
     if result.lipschitz is not None:
         final = float(result.lipschitz[1][-1])
-        mode = result.params.mode if result.params is not None else '?'
+        mode = result.params.controller.mode if result.params is not None else '?'
         text = (f'  eq. (15) from the records with the operators that ran (mode {mode}), final '
                 f'running estimate {final:.3g} over DDS')
         if result.timing is not None:

@@ -59,3 +59,21 @@ def test_report_map_is_small_and_marks_failures(tmp_path):
                 t, o = data['settling_s'][mode][i][j], data['overshoot'][mode][i][j]
                 failed = t is None or t > 1.5 or o > 0.05
                 assert cell.strip().endswith('*') == failed, (mode, i, j, cell)
+
+
+def test_report_single_names_the_mode_of_the_loop_that_ran(tmp_path):
+    """The Fig. 14 line of a single run reads the mode from the scenario's loop parameters
+    (LoopParameters.controller) and gives the A = 0 reading for the default loop."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from actuator_bringup import run_report
+    from actuator_bringup.reference_plan import loop_parameters
+    from actuator_bringup.scenario import load_scenario
+    scenario = load_scenario('robust_exact')
+    result = SimpleNamespace(scenario=scenario, notes={}, lipschitz=(np.zeros(2), np.zeros(2)),
+                             params=loop_parameters(scenario), timing=None, bag_dir=tmp_path)
+    lines = []
+    run_report.report_single(result, log=lines.append)
+    assert '(mode operator)' in lines[0] and 'A = 0' in lines[0]
