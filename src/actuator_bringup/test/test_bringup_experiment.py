@@ -4,10 +4,10 @@ analysis files next to the bag. The complete record of one run (domain, topics, 
 table) is checked on the staircase run of test_bringup_staircase.py; here: the composed
 run, two runs at once, and stopping or killing the runner.
 
-Bounds: the operator_controller config promises settling <= 1.35 s and
-overshoot <= 2 % in its headless loop; over DDS the step can land anywhere in
-a 0.1 s camera period and each hop adds a little latency, so the test allows
-one more camera period (+ 0.15 s) on the settling time and 5 % overshoot.
+Bounds: the default loop settles the 3 rad step in 2.52 s headless with no
+overshoot; over DDS the step can land anywhere in a 0.1 s camera period and
+each hop adds a little latency, so the test allows three more camera periods
+and 0.15 s on the settling time and 5 % overshoot.
 """
 
 import json

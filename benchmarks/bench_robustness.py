@@ -1,0 +1,97 @@
+"""Robustness of every controller mode on the declared uncertainty set, headless.
+
+The plants of plant_sim.uncertainty (TUNING set: what the defaults were tuned
+on; HELD-OUT set: never used for tuning, fixed seeds), each running the
+staircase with a fresh controller (actuator_bringup.plant_set.run_plant:
+10 Hz, the DDS frame -> command latency, the plant's late samples and
+jitter). Prints, per mode and set, the fraction of plants whose every step
+settles within 1.5 s with overshoot <= 5 %, the median and worst of the
+per-plant worst settling, and the project's rig at E x0.8/1.0/1.2 against
+1.0 s / 5 %. About 2-4 minutes on 2 cores.
+
+"The angle d samples late" is read strictly (plant_sim.uncertainty): d
+camera periods beyond the rig's own frame -> command latency; the rig is
+d = 0. --margins prints the PI loop's spectral radius at the corners of the
+set instead. The DDS counterpart (a fresh controller process per plant,
+plant_sim's camera latency for d) is benchmarks/bench_robustness_dds.py.
+"""
+
+import argparse
+import math
+import time
+
+from operator_controller import ControllerParameters
+from actuator_bringup.plant_set import run_set, summarise
+from plant_sim.uncertainty import held_out_set, nominal, tuning_set
+
+MODES = ('operator', 'linearised_pi', 'inverse_adaptive', 'pi')
+RIG_E = (0.8, 1.0, 1.2)
+
+
+def margins(kp, ki_per_s, period_s=0.1, latency_s=0.009 + 0.015):
+    """Spectral radius of the linearised sampled PI loop (stability.pi_loop_matrix) at the
+    corners of the declared set: per (extra samples late, loop gain) the worst over the
+    corners of lag, tube delay, bending omega_n and zeta; latency = DDS 9 ms + 15 ms jitter."""
+    import itertools
+    from operator_controller.stability import LagModel, pi_loop_spectral_radius
+    from plant_sim import uncertainty as u
+    rows = []
+    for late in (0, 1, 2, 3):
+        for gain in (1 / u.E_FACTOR_RANGE[1], 1.0, 1 / u.E_FACTOR_RANGE[0]):
+            worst = max(pi_loop_spectral_radius(kp, ki_per_s, period_s, gain,
+                                                LagModel(lag, tube, wn, zeta), latency_s, late)
+                        for lag, tube, wn, zeta in itertools.product(
+                            u.REGULATOR_LAG_RANGE_S, u.TUBE_DELAY_RANGE_S,
+                            u.NATURAL_FREQUENCY_RANGE_RAD_S, u.DAMPING_RANGE))
+            rows.append((late, gain, worst))
+    return rows
+
+
+def _fmt(value):
+    return 'never' if not math.isfinite(value) else f'{value:.2f}'
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--modes', nargs='+', default=list(MODES))
+    parser.add_argument('--plants', type=int, default=24, help='plants per set')
+    parser.add_argument('--former-reading', action='store_true',
+                        help='"late" as the first round read it: 0-2 extra samples')
+    parser.add_argument('--margins', action='store_true',
+                        help='only the PI-loop spectral radius at the corners of the set')
+    args = parser.parse_args(argv)
+    if args.margins:
+        print('| mode | extra samples late | loop gain dZ/ds | worst spectral radius |')
+        print('|---|---:|---:|---:|')
+        for mode in ('operator', 'linearised_pi'):
+            p = ControllerParameters(mode=mode)
+            kp, ki = ((p.tracking_kp, p.tracking_ki_per_s) if mode == 'operator'
+                      else (p.linearised_kp, p.linearised_ki_per_s))
+            for late, gain, rho in margins(kp, ki):
+                print(f'| {mode} (kp {kp:g}, ki {ki:g} /s) | {late} | {gain:.2f} | {rho:.3f} |')
+        return
+    print('| mode | set | passed | median worst settling [s] | worst settling [s] | '
+          'median worst overshoot [%] | worst overshoot [%] |')
+    print('|---|---|---:|---:|---:|---:|---:|')
+    rig_lines = []
+    for mode in args.modes:
+        params = ControllerParameters(mode=mode)
+        shift = 1 if args.former_reading else 0
+        for name, cases in (('tuning', tuning_set(args.plants)),
+                            ('held-out', held_out_set(args.plants))):
+            cases = [c.replace(late_samples=c.late_samples - shift) for c in cases]
+            s = summarise(run_set(params, cases))
+            print(f'| {mode} | {name} | {s.passed}/{s.plants} ({100 * s.fraction:.0f} %) | '
+                  f'{_fmt(s.median_settling_s)} | {_fmt(s.worst_settling_s)} | '
+                  f'{100 * s.median_overshoot:.1f} | {100 * s.worst_overshoot:.1f} |', flush=True)
+        rig = run_set(params, [nominal().replace(e_factor=e) for e in RIG_E])
+        rig_lines.append(f'| {mode} | ' + ' | '.join(
+            f'{_fmt(r.settling_s)} s / {100 * r.overshoot:.1f} %' for r in rig) + ' |')
+    print('\n| mode | rig E x0.8 | rig E x1.0 | rig E x1.2 |\n|---|---|---|---|')
+    print('\n'.join(rig_lines))
+
+
+if __name__ == '__main__':
+    start = time.monotonic()
+    main()
+    print(f'\n({time.monotonic() - start:.0f} s)')

@@ -1,0 +1,79 @@
+"""The plant-set evaluation and the robustness map on a couple of plants (headless)."""
+
+import json
+import math
+
+from operator_controller import ControllerParameters
+from actuator_bringup import plant_set, robustness_map
+from plant_sim import uncertainty
+
+
+def test_run_plant_clips_a_stiff_plants_levels_to_its_reach():
+    params = ControllerParameters()
+    stiff = plant_set.run_plant(params, uncertainty.nominal().replace(e_factor=1.4))
+    nominal = plant_set.run_plant(params, uncertainty.nominal())
+    assert stiff.top_rad < nominal.top_rad <= params.max_reference_rad
+    assert all(s.reachable for s in stiff.steps)
+    assert max(s.to_rad for s in stiff.steps) == stiff.top_rad
+    assert math.isfinite(nominal.settling_s) and nominal.overshoot < 0.05
+
+
+def test_summary_counts_passes():
+    params = ControllerParameters()
+    runs = plant_set.run_set(params, [uncertainty.nominal().replace(e_factor=0.8),
+                                      uncertainty.nominal().replace(late_samples=3,
+                                                                    regulator_time_constant_s=0.15)])
+    s = plant_set.summarise(runs)
+    assert s.plants == 2 and s.passed == sum(r.passed for r in runs)
+    assert s.worst_settling_s >= s.median_settling_s
+
+
+def test_map_runs_every_mode_and_draws(tmp_path):
+    result = robustness_map.compute_map(('operator', 'linearised_pi'), (1.0,), 'late_samples',
+                                        (1, 2), dwell_s=2.0)
+    assert result.settling_s['operator'].shape == (2, 1)
+    path = robustness_map.draw_map(result, tmp_path / 'map.png')
+    assert path.stat().st_size > 1000
+    assert json.loads(json.dumps(result.to_json()))['y_values'] == [1, 2]
+    assert robustness_map.main(['--modes', 'pi', '--y', 'jitter', '--y-values', '0',
+                                '--e-factors', '1.0', '--dwell', '2',
+                                '--out', str(tmp_path / 'cli.png')]) == 0
+    assert (tmp_path / 'cli.json').is_file()
+
+
+def test_report_map_is_small_and_marks_failures(tmp_path):
+    """The main job's map: the REPORT_GRID for the default and the baseline, PNG + JSON + a
+    text table whose cells carry * exactly where a plant fails the acceptance."""
+    text, path = robustness_map.report_map(tmp_path)
+    grid = robustness_map.REPORT_GRID
+    assert path.exists() and path.with_suffix('.json').exists()
+    data = json.loads(path.with_suffix('.json').read_text())
+    assert data['modes'] == ['operator', 'linearised_pi']
+    assert data['y_values'] == list(grid['y_values'])
+    rows = [line for line in text.splitlines() if line.startswith('| ') and 'E x' not in line]
+    assert len(rows) == 2 * len(grid['y_values'])
+    for mode_index, mode in enumerate(data['modes']):
+        for i, _y in enumerate(data['y_values']):
+            cells = rows[mode_index * len(grid['y_values']) + i].split('|')[2:-1]
+            for j, cell in enumerate(cells):
+                t, o = data['settling_s'][mode][i][j], data['overshoot'][mode][i][j]
+                failed = t is None or t > 1.5 or o > 0.05
+                assert cell.strip().endswith('*') == failed, (mode, i, j, cell)
+
+
+def test_report_single_names_the_mode_of_the_loop_that_ran(tmp_path):
+    """The Fig. 14 line of a single run reads the mode from the scenario's loop parameters
+    (LoopParameters.controller) and gives the A = 0 reading for the default loop."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from actuator_bringup import run_report
+    from actuator_bringup.reference_plan import loop_parameters
+    from actuator_bringup.scenario import load_scenario
+    scenario = load_scenario('robust_exact')
+    result = SimpleNamespace(scenario=scenario, notes={}, lipschitz=(np.zeros(2), np.zeros(2)),
+                             params=loop_parameters(scenario), timing=None, bag_dir=tmp_path)
+    lines = []
+    run_report.report_single(result, log=lines.append)
+    assert '(mode operator)' in lines[0] and 'A = 0' in lines[0]
