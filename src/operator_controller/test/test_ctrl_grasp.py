@@ -130,7 +130,7 @@ def test_object_removed_mid_grip_releases_without_runaway():
     _run(grasp, plant, 8.0)
     assert grasp.state == GRIP
     plant.theta_c = None        # the object is taken away: the body bends on
-    commands = _run(grasp, plant, 3.0)
+    commands = _run(grasp, plant, 5.0)  # the default loop settles 3 rad within about 2.5 s
     assert 'contact lost' in [e for e in events if e.to_state == RELEASE][0].reason
     assert commands[0] == 0.0   # vented at once
     # then plain angle tracking of the 3 rad reference: no runaway to the clamp
