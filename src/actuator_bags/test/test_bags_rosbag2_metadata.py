@@ -445,3 +445,20 @@ def test_the_checker_accepts_what_rosbag2_and_rosbags_write(shared_bags, tmp_pat
                           if p.suffix in ('.mcap', '.db3')]
         assert rosbag2_decode(texts[-1])['version'] == 9
 
+
+
+def test_the_committed_reference_bag_embeds_metadata_rosbag2_decodes():
+    """bags/reference_paper (recorded by the experiment runner) opens in rosbag2 Jazzy."""
+    import pathlib
+    bag = pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'reference_paper'
+    if not bag.is_dir():
+        pytest.skip('no workspace bags/ here (an installed package test)')
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    for name in meta['relative_file_paths']:
+        texts, _qos = embedded_texts(bag / name)
+        assert texts, f'{name}: no embedded metadata'
+        for text in texts:
+            got = rosbag2_decode(text)
+            assert got['version'] == meta['version'] and name in [f['path'] for f in got['files']]
+            assert {t['name'] for t, _n in got['topics']} == {
+                t['topic_metadata']['name'] for t in meta['topics_with_message_count']}

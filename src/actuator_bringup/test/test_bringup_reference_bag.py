@@ -56,8 +56,9 @@ def test_reference_bag_reads_the_same_with_the_mcap_library():
 def test_metrics_recomputed_from_the_bag_equal_the_recorded_ones():
     recorded = json.loads((BAG / 'metrics.json').read_text())['paper']
     metrics = analysis.metrics_dict(analysis.run_metrics(analysis.load_signals(BAG)))
-    for name, value in recorded.items():
-        assert metrics[name] == pytest.approx(value, rel=1e-9, abs=1e-12), name
+    assert metrics                       # the runner also records notes (mode, signals, ...)
+    for name, value in metrics.items():
+        assert recorded[name] == pytest.approx(value, rel=1e-9, abs=1e-12), name
     # and the run did what the main job must show: it tracks 3.0 rad
     assert recorded['steady_state_error_rad'] < 0.03
     assert recorded['overshoot_fraction'] < 0.05
