@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """operator_controller: one update() step, and the headless staircase acceptance of issue 12.
 
 Step cost: the shipped operator controller (predictor + estimate), the
@@ -48,7 +62,8 @@ def _step_costs(report):
                                                                 actuator=nominal)), None),
         ('baseline PI', BaselinePI(ControllerParameters(mode='pi', actuator=nominal)), None),
         ('operator controller, 10 Hz, reference changing every step', InverseAdaptiveController(
-            ControllerParameters(mode='inverse_adaptive', actuator=nominal)), [0.5 + 0.025 * k for k in range(100)]),
+            ControllerParameters(mode='inverse_adaptive', actuator=nominal)),
+         [0.5 + 0.025 * k for k in range(100)]),
     )
     for name, controller, refs in cases:
         value = median_time_s(_stepper(controller, angles, refs), repeat=7, number=number)

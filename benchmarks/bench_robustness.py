@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Robustness of every controller mode on the declared uncertainty set, headless.
 
 The plants of plant_sim.uncertainty (TUNING set: what the defaults were tuned
@@ -31,7 +45,8 @@ RIG_E = (0.8, 1.0, 1.2)
 def margins(kp, ki_per_s, period_s=0.1, latency_s=0.009 + 0.015):
     """Spectral radius of the linearised sampled PI loop (stability.pi_loop_matrix) at the
     corners of the declared set: per (extra samples late, loop gain) the worst over the
-    corners of lag, tube delay, bending omega_n and zeta; latency = DDS 9 ms + 15 ms jitter."""
+    corners of lag, tube delay, bending omega_n and zeta; latency = DDS 9 ms + 15 ms jitter.
+    """
     import itertools
     from operator_controller.stability import LagModel, pi_loop_spectral_radius
     from plant_sim import uncertainty as u

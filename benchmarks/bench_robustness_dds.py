@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Robustness over DDS: the held-out plants, a fresh controller process per plant, 10 Hz.
 
     python benchmarks/bench_robustness_dds.py [--plants 20] [--modes operator linearised_pi]
@@ -114,7 +128,7 @@ def main(argv=None):
             print(f"{mode} rig E x{case.e_factor:.1f}: {_fmt(row['settling_s'])} s / "
                   f"{100 * row['overshoot']:.1f} % {row.get('error', '')}", flush=True)
             Path(args.json).write_text(json.dumps(rows, indent=1, default=str))
-    print(f'\n| mode | held-out passed | median worst settling [s] | worst overshoot [%] | '
+    print('\n| mode | held-out passed | median worst settling [s] | worst overshoot [%] | '
           'rig E x0.8 / 1.0 / 1.2 |\n|---|---:|---:|---:|---|')
     for mode in args.modes:
         held = [r for r in rows if r['mode'] == mode and r['set'] == 'held-out']
@@ -126,7 +140,8 @@ def main(argv=None):
         print(f'| {mode} | {passed}/{len(held)} ({100 * passed / len(held):.0f} %) | {_fmt(med)} '
               f'| {100 * worst_over:.1f} | ' + ' / '.join(
                   f"{_fmt(r['settling_s'])} s, {100 * r['overshoot']:.1f} %" for r in rigs) + ' |')
-    print(f'\n({(time.monotonic() - started) / 60:.1f} min, {len(rows)} runs; rows in {args.json})')
+    print(f'\n({(time.monotonic() - started) / 60:.1f} min, {len(rows)} runs; '
+          f'rows in {args.json})')
 
 
 if __name__ == '__main__':

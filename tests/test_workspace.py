@@ -279,29 +279,14 @@ LICENSE_HEADER = """# Copyright 2026 The actuator project authors
 # See the License for the specific language governing permissions and
 # limitations under the License.
 """
-# until the controller branch lands: the files its rewrite owns carry no header yet
-LICENSE_PENDING = re.compile(
-    r'^(src/operator_controller/'
-    r'|src/actuator_bringup/actuator_bringup/(analysis|controller_study|plant_set|'
-    r'robust_stability|robustness_map|run_report|controller_report|experiment)\.py$'
-    r'|src/actuator_bringup/test/test_bringup_(analysis|controller_study|experiment|'
-    r'reference_plan|robustness_map|staircase)\.py$'
-    r'|src/plant_sim/plant_sim/(closed_loop|parameters|plant_node|staircase|uncertainty)\.py$'
-    r'|src/plant_sim/test/test_plant_(node|uncertainty)\.py$'
-    r'|benchmarks/(bench_controller|bench_robustness.*|tune_robust)\.py$)')
 LICENSED = sorted(str(p.relative_to(WORKSPACE)) for tree in ('src', 'tests', 'benchmarks')
                   for p in (WORKSPACE / tree).rglob('*.py'))
 
 
-@pytest.mark.parametrize('path', [p for p in LICENSED if not LICENSE_PENDING.search(p)])
+@pytest.mark.parametrize('path', LICENSED)
 def test_every_python_file_has_the_license_header(path):
     lines = (WORKSPACE / path).read_text().splitlines(keepends=True)
     while lines and lines[0].startswith('#!'):
         lines.pop(0)
     assert ''.join(lines).startswith(LICENSE_HEADER), f'{path}: no Apache-2.0 header first'
 
-
-def test_the_pending_license_list_names_only_files_of_the_controller_branch():
-    pending = [p for p in LICENSED if LICENSE_PENDING.search(p)]
-    assert pending and all(p.startswith(('src/operator_controller/', 'src/actuator_bringup/',
-                                         'src/plant_sim/', 'benchmarks/')) for p in pending)

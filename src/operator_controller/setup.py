@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -19,7 +33,10 @@ setup(
     zip_safe=True,
     maintainer='Actuator control team',
     maintainer_email='actuator-team@example.org',
-    description='Operator-based nonlinear controller (robust right coprime factorization, Bezout identity, model-inverse loop with the known lag and a stiffness estimate; the paper\'s loop and a baseline PI for comparison) and its ROS 2 node.',
+    description=('Operator-based nonlinear controller (robust right coprime factorization, '
+                 'Bezout identity, model-inverse loop with the known lag and a stiffness '
+                 'estimate; the paper\'s loop and a baseline PI for comparison) and its '
+                 'ROS 2 node.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

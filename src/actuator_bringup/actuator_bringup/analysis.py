@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """From a recorded experiment bag to a CSV, step metrics and plots (no rclpy).
 
 Signals are the Float64 topics of the contract (relative names, recorded as
@@ -115,7 +129,8 @@ def run_metrics(signals: RunSignals, reference_rad: float | None = None):
 
 def pressure_at(signals: RunSignals, topic: str, t) -> np.ndarray:
     """`topic` held at the samples t [s] (0 before its first message), raised to the largest
-    value in (t[i-1], t[i]]: a command issued between two camera samples counts for the peak."""
+    value in (t[i-1], t[i]]: a command issued between two camera samples counts for the peak.
+    """
     return np.maximum(held(signals, topic, t, before=0.0), _peak_between(signals, topic, t))
 
 

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`ros2 run actuator_bringup controller_report --out DIR`: the headless staircase study.
 
 Prints, for the shipped operator controller, the same design on the
@@ -62,7 +76,9 @@ def step_rows_table(runs: dict, requested) -> str:
 
 
 def summary_rows(all_runs: dict) -> list:
-    """[(case, rate, E, worst settling, worst overshoot, worst sse)] of all_runs[(case, rate, E)]."""
+    """[(case, rate, E, worst settling, worst overshoot, worst sse)] of
+    all_runs[(case, rate, E)].
+    """
     return [(case, rate, f, *worst_step(run.steps)) for (case, rate, f), run in all_runs.items()]
 
 

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Headless controller study: the staircase for three controllers, three E, three rates (no rclpy).
 
 Issue 12's comparison, with plant_sim's headless loop (plant_sim.closed_loop:
@@ -70,7 +84,7 @@ def nominal_schedule(dwell_s: float = DWELL_S) -> Schedule:
 
 
 def accepted_schedule(params: ControllerParameters, schedule: Schedule) -> Schedule:
-    """schedule with every level the controller refuses replaced by the level before it."""
+    """Schedule with every level the controller refuses replaced by the level before it."""
     top = params.max_reference_rad
     levels, previous = [], schedule.initial_rad
     for level in schedule.levels_rad:

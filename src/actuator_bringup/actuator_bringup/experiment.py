@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`ros2 run actuator_bringup experiment`: the paper's closed loop over DDS, recorded.
 
 Starts the recorder, the plant (with its camera), the angle estimator and the
@@ -228,7 +242,8 @@ def with_rehearsal_video(bench: BenchOptions, run_dir: Path, log=print) -> Bench
 def publish_plan(driver, plan, check=lambda: None, clock=time.monotonic) -> None:
     """Publish plan.value(t) from t = 0 (now) to plan.duration_s: at every change of the
     value (a staircase's step times, a ramp's RAMP_PUBLISH_S ticks) and at least every
-    REFERENCE_REPEAT_S; `check()` between publications (it raises to stop the run)."""
+    REFERENCE_REPEAT_S; `check()` between publications (it raises to stop the run).
+    """
     start = clock()
     while True:
         now = clock() - start
@@ -437,10 +452,13 @@ def _mode(bench) -> str:
 
 
 def _truth_csv(bench, bag_dir: Path):
-    """The known angles of a dry run's video: the one it wrote, or <video>.csv beside a given one."""
+    """The known angles of a dry run's video: the one it wrote, or <video>.csv beside a
+    given one.
+    """
     if bench is None or not bench.dry_run:
         return None
-    return Path(f'{bench.video}.csv') if bench.video else bag_dir / 'run' / f'{REHEARSAL_VIDEO}.csv'
+    return (Path(f'{bench.video}.csv') if bench.video
+            else bag_dir / 'run' / f'{REHEARSAL_VIDEO}.csv')
 
 
 def _plan(scenario, bench):
@@ -452,7 +470,8 @@ def _plan(scenario, bench):
 
 def _apply_options(scenario, opts, bench=None, follow=False):
     """The scenario with the command line's changes; follow: a run after the comparison
-    (its own duration and reference: only the recording options apply)."""
+    (its own duration and reference: only the recording options apply).
+    """
     changes = {}
     if not follow:
         changes.update(_reference_options(scenario, opts))
@@ -469,7 +488,8 @@ def _apply_options(scenario, opts, bench=None, follow=False):
 
 def _reference_options(scenario, opts) -> dict:
     """--duration, --reference, --dwell as changes of the scenario; ScenarioError if they
-    do not fit its kind."""
+    do not fit its kind.
+    """
     changes = {}
     staircase = scenario.kind == 'staircase'
     if staircase and (opts.duration is not None or opts.reference is not None):

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The staircase over a set of plants, headless, for any controller mode (no rclpy).
 
 One plant (plant_sim.uncertainty.PlantCase) runs the staircase of
@@ -117,6 +131,7 @@ def summarise(runs) -> SetSummary:
 
 def tuning_score(runs) -> tuple:
     """The one tuning rule's key (smaller is better): fewest failed plants, then the
-    median worst settling, then the worst overshoot (docs/controller.md)."""
+    median worst settling, then the worst overshoot (docs/controller.md).
+    """
     s = summarise(runs)
     return (s.plants - s.passed, s.median_settling_s, s.worst_overshoot)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`ros2 run actuator_bringup robust_stability --out DIR`: Figure 14 with real model error.
 
 The design model is eq. (10) with Table 1 and p_dead = 2 kPa; the TRUE plant
@@ -46,7 +60,7 @@ def true_plant(e_factor: float, dead_zone_pa: float = NOMINAL_DEAD_ZONE_PA):
 
 
 def exact_angle_function(actuator):
-    """p [Pa] -> angle [rad] of the exact moment balance (plant_sim's table, held at 2 pi)."""
+    """P [Pa] -> angle [rad] of the exact moment balance (plant_sim's table, held at 2 pi)."""
     from plant_sim.dynamics import exact_static_table
     table = exact_static_table(actuator.replace(dead_zone_pa=0.0))
     grid = np.arange(len(table.angles_rad)) * table.step_pa
@@ -143,7 +157,8 @@ def main(argv=None):
             print(f'| {label} | ' + ' | '.join(_cell(values[index][i]) for i in pick) + ' |')
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.2), sharey=True)
     for ax, index, title in ((axes[0], 0, '(a) eq. (15), paper loop (A of eq. 20, k_ratio 0.6)'),
-                             (axes[1], 1, '(b) shipped loop (A = 0): slope spread max/min - 1, with the prior')):
+                             (axes[1], 1, '(b) shipped loop (A = 0): slope spread max/min - 1, '
+                                          'with the prior')):
         for label, values in curves.items():
             shown = np.where(np.isfinite(values[index]), values[index], 2e2)
             ax.semilogy(E_FACTORS, np.maximum(shown, 1e-3), marker='.', label=f'true: {label}')

@@ -1,6 +1,20 @@
-"""Robustness map: the staircase headless over a grid of the declared set, as heat maps.
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-    python -m actuator_bringup.robustness_map --modes operator linearised_pi pi \\
+r"""Robustness map: the staircase headless over a grid of the declared set, as heat maps.
+
+    python -m actuator_bringup.robustness_map --modes operator linearised_pi pi \
         --y late_samples --out robustness.png
 
 For every mode, every grid point (E factor on x, one other dimension of
@@ -54,7 +68,9 @@ class MapResult:
     overshoot: dict
 
     def to_json(self) -> dict:
-        clean = lambda a: [[None if not math.isfinite(v) else float(v) for v in row] for row in a]
+        def clean(a):
+            return [[None if not math.isfinite(v) else float(v) for v in row] for row in a]
+
         return {'modes': list(self.modes), 'e_factors': list(self.x_values),
                 'y': self.y_name, 'y_values': list(self.y_values),
                 'settling_s': {m: clean(self.settling_s[m]) for m in self.modes},

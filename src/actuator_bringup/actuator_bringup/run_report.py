@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """What the experiment runner writes and prints after its runs (no rclpy).
 
 `analyse_run`: one run's CSV, metrics.json and plot next to its bag (a step
@@ -31,8 +45,8 @@ def definitions() -> str:
     return (DEFINITIONS.replace('"refused": above what the controller\'s own model reaches under '
                                 'the clamp (it keeps the previous level); ', '')
             + ' Over DDS: time from the recorded reference message of each step (the bag\'s '
-              'receive time), the true angle plant/angle_true at its receive times, the peak of the '
-              'commands the window\'s frames caused; "left out": '
+              'receive time), the true angle plant/angle_true at its receive times, the peak '
+              'of the commands the window\'s frames caused; "left out": '
               'the level is above the reachable maximum and was not published (the previous '
               'level is held). Crossing times are interpolated linearly between samples; the '
               "band is measured against the level, not the last sample as python-control's "
@@ -167,7 +181,8 @@ def staircase_text(results, sweep_factors=SWEEP_E_FACTORS) -> tuple:
             for factor, (plan, steps) in sa.sweep(r.scenario, sweep_factors, r.timing).items():
                 rows.append((r.scenario.name, 'headless', factor, steps))
                 sweep.setdefault(factor, {})[r.scenario.name] = (plan, steps)
-        lines += ['', f'Headless sweep of the true E (x{", x".join(f"{f:g}" for f in sweep_factors)}'
+        lines += ['', 'Headless sweep of the true E '
+                  f'(x{", x".join(f"{f:g}" for f in sweep_factors)}'
                   "; each run's latency and noise, the same procedure; levels the true plant "
                   'cannot reach are left out):']
         for factor, cases in sweep.items():
@@ -217,7 +232,8 @@ def report(results, log=print) -> None:
 
 def robustness_text(directory: Path) -> str:
     """A small robustness map (headless, the default loop and the linearised-PI baseline,
-    robustness_map.REPORT_GRID of the declared set), drawn into directory."""
+    robustness_map.REPORT_GRID of the declared set), drawn into directory.
+    """
     from actuator_bringup import robustness_map
     text, path = robustness_map.report_map(directory)
     grid = robustness_map.REPORT_GRID

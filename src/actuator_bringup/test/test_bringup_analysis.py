@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Analysis of an experiment bag: CSV export, metrics, plots (pure, synthetic bags)."""
 
 import csv
@@ -197,7 +211,8 @@ def test_lipschitz_parameters_follow_the_nodes_mapping(tmp_path):
     """Issue 9: the analysis takes the controller's parameters through the node's own
     mapping (node_parameters.build_parameters, actuator_model.overrides). A full parameter
     file lists youngs_modulus_pa at its default: under an actuator_yaml that means "as the
-    file says" (the analysis used to replace the file's E by the default)."""
+    file says" (the analysis used to replace the file's E by the default).
+    """
     from actuator_model import TABLE1
     signals = static_run()
     soft = TABLE1.replace(youngs_modulus_pa=0.8 * TABLE1.youngs_modulus_pa, dead_zone_pa=2000.0)

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Headless closed loop of the three controllers on plant_sim (deterministic: fixed seeds).
 
 The staircase acceptance of issue 12 measured headless with the DDS latency
@@ -113,7 +127,7 @@ def test_paper_tracking_gains_with_positive_k_do_not_move():
 
 
 def test_experiment_gains_of_the_paper_are_unstable():
-    """kp = 10: the proportional path alone has loop gain ~10 across a one-sample delay."""
+    """Kp = 10: the proportional path alone has loop gain ~10 across a one-sample delay."""
     params = PAPER.replace(kp=10.0, ki_per_s=0.25, k_ratio=1.0)
     assert min(spectral_radius(params, a, NOMINAL) for a in (0.5, 1.0, 2.0, 3.0)) > 1.0
 

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The main job, process level: plant, estimator, controller and recorder as four
 processes over DDS (the shipped Fast DDS profile), a 3.0 rad step, then the
 analysis files next to the bag. The complete record of one run (domain, topics, files,
@@ -127,7 +141,8 @@ def scenario_file(tmp_path, name, reference_rad):
 @pytest.mark.process
 def test_two_runs_at_once_never_drive_each_others_plants(tmp_path):
     """Issue 9: two clones on one host, ROS_DOMAIN_ID unset, started together (both
-    used domain 0 before: 195 % overshoot, exit code 0)."""
+    used domain 0 before: 195 % overshoot, exit code 0).
+    """
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
     references = {'run_a': 2.0, 'run_b': 3.0}
     procs = {name: start_experiment('--scenario', scenario_file(tmp_path, name, ref),
@@ -174,7 +189,8 @@ def _alive(pids):
             continue
         try:
             cmd = Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ').decode()[:120]
-            waits = sorted({Path(t, 'wchan').read_text() for t in Path(f'/proc/{pid}/task').iterdir()})
+            waits = sorted({Path(t, 'wchan').read_text()
+                            for t in Path(f'/proc/{pid}/task').iterdir()})
         except OSError as exc:
             cmd, waits = str(exc), []
         out.append(f'{pid} {cmd} waiting in {waits}')
@@ -207,7 +223,8 @@ def _locked_segments(pid):
 def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
     """Issue 14.8: SIGKILL leaves the run directory and the runner's own shared-memory
     segments; the children stop (they get SIGTERM when the runner dies) and close the
-    bag; the next start removes the leftovers and nothing of a living participant."""
+    bag; the next start removes the leftovers and nothing of a living participant.
+    """
     import rclpy
     from actuator_bringup.experiment import clean_leftovers
     context, executor, _spin = ros_context
@@ -254,7 +271,8 @@ def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
 @pytest.mark.process
 def test_composed_run_tracks_3_rad_with_estimator_and_controller_in_one_process(tmp_path):
     """--composed: the same run with actuator_bringup estimator_controller; the runner's
-    checks (one publisher per topic, by node name) pass and the bag has the same topics."""
+    checks (one publisher per topic, by node name) pass and the bag has the same topics.
+    """
     result = run_experiment('--scenario', 'paper', '--no-compare', '--duration', 4,
                             '--no-images', '--composed', '--out', tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr

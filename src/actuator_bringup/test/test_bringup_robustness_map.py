@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The plant-set evaluation and the robustness map on a couple of plants (headless)."""
 
 import json
@@ -43,7 +57,8 @@ def test_map_runs_every_mode_and_draws(tmp_path):
 
 def test_report_map_is_small_and_marks_failures(tmp_path):
     """The main job's map: the REPORT_GRID for the default and the baseline, PNG + JSON + a
-    text table whose cells carry * exactly where a plant fails the acceptance."""
+    text table whose cells carry * exactly where a plant fails the acceptance.
+    """
     text, path = robustness_map.report_map(tmp_path)
     grid = robustness_map.REPORT_GRID
     assert path.exists() and path.with_suffix('.json').exists()
@@ -63,7 +78,8 @@ def test_report_map_is_small_and_marks_failures(tmp_path):
 
 def test_report_single_names_the_mode_of_the_loop_that_ran(tmp_path):
     """The Fig. 14 line of a single run reads the mode from the scenario's loop parameters
-    (LoopParameters.controller) and gives the A = 0 reading for the default loop."""
+    (LoopParameters.controller) and gives the A = 0 reading for the default loop.
+    """
     from types import SimpleNamespace
 
     import numpy as np

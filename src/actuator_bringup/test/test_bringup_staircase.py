@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """A staircase over DDS (the runner, four processes), against its headless twin.
 
 One short run, shared by the tests: the default loop (mode operator) on the
@@ -11,7 +25,8 @@ the rig than the 1.0 s the issue asks) plus three camera periods of settling,
 5 % overshoot and 0.02 rad, which a loaded machine does not break. DDS against
 headless: the twin runs with the latency, estimator noise and camera phase
 measured in the run, so the settling times agree within a few camera periods
-(the default's slow final approach, see the test) on the 0.5 rad steps, whose band (0.02 rad) is 4 % of the step, plus the timing
+(the default's slow final approach, see the test) on the 0.5 rad steps, whose band
+(0.02 rad) is 4 % of the step, plus the timing
 jitter the twin does not have: the DDS samples carry their arrival times,
 the twin's lie on the ideal grid, so one sample's difference reads as one
 period plus that jitter (CI, loaded: 0.109 s for 0.1 s); the jitter allowed
@@ -49,7 +64,8 @@ PERIOD_S = 0.1
 def arrival_jitter_s(signals, frame_stamps_s) -> float:
     """How much later than its median a true-angle sample reached the recorder, the longest
     such delay [s]: each frame's stamp against the first true angle recorded after it (the
-    plant publishes both in the same tick)."""
+    plant publishes both in the same tick).
+    """
     import numpy as np
     t_true = signals.get(analysis.ANGLE_TRUE)[0]
     stamps = np.sort(np.asarray(frame_stamps_s, dtype=float))
@@ -62,7 +78,8 @@ def arrival_jitter_s(signals, frame_stamps_s) -> float:
 
 def timer_jitter_s(frame_stamps_s) -> float:
     """How late the plant's frame timer ticked in this run, the spread of the frame stamps
-    about their 0.1 s grid [s]: the scheduling delay any process of this run could see."""
+    about their 0.1 s grid [s]: the scheduling delay any process of this run could see.
+    """
     import numpy as np
     stamps = np.sort(np.asarray(frame_stamps_s, dtype=float))
     residual = (stamps - stamps[0]) - PERIOD_S * np.round((stamps - stamps[0]) / PERIOD_S)
@@ -102,7 +119,8 @@ def staircase_run(tmp_path_factory):
 @pytest.mark.process
 def test_the_run_leaves_a_complete_record_from_a_domain_of_its_own(staircase_run):
     """The runner's own domain (not the session's), nothing left in the temp directory, the
-    six topics recorded (frames decimated), the files next to the bag, the table printed."""
+    six topics recorded (frames decimated), the files next to the bag, the table printed.
+    """
     import os
     import re
     import tempfile

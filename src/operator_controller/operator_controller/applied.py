@@ -1,4 +1,18 @@
-"""Do the controller's commands reach an applier? (no rclpy, no logging)
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Do the controller's commands reach an applier? (no rclpy, no logging).
 
 A controller that integrates while nobody applies its commands winds up:
 its integrator and its online estimate explain a plant that does not move by
@@ -66,7 +80,7 @@ STEP, LOST, WAITING, BACK = 'step', 'lost', 'waiting', 'back'
 
 
 class AppliedMonitor:
-    """Commands sent, applied pressures reported, the graph -> may the controller step?"""
+    """Commands sent, applied pressures reported, the graph -> whether the controller may step."""
 
     def __init__(self, time_constant_s: float, delay_s: float, settle_s: float,
                  stale_s: float = MIN_STALE_S, immediate_topics=()):

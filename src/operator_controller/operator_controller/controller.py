@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The model-inverse feed-forward with lag predictor and online adaptation, and the factory.
 
 InverseAdaptiveController (mode 'inverse_adaptive') is the former default;
@@ -117,7 +131,7 @@ class InverseAdaptiveController:
             self.p_max_pa - self.model.dead_zone_pa))
 
     def feedforward_pa(self, reference_rad: float) -> float:
-        """u = p_dead + (Z(r) - b) / g [Pa], unclamped: the inverse of the estimated plant at r."""
+        """U = p_dead + (Z(r) - b) / g [Pa], unclamped: the inverse of the estimated plant at r."""
         return self.model.dead_zone_pa + self.estimator.command_effective_pa(
             self.model.effective_pressure_pa(reference_rad))
 

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Grasp: approach by angle tracking, contact, force regulation, release (no rclpy).
 
 GraspController sits on an angle controller of the package's protocol
@@ -133,7 +147,7 @@ class GraspController:
 
     # --- model pieces ---------------------------------------------------------------
     def pressure_for_force_pa(self, angle_rad: float, force_n: float) -> float:
-        """p [Pa] that presses with force_n [N] at angle_rad by the calibrated model."""
+        """P [Pa] that presses with force_n [N] at angle_rad by the calibrated model."""
         h = tip_motion_m_per_rad(max(angle_rad, 0.0), self._length_m)
         return self.estimator.free_pressure_pa(angle_rad) + force_n * h / self._g
 
@@ -147,7 +161,9 @@ class GraspController:
     # --- one sample -----------------------------------------------------------------
     def update(self, angle_rad: float, pressure_pa: float, angle_ref_rad: float,
                dt_s: float) -> float:
-        """Measured angle [rad], chamber pressure [Pa], angle reference [rad], dt [s] -> command."""
+        """Measured angle [rad], chamber pressure [Pa], angle reference [rad], dt [s] ->
+        command.
+        """
         estimate = self.estimator.update(angle_rad, pressure_pa, dt_s)  # validates the inputs
         if not is_finite_real(angle_ref_rad):
             raise ValueError(f'angle reference must be a finite number, got {angle_ref_rad!r}')

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Grip force and contact from the measured angle and pressure, without a force sensor (no rclpy).
 
 docs/grip.md derives the balance (actuator_model.grip). Per sample k, with
@@ -136,7 +150,8 @@ class GripForceEstimator:
     @property
     def armed(self) -> bool:
         """Contact detection is on: not calibrating, or calibrated on at least arm_samples free
-        samples with the free curve known to arm_std_pa at the last angle (it stays on)."""
+        samples with the free curve known to arm_std_pa at the last angle (it stays on).
+        """
         p = self.params
         if not p.calibrate or self._armed:
             return True

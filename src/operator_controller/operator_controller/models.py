@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Static design models the controller inverts: the bellows model and a previous-model stand-in.
 
 A design model is the nominal static map from chamber pressure p [Pa] to
@@ -123,7 +137,8 @@ class HookeModel(StaticModel):
 
 def fit_hooke_model(actuator: ActuatorParameters, max_pressure_pa: float,
                     points: int = 1001) -> HookeModel:
-    """The Hooke stand-in with its slope fitted to eq. (10) of `actuator` over 0 ... max_pressure_pa.
+    """The Hooke stand-in with its slope fitted to eq. (10) of `actuator` over
+    0 ... max_pressure_pa.
 
     Least squares in angle on a uniform pressure grid, s = sum(theta p) / sum(p^2)
     (p effective): the previous model as its authors would have identified
@@ -141,7 +156,9 @@ DESIGN_MODELS = ('bellows', 'hooke', 'hooke_fit')
 
 
 def make_design_model(name: str, actuator: ActuatorParameters, max_pressure_pa: float):
-    """'bellows' (eq. 10), 'hooke' (Table 1 slope) or 'hooke_fit' (fitted up to max_pressure_pa)."""
+    """'bellows' (eq. 10), 'hooke' (Table 1 slope) or 'hooke_fit' (fitted up to
+    max_pressure_pa).
+    """
     if name == 'bellows':
         return BellowsModel(actuator)
     if name == 'hooke':

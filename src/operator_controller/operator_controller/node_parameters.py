@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The controller node's parameters: ParamSpecs and the one mapping to ControllerParameters.
 
 ControllerParameters (parameters.py) is the single source of defaults and
@@ -102,24 +116,27 @@ SPECS = (
     _spec('regulator_time_constant_s', 'inverse_adaptive: nominal regulator lag (predictor)', 's',
           1e-4, 5.0),
     _spec('tube_delay_s', 'inverse_adaptive: nominal tube delay (predictor)', 's', 0.0, 1.0),
-    _spec('natural_frequency_rad_s', 'inverse_adaptive: nominal bending natural frequency (predictor)',
-          'rad/s', 0.1, 1e4),
+    _spec('natural_frequency_rad_s',
+          'inverse_adaptive: nominal bending natural frequency (predictor)', 'rad/s', 0.1, 1e4),
     _spec('damping_ratio', 'inverse_adaptive: nominal bending damping ratio (predictor)', '1',
           0.01, 10.0),
-    _spec('assumed_latency_s', 'inverse_adaptive: frame -> command latency the predictor assumes', 's',
-          0.0, 1.0),
-    _spec('initial_stiffness_ratio', 'inverse_adaptive: prior E_true / E_nominal of the estimate', '1',
+    _spec('assumed_latency_s',
+          'inverse_adaptive: frame -> command latency the predictor assumes', 's', 0.0, 1.0),
+    _spec('initial_stiffness_ratio',
+          'inverse_adaptive: prior E_true / E_nominal of the estimate', '1',
           _STIFFNESS_LOW, _STIFFNESS_HIGH),
     _spec('stiffness_prior_std', 'inverse_adaptive: 1-sigma of the prior compliance ratio g', '1',
           0.0, 10.0),
-    _spec('angle_noise_std_rad', 'inverse_adaptive: camera angle noise the estimate assumes', 'rad',
-          0.0, 1.0),
-    _spec('timing_uncertainty_s', 'inverse_adaptive: timing uncertainty between plant and predictor',
-          's', 0.0, 1.0),
+    _spec('angle_noise_std_rad',
+          'inverse_adaptive: camera angle noise the estimate assumes', 'rad', 0.0, 1.0),
+    _spec('timing_uncertainty_s',
+          'inverse_adaptive: timing uncertainty between plant and predictor', 's', 0.0, 1.0),
     _spec('stiffness_drift_per_s', 'inverse_adaptive: random-walk drift of g', '1/s', 0.0, 1.0),
-    _spec('offset_prior_std_pa', 'inverse_adaptive: 1-sigma of the prior offset b (the dead zone\'s '
-          'uncertainty)', 'Pa', 0.0, 30e3),
-    _spec('offset_drift_pa2_per_s', 'inverse_adaptive: random-walk drift of b', 'Pa^2/s', 0.0, 1e8),
+    _spec('offset_prior_std_pa',
+          'inverse_adaptive: 1-sigma of the prior offset b (the dead zone\'s uncertainty)',
+          'Pa', 0.0, 30e3),
+    _spec('offset_drift_pa2_per_s', 'inverse_adaptive: random-walk drift of b', 'Pa^2/s',
+          0.0, 1e8),
     # --- paper_loop (eqs. 19-21) and pi ---------------------------------------------------
     ParamSpec('K', 0.0, 'paper_loop: K of B(u) = K u (eq. 19); 0 = scheduled on the '
               'reference, K = k_ratio / D\'(N^-1(r)); K > 0 diverges (per-sample gain '

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The paper's loop (Figs. 6-7) with the Bezout pair A = 0, B = D^-1: the default controller.
 
 Operators (operators.Operators on the NOMINAL Table 1 actuator, SI units;
@@ -148,7 +162,7 @@ class OperatorLoopController:
     # --- one sample ----------------------------------------------------------------------
     def command_from_operators(self, angle_rad: float, reference_rad: float, expected_pa: float,
                                integral_pa: float) -> float:
-        """u = B^-1(C(e~) - A(y)) composed from the operators, unclamped [Pa] (test path).
+        """U = B^-1(C(e~) - A(y)) composed from the operators, unclamped [Pa] (test path).
 
         C(e~) = B(p_dead + F(r) + kp e~_1 + integral), e~_1 = expected_pa - Z(y)
         (expected_pa = M(Z(r)), see expected_pa; F of this sample's prefiltered

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Operators of the robust right coprime factorization (eqs. 14-20), in SI units.
 
 Signals (Figure 6/7 of the paper): u = pressure [Pa], w = "omega", the
@@ -58,18 +72,18 @@ class Operators:
 
     # --- N: w [m^2] -> y [rad], eq. (17) -------------------------------------------
     def n_op(self, w_m2):
-        """y = N(w) = (n C2 - w) / (2 C1) [rad], eq. (17); affine, stable."""
+        """Y = N(w) = (n C2 - w) / (2 C1) [rad], eq. (17); affine, stable."""
         return (self.w_max_m2 - np.asarray(w_m2, dtype=float)) / (2.0 * self.c1_m2) \
             if np.ndim(w_m2) else (self.w_max_m2 - float(w_m2)) / (2.0 * self.c1_m2)
 
     def n_inv(self, angle_rad):
-        """w = N^-1(y) = n C2 - 2 C1 y [m^2] (inverse of eq. 17)."""
+        """W = N^-1(y) = n C2 - 2 C1 y [m^2] (inverse of eq. 17)."""
         y = np.asarray(angle_rad, dtype=float) if np.ndim(angle_rad) else float(angle_rad)
         return self.w_max_m2 - 2.0 * self.c1_m2 * y
 
     # --- D^-1: u [Pa] -> w [m^2], eq. (18); D: w -> u ------------------------------
     def d_inv(self, pressure_pa):
-        """w = D^-1(u) = n sqrt(C2^2 - 4 C1 C3 max(0, u - p_dead)) [m^2], eq. (18).
+        """W = D^-1(u) = n sqrt(C2^2 - 4 C1 C3 max(0, u - p_dead)) [m^2], eq. (18).
 
         The "potentially unstable factor" of the paper: real only for
         u - p_dead <= p_crit = C2^2 / (4 C1 C3). Raises OutOfRangeError beyond,
@@ -89,7 +103,7 @@ class Operators:
         return _out(self.n * np.sqrt(root), pressure_pa)
 
     def d_op(self, w_m2):
-        """u = D(w) = p_dead + (n^2 C2^2 - w^2) / (4 C1 C3 n^2) [Pa], inverse of eq. (18)."""
+        """U = D(w) = p_dead + (n^2 C2^2 - w^2) / (4 C1 C3 n^2) [Pa], inverse of eq. (18)."""
         w = np.asarray(w_m2, dtype=float) if np.ndim(w_m2) else float(w_m2)
         return self.p_dead_pa + (self.w_max_m2**2 - w * w) * self._d_scale
 

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Parameters of every controller of the package and the reference check (no rclpy).
 
 ControllerParameters holds what the three control laws need (SI units);
@@ -60,7 +74,7 @@ _NUMBERS = ('k_ratio', 'kp', 'ki_per_s', 'pi_kp_pa_per_rad', 'pi_ki_pa_per_rad_s
             'stiffness_drift_per_s', 'offset_prior_std_pa', 'offset_drift_pa2_per_s',
             'tracking_kp', 'tracking_ki_per_s', 'feedforward_gain', 'feedforward_offset_pa',
             'feedforward_max_gain', 'rest_samples', 'rest_band_pa',
-            'reference_model_delay_samples', 'feedforward_time_constant_s', 
+            'reference_model_delay_samples', 'feedforward_time_constant_s',
             'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki_per_s',
             'linearised_feedforward_gain')
 

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Robust stability of the factorised loop, eqs. (15)-(16) of the paper (no rclpy).
 
 The true plant P~ = (N + dN) D^-1 keeps the nominal D^-1 (eq. 18), so the
@@ -64,7 +78,8 @@ def lipschitz_norm(values, points, pairs: int = 20000, seed: int = 0) -> float:
 
 def true_angle_function(true_plant):
     """A callable p [Pa] -> true static angle [rad]: true_plant itself if callable, else eq. (10)
-    of the ActuatorParameters true_plant, saturated at theta_crit above its p_dead + p_crit."""
+    of the ActuatorParameters true_plant, saturated at theta_crit above its p_dead + p_crit.
+    """
     if callable(true_plant):
         return true_plant
     return lambda pressure: angle_from_pressure_saturated(pressure, true_plant).value
@@ -88,7 +103,7 @@ def robustness_operator(operators: Operators, true_plant, w_m2):
 
 
 def operating_w_grid(operators: Operators, angle_range_rad=(0.0, 3.5), points: int = 2001):
-    """w = N^-1(y) [m^2] for y on a uniform grid of the operating angle range [rad]."""
+    """W = N^-1(y) [m^2] for y on a uniform grid of the operating angle range [rad]."""
     low, high = angle_range_rad
     if not 0.0 <= low < high <= operators.theta_crit_rad:
         raise ValueError(f'angle range {angle_range_rad!r} rad must satisfy 0 <= low < high <= '

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The paper's loop (Fig. 6 sampled literally) and the baseline PI (controller protocol, no rclpy).
 
 Protocol (shared with plant_sim.closed_loop): `reset()`,
@@ -69,7 +83,7 @@ class _ClampedController:
         raise NotImplementedError
 
     def _du_dx(self) -> float:  # pragma: no cover - abstract
-        """d command / d integral [Pa per unit of the tracker output]."""
+        """D command / d integral [Pa per unit of the tracker output]."""
         raise NotImplementedError
 
     def update(self, angle_rad: float, reference_rad: float, dt_s: float = None) -> float:
@@ -154,7 +168,7 @@ class PaperLoopController(_ClampedController):
         return -self._two_c1 * self._inv_k
 
     def command_from_operators(self, v_rad: float, angle_rad: float) -> float:
-        """u = B^-1(N^-1(v) - A(y)) [Pa] composed from the operator objects (reference path)."""
+        """U = B^-1(N^-1(v) - A(y)) [Pa] composed from the operator objects (reference path)."""
         ops = self.operators
         y = min(max(angle_rad, 0.0), self._theta_crit)
         return float(ops.b_inv(ops.n_inv(v_rad) - ops.a_op(y)))

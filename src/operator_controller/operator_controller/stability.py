@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Linearised, sampled closed loop of either controller with a lagging plant (no rclpy).
 
 The static per-sample analysis of the inner loop (section 5 of
@@ -31,8 +45,8 @@ from .operators import Operators
 from .parameters import ControllerParameters
 from .predictor import LagModel
 
-__all__ = ['LagModel', 'closed_loop_matrix', 'lifted_plant', 'pi_loop_matrix', 'pi_loop_spectral_radius',
-           'spectral_radius']
+__all__ = ['LagModel', 'closed_loop_matrix', 'lifted_plant', 'pi_loop_matrix',
+           'pi_loop_spectral_radius', 'spectral_radius']
 
 
 def lifted_plant(lag: LagModel, slope_rad_per_pa: float, period_s: float):

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Online estimate of how the actuator differs from the design model (no rclpy).
 
 In the effective-pressure domain of the design model (models.py) the true
@@ -99,7 +113,7 @@ class StiffnessEstimator:
         self._prior_covariance()
 
     def predicted_pa(self, predicted_pa: float) -> float:
-        """g z^ + b [Pa]: the true plant's effective pressure the estimate expects."""
+        """G z^ + b [Pa]: the true plant's effective pressure the estimate expects."""
         return self.g * float(predicted_pa) + self.offset_pa
 
     def command_effective_pa(self, target_pa: float) -> float:

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Discrete PI tracker with conditional-integration anti-windup (no rclpy).
 
     x_k = x_{k-1} + ki T e_k            (backward Euler, integral state x)
@@ -45,11 +59,11 @@ class PITracker:
         self._integral = require_finite('integral', integral)
 
     def increment(self, error: float) -> float:
-        """ki T e: what step(error) would add to the integral."""
+        """Ki T e: what step(error) would add to the integral."""
         return self.ki_per_s * self.period_s * error
 
     def output(self, error: float, freeze: bool = False) -> float:
-        """v = kp e + x + (ki T e unless freeze), without changing the state."""
+        """V = kp e + x + (ki T e unless freeze), without changing the state."""
         x = self._integral if freeze else self._integral + self.increment(error)
         return self.kp * error + x
 

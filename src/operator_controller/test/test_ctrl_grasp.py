@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Grasp state machine and force regulator on a static contact model (pure, no simulator)."""
 
 import math
@@ -20,7 +34,8 @@ L = NOMINAL.length_m
 
 class StaticContact:
     """Quasi-static plant: the chamber holds the last command; the angle is eq. (10)'s, stopped
-    at theta_c by a rigid object (if any); the force is the balance (G1) at theta_c."""
+    at theta_c by a rigid object (if any); the force is the balance (G1) at theta_c.
+    """
 
     def __init__(self, theta_c=2.0):
         self.theta_c = theta_c

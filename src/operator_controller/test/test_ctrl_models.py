@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Design models: eq. (10) in the effective-pressure domain, the Hooke stand-in, the E family."""
 
 import math
@@ -60,7 +74,8 @@ def test_clipping_at_the_ends_of_the_model():
 def test_hooke_stand_in_has_eq10_slope_at_zero_and_no_critical_pressure():
     c1, c2, c3 = coefficients(DEAD)
     hooke = HookeModel(DEAD)
-    slope0 = (float(angle_from_pressure(DEAD.dead_zone_pa + 1.0, DEAD)))  # 1 Pa above the dead zone
+    # 1 Pa above the dead zone
+    slope0 = (float(angle_from_pressure(DEAD.dead_zone_pa + 1.0, DEAD)))
     assert hooke.slope_rad_per_pa_value == pytest.approx(DEAD.n_bellows * c3 / c2, rel=1e-12)
     assert hooke.slope_rad_per_pa_value == pytest.approx(slope0, rel=1e-4)
     assert math.isinf(hooke.max_effective_pressure_pa)

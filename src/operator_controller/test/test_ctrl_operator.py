@@ -1,4 +1,20 @@
-"""The InverseAdaptiveController (the former default): structure (fixed point of Fig. 7), estimate, refusal, tracking."""
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The InverseAdaptiveController (the former default): structure (fixed point of Fig. 7),
+estimate, refusal, tracking.
+"""
 
 import math
 
@@ -24,7 +40,8 @@ def _true(factor):
 @pytest.mark.parametrize('v', [0.5, 2.0, 4.0])
 def test_fig7_inner_loop_solved_on_the_model_is_the_shipped_command(k_ratio, v):
     """Iterating u = B^-1(N^-1(v) - A(N(D^-1(u)))) on the nominal static plant converges to
-    D(N^-1(v)) for any contracting K (Bezout identity): the shipped command with g = 1."""
+    D(N^-1(v)) for any contracting K (Bezout identity): the shipped command with g = 1.
+    """
     ops = Operators(DEAD, k_ratio * deadbeat_k_m2_per_pa(DEAD, v))
     u = DEAD.dead_zone_pa
     for _ in range(200):

@@ -1,5 +1,20 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C): operators, composition, anti-windup,
-feed-forward calibration, and the linearised-PI baseline."""
+feed-forward calibration, and the linearised-PI baseline.
+"""
 
 import math
 
@@ -29,7 +44,8 @@ def test_operators_satisfy_the_bezout_identity_and_z_is_eq10_inverted(angle):
     assert ctrl.a_op(float(ops.n_op(w))) + ctrl.b_op(float(ops.d_op(w))) == \
         pytest.approx(w, rel=1e-12)
     assert ctrl.b_inv(ctrl.b_op(7000.0)) == pytest.approx(7000.0, rel=1e-12)
-    assert ctrl.b_inv(ctrl.b_op(500.0)) == pytest.approx(500.0, rel=1e-9)   # continued below p_dead
+    # continued below p_dead
+    assert ctrl.b_inv(ctrl.b_op(500.0)) == pytest.approx(500.0, rel=1e-9)
     assert ctrl.z_pa(angle) == pytest.approx(float(pressure_from_angle(angle, DEAD)) - 2000.0,
                                              rel=1e-9)
     with pytest.raises(ValueError, match='no real value'):
@@ -50,11 +66,15 @@ def _recorded_inputs():
 def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
     """u_k = B^-1(C(e~)_k - A(y_k)) with C = B(p_dead + F(r) + kp e~ + ki T sum e~),
     e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
-    prefiltered Z(r): rebuilt here."""
+    prefiltered Z(r): rebuilt here.
+    """
     params = PARAMS.replace(rest_samples=0)
     ctrl = OperatorLoopController(params)
     ops, period = ctrl.operators, params.period_s
-    z = lambda y: float(ops.d_op(ops.n_inv(min(max(y, 0.0), ops.theta_crit_rad)))) - 2000.0
+
+    def z(y):
+        return float(ops.d_op(ops.n_inv(min(max(y, 0.0), ops.theta_crit_rad)))) - 2000.0
+
     alpha = -math.expm1(-period / params.reference_model_time_constant_s)
     delay = params.reference_model_delay_samples
     tau_f = params.feedforward_time_constant_s
@@ -100,7 +120,10 @@ def test_anti_windup_puts_the_command_on_the_limit_and_recovers_at_once():
 def test_feed_forward_calibration_learns_the_true_line_without_a_jump():
     """A plant with E x1.25 (s = 1.25 Z) and 1 kPa more dead zone (b = 1000 Pa) at rest."""
     ctrl = OperatorLoopController(PARAMS.replace(rest_samples=3))
-    truth = lambda zr: 1.25 * zr + 1000.0
+
+    def truth(zr):
+        return 1.25 * zr + 1000.0
+
     for level in (0.5, 1.0, 2.0):
         zr = ctrl.z_pa(level)
         # Hold the plant at the level with the command it needs (set the integral to it).
@@ -168,7 +191,8 @@ def test_stand_in_design_model_changes_only_z():
 def test_pi_loop_stability_at_the_corners_of_the_set():
     """The linearised sampled PI loop (stability.pi_loop_matrix): the default gains are
     stable at the worst corner of the declared set (largest loop gain, lag, tube delay,
-    extra samples and latency + jitter); four times the integral gain is not."""
+    extra samples and latency + jitter); four times the integral gain is not.
+    """
     from operator_controller.stability import LagModel, pi_loop_spectral_radius
     p = ControllerParameters()
     worst = LagModel(0.15, 0.03, 15.0, 1.0)

@@ -1,4 +1,20 @@
-"""The node's parameters against ControllerParameters: one source of defaults and validity rules."""
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The node's parameters against ControllerParameters: one source of defaults and validity
+rules.
+"""
 
 import math
 
@@ -114,7 +130,8 @@ def test_k_ratio_has_one_rule():
     with pytest.raises(ValueError, match='k_ratio must be > 0.5'):
         ControllerParameters(k_ratio=0.5)
     assert ControllerParameters(k_ratio=math.nextafter(0.5, 1.0)).k_ratio > 0.5
-    assert BY_NAME['k_ratio'].min_value == 0.5 and 'must be > 0.5' in BY_NAME['k_ratio'].description
+    assert (BY_NAME['k_ratio'].min_value == 0.5
+            and 'must be > 0.5' in BY_NAME['k_ratio'].description)
 
 
 @pytest.mark.parametrize('kind', [np.float64, np.float32, np.int64])

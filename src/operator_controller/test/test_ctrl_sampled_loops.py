@@ -1,4 +1,20 @@
-"""The paper loop (Fig. 6 sampled literally) and the baseline PI: tracker, clamp, anti-windup, tracking."""
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The paper loop (Fig. 6 sampled literally) and the baseline PI: tracker, clamp, anti-windup,
+tracking.
+"""
 
 import math
 
@@ -93,7 +109,7 @@ def test_operator_command_equals_operator_composition():
 
 
 def test_operator_at_equilibrium_commands_the_model_pressure():
-    """y = r = v: u = B^-1(N^-1(r) - A(r)) = p(r), the model inverse (eq. 10)."""
+    """Y = r = v: u = B^-1(N^-1(r) - A(r)) = p(r), the model inverse (eq. 10)."""
     ctrl = PaperLoopController(OP)
     for r in (0.5, 1.0, 3.0, 4.0):
         ctrl.update(r, r)

@@ -1,5 +1,20 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """PeriodWatch and SampleTiming: the controller scheduled on the measured period, dt_s from
-arrival times, one warning per excursion."""
+arrival times, one warning per excursion.
+"""
 
 import math
 
@@ -45,7 +60,8 @@ def test_a_burst_of_queued_samples_is_no_excursion():
 
 
 def test_sample_timing_gives_arrival_intervals_and_schedules_the_median():
-    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD))  # period_s 0.1 until measured
+    # period_s 0.1 until measured
+    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD))
     timing = SampleTiming(ctrl)
     period = 1.0 / 30.0
     times = [k * period for k in range(14)]
@@ -74,7 +90,8 @@ def test_sample_timing_before_any_measurement_uses_sample_period_s():
 
 
 def test_a_new_controller_is_scheduled_on_the_period_measured_so_far():
-    timing = SampleTiming(make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD)))
+    timing = SampleTiming(make_controller(ControllerParameters(mode='inverse_adaptive',
+                                                               actuator=DEAD)))
     for k in range(8):
         timing.arrive(k * 0.2)  # 5 Hz: valid for inverse_adaptive, not for the PI
     assert timing.period_s is None  # a median of 8 intervals at least (module doc)
@@ -83,5 +100,6 @@ def test_a_new_controller_is_scheduled_on_the_period_measured_so_far():
     pi = make_controller(ControllerParameters(mode='pi', actuator=DEAD))
     message = timing.watch.attach(pi)
     assert pi.period_s == pytest.approx(0.2) and 'outside' in message and timing.watch.outside
-    back = timing.watch.attach(make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD)))
+    back = timing.watch.attach(make_controller(ControllerParameters(mode='inverse_adaptive',
+                                                                    actuator=DEAD)))
     assert 'back inside' in back and not timing.watch.outside

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The controller node's fail-safe state machines, without ROS: gate, grace, watchdog."""
 
 import math
@@ -52,7 +66,8 @@ def test_rejected_angles_are_counted_and_never_feed_the_watchdog():
 
 def test_watchdog_counts_only_from_the_first_angle():
     sup = make(watchdog_s=0.5, grace_s=10.0)
-    for t in (0.5, 1.0, 5.0, 9.99):  # far beyond the watchdog timeout: discovery may take that long
+    # far beyond the watchdog timeout: discovery may take that long
+    for t in (0.5, 1.0, 5.0, 9.99):
         assert sup.check(t) is None
     assert sup.state == 'waiting' and sup.watchdog_trips == 0
     assert sup.angle(0.0, 9.995) == START  # the first command is the controller's

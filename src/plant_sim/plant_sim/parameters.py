@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The plant node's parameters: declarations, and one mapping onto the pure dataclasses.
 
 `SPECS` declares every parameter of `ros2 run plant_sim plant` (description,
@@ -110,7 +124,8 @@ class NodeSettings:
                 raise ValueError(f'{name} must be a bool, got {getattr(self, name)!r}')
         if self.compressed_format not in compressed_image.CODECS:
             raise ValueError(f'compressed_format must be one of '
-                             f'{", ".join(compressed_image.CODECS)}, got {self.compressed_format!r}')
+                             f'{", ".join(compressed_image.CODECS)}, '
+                             f'got {self.compressed_format!r}')
         for name, (low, high) in (('jpeg_quality', compressed_image.JPEG_QUALITY_RANGE),
                                   ('png_level', compressed_image.PNG_LEVEL_RANGE)):
             value = getattr(self, name)
@@ -257,8 +272,10 @@ NARROWER = {
     ('seed', 'max'): 'int32, the portable seed range',
     ('object_along_m', 'min'): 'the object lies within +-5 cm of the base (checked when enabled)',
     ('object_along_m', 'max'): 'the object lies within +-5 cm of the base (checked when enabled)',
-    ('object_lateral_m', 'min'): 'the object lies within +-5 cm of the base (checked when enabled)',
-    ('object_lateral_m', 'max'): 'the object lies within +-5 cm of the base (checked when enabled)',
+    ('object_lateral_m', 'min'):
+        'the object lies within +-5 cm of the base (checked when enabled)',
+    ('object_lateral_m', 'max'):
+        'the object lies within +-5 cm of the base (checked when enabled)',
     ('object_radius_m', 'min'): 'below 10 um the disc is a point (checked when enabled)',
     ('object_radius_m', 'max'): 'above 2 cm the disc is a wall (checked when enabled)',
     ('object_stiffness_n_per_m', 'min'): 'below 0.01 N/m an object gives no measurable force '

@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """`ros2 run plant_sim plant`: the simulated actuator and its camera as a ROS 2 node.
 
 Subscribes actuator/pressure_cmd (Float64, Pa). Per frame it advances the
@@ -207,7 +221,8 @@ class PlantNode(Node):
 
     def _advance_sim(self, t_ns: int):
         """Physics to t_ns; a frame due on the way is rendered at its time (published by the
-        next tick, after the /clock message that reaches its time)."""
+        next tick, after the /clock message that reaches its time).
+        """
         frame_ns = self._sim_clock.pacer.due_frame(t_ns)
         if frame_ns is not None:
             self._plant.advance(max(frame_ns * 1e-9 - self._plant.time_s, 0.0))

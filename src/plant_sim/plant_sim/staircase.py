@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Staircase reference across the range and its per-step metrics (pure, no ROS).
 
 Issue 12's scenario: the reference steps through levels up and down, e.g.
@@ -163,7 +177,8 @@ def counted_steps(results: Sequence[StepResult]) -> list:
 
 def worst_step(results: Sequence[StepResult]):
     """(worst settling time [s], worst overshoot fraction, worst steady-state error [rad])
-    over counted_steps (a step without a settling time counts as never settled: inf)."""
+    over counted_steps (a step without a settling time counts as never settled: inf).
+    """
     chosen = counted_steps(results)
     if not chosen:
         return (math.nan, math.nan, math.nan)
@@ -205,7 +220,7 @@ def true_reachable_max_rad(plant: PlantSimulator, max_pressure_pa: float) -> flo
 
 
 def clip_levels(schedule: Schedule, max_level_rad: float) -> Schedule:
-    """schedule with every level above max_level_rad [rad] replaced by max_level_rad.
+    """Schedule with every level above max_level_rad [rad] replaced by max_level_rad.
 
     How a plant set runs one staircase on plants of different reach: a stiff
     plant (E x1.4) under the pressure limit cannot reach the nominal maximum,

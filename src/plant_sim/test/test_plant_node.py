@@ -1,3 +1,17 @@
+# Copyright 2026 The actuator project authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """PlantNode over real rclpy (in-process): images, ground truth, bad commands, parameters."""
 
 import math
@@ -402,7 +416,8 @@ def test_plant_node_follows_someone_elses_clock_with_use_sim_time(ros_context, c
 def test_plant_node_camera_latency_shows_the_state_d_frames_back(ros_context):
     """camera_latency_frames = 2: the image of tick k is the render of the true angle of
     tick k - 2 and carries that tick's capture stamp; ground truth stays current; no image
-    before the pipeline holds a capture that old."""
+    before the pipeline holds a capture that old.
+    """
     import numpy as np
 
     from plant_sim.camera import CameraRenderer
