@@ -84,7 +84,7 @@ def nominal_schedule(dwell_s: float = DWELL_S) -> Schedule:
 
 
 def accepted_schedule(params: ControllerParameters, schedule: Schedule) -> Schedule:
-    """Schedule with every level the controller refuses replaced by the level before it."""
+    """Return the schedule with each level the controller refuses replaced by the one before."""
     top = params.max_reference_rad
     levels, previous = [], schedule.initial_rad
     for level in schedule.levels_rad:

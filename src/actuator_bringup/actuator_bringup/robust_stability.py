@@ -60,7 +60,7 @@ def true_plant(e_factor: float, dead_zone_pa: float = NOMINAL_DEAD_ZONE_PA):
 
 
 def exact_angle_function(actuator):
-    """P [Pa] -> angle [rad] of the exact moment balance (plant_sim's table, held at 2 pi)."""
+    """Map p [Pa] -> angle [rad] of the exact moment balance (plant_sim's table, held at 2 pi)."""
     from plant_sim.dynamics import exact_static_table
     table = exact_static_table(actuator.replace(dead_zone_pa=0.0))
     grid = np.arange(len(table.angles_rad)) * table.step_pa

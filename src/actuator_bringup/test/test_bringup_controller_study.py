@@ -127,7 +127,7 @@ def test_paper_tracking_gains_with_positive_k_do_not_move():
 
 
 def test_experiment_gains_of_the_paper_are_unstable():
-    """Kp = 10: the proportional path alone has loop gain ~10 across a one-sample delay."""
+    """With kp = 10: the proportional path alone has loop gain ~10 across a one-sample delay."""
     params = PAPER.replace(kp=10.0, ki_per_s=0.25, k_ratio=1.0)
     assert min(spectral_radius(params, a, NOMINAL) for a in (0.5, 1.0, 2.0, 3.0)) > 1.0
 

@@ -147,7 +147,7 @@ class GraspController:
 
     # --- model pieces ---------------------------------------------------------------
     def pressure_for_force_pa(self, angle_rad: float, force_n: float) -> float:
-        """P [Pa] that presses with force_n [N] at angle_rad by the calibrated model."""
+        """Return p [Pa] that presses with force_n [N] at angle_rad by the calibrated model."""
         h = tip_motion_m_per_rad(max(angle_rad, 0.0), self._length_m)
         return self.estimator.free_pressure_pa(angle_rad) + force_n * h / self._g
 

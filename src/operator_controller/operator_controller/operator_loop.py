@@ -162,7 +162,7 @@ class OperatorLoopController:
     # --- one sample ----------------------------------------------------------------------
     def command_from_operators(self, angle_rad: float, reference_rad: float, expected_pa: float,
                                integral_pa: float) -> float:
-        """U = B^-1(C(e~) - A(y)) composed from the operators, unclamped [Pa] (test path).
+        """Return u = B^-1(C(e~) - A(y)) composed from the operators, unclamped [Pa] (test path).
 
         C(e~) = B(p_dead + F(r) + kp e~_1 + integral), e~_1 = expected_pa - Z(y)
         (expected_pa = M(Z(r)), see expected_pa; F of this sample's prefiltered

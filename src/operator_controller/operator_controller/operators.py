@@ -72,18 +72,18 @@ class Operators:
 
     # --- N: w [m^2] -> y [rad], eq. (17) -------------------------------------------
     def n_op(self, w_m2):
-        """Y = N(w) = (n C2 - w) / (2 C1) [rad], eq. (17); affine, stable."""
+        """Return y = N(w) = (n C2 - w) / (2 C1) [rad], eq. (17); affine, stable."""
         return (self.w_max_m2 - np.asarray(w_m2, dtype=float)) / (2.0 * self.c1_m2) \
             if np.ndim(w_m2) else (self.w_max_m2 - float(w_m2)) / (2.0 * self.c1_m2)
 
     def n_inv(self, angle_rad):
-        """W = N^-1(y) = n C2 - 2 C1 y [m^2] (inverse of eq. 17)."""
+        """Return w = N^-1(y) = n C2 - 2 C1 y [m^2] (inverse of eq. 17)."""
         y = np.asarray(angle_rad, dtype=float) if np.ndim(angle_rad) else float(angle_rad)
         return self.w_max_m2 - 2.0 * self.c1_m2 * y
 
     # --- D^-1: u [Pa] -> w [m^2], eq. (18); D: w -> u ------------------------------
     def d_inv(self, pressure_pa):
-        """W = D^-1(u) = n sqrt(C2^2 - 4 C1 C3 max(0, u - p_dead)) [m^2], eq. (18).
+        """Return w = D^-1(u) = n sqrt(C2^2 - 4 C1 C3 max(0, u - p_dead)) [m^2], eq. (18).
 
         The "potentially unstable factor" of the paper: real only for
         u - p_dead <= p_crit = C2^2 / (4 C1 C3). Raises OutOfRangeError beyond,
@@ -103,7 +103,7 @@ class Operators:
         return _out(self.n * np.sqrt(root), pressure_pa)
 
     def d_op(self, w_m2):
-        """U = D(w) = p_dead + (n^2 C2^2 - w^2) / (4 C1 C3 n^2) [Pa], inverse of eq. (18)."""
+        """Return u = D(w) = p_dead + (n^2 C2^2 - w^2) / (4 C1 C3 n^2) [Pa], eq. (18) inverted."""
         w = np.asarray(w_m2, dtype=float) if np.ndim(w_m2) else float(w_m2)
         return self.p_dead_pa + (self.w_max_m2**2 - w * w) * self._d_scale
 

@@ -103,7 +103,7 @@ def robustness_operator(operators: Operators, true_plant, w_m2):
 
 
 def operating_w_grid(operators: Operators, angle_range_rad=(0.0, 3.5), points: int = 2001):
-    """W = N^-1(y) [m^2] for y on a uniform grid of the operating angle range [rad]."""
+    """Return w = N^-1(y) [m^2] for y on a uniform grid of the operating angle range [rad]."""
     low, high = angle_range_rad
     if not 0.0 <= low < high <= operators.theta_crit_rad:
         raise ValueError(f'angle range {angle_range_rad!r} rad must satisfy 0 <= low < high <= '

@@ -83,7 +83,7 @@ class _ClampedController:
         raise NotImplementedError
 
     def _du_dx(self) -> float:  # pragma: no cover - abstract
-        """D command / d integral [Pa per unit of the tracker output]."""
+        """Return d command / d integral [Pa per unit of the tracker output]."""
         raise NotImplementedError
 
     def update(self, angle_rad: float, reference_rad: float, dt_s: float = None) -> float:
@@ -168,7 +168,7 @@ class PaperLoopController(_ClampedController):
         return -self._two_c1 * self._inv_k
 
     def command_from_operators(self, v_rad: float, angle_rad: float) -> float:
-        """U = B^-1(N^-1(v) - A(y)) [Pa] composed from the operator objects (reference path)."""
+        """Return u = B^-1(N^-1(v) - A(y)) [Pa] composed from the operators (reference path)."""
         ops = self.operators
         y = min(max(angle_rad, 0.0), self._theta_crit)
         return float(ops.b_inv(ops.n_inv(v_rad) - ops.a_op(y)))

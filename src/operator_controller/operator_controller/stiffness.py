@@ -113,7 +113,7 @@ class StiffnessEstimator:
         self._prior_covariance()
 
     def predicted_pa(self, predicted_pa: float) -> float:
-        """G z^ + b [Pa]: the true plant's effective pressure the estimate expects."""
+        """Return g z^ + b [Pa]: the true plant's effective pressure the estimate expects."""
         return self.g * float(predicted_pa) + self.offset_pa
 
     def command_effective_pa(self, target_pa: float) -> float:

@@ -59,11 +59,11 @@ class PITracker:
         self._integral = require_finite('integral', integral)
 
     def increment(self, error: float) -> float:
-        """Ki T e: what step(error) would add to the integral."""
+        """Return ki T e: what step(error) would add to the integral."""
         return self.ki_per_s * self.period_s * error
 
     def output(self, error: float, freeze: bool = False) -> float:
-        """V = kp e + x + (ki T e unless freeze), without changing the state."""
+        """Return v = kp e + x + (ki T e unless freeze), without changing the state."""
         x = self._integral if freeze else self._integral + self.increment(error)
         return self.kp * error + x
 

@@ -109,7 +109,7 @@ def test_operator_command_equals_operator_composition():
 
 
 def test_operator_at_equilibrium_commands_the_model_pressure():
-    """Y = r = v: u = B^-1(N^-1(r) - A(r)) = p(r), the model inverse (eq. 10)."""
+    """With y = r = v: u = B^-1(N^-1(r) - A(r)) = p(r), the model inverse (eq. 10)."""
     ctrl = PaperLoopController(OP)
     for r in (0.5, 1.0, 3.0, 4.0):
         ctrl.update(r, r)

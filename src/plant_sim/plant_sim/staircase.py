@@ -220,7 +220,7 @@ def true_reachable_max_rad(plant: PlantSimulator, max_pressure_pa: float) -> flo
 
 
 def clip_levels(schedule: Schedule, max_level_rad: float) -> Schedule:
-    """Schedule with every level above max_level_rad [rad] replaced by max_level_rad.
+    """Return the schedule with every level above max_level_rad [rad] replaced by max_level_rad.
 
     How a plant set runs one staircase on plants of different reach: a stiff
     plant (E x1.4) under the pressure limit cannot reach the nominal maximum,
