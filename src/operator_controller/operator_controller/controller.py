@@ -131,7 +131,7 @@ class InverseAdaptiveController:
             self.p_max_pa - self.model.dead_zone_pa))
 
     def feedforward_pa(self, reference_rad: float) -> float:
-        """Return u = p_dead + (Z(r) - b) / g [Pa], unclamped: the estimated plant's inverse at r."""
+        """Return u = p_dead + (Z(r) - b) / g [Pa], unclamped: the estimate's inverse at r."""
         return self.model.dead_zone_pa + self.estimator.command_effective_pa(
             self.model.effective_pressure_pa(reference_rad))
 
