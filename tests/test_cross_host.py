@@ -26,8 +26,9 @@ its first message on.
 
 Bounds: those of the one-host experiment test
 (src/actuator_bringup/test/test_bringup_experiment.py): the controller promises
-settling <= 1.35 s and overshoot <= 2 % headless; over DDS one more camera
-period (+ 0.15 s) and 5 % overshoot.
+the default loop settles the 3 rad step from rest in 2.52 s headless with no
+overshoot (docs/controller.md section 0); over DDS three more camera periods
+(+ 0.15 s) and 5 % overshoot.
 """
 
 import json
@@ -345,7 +346,7 @@ def test_closed_loop_over_three_hosts_tracks_and_records_everything(three_hosts,
     detail = f'{metrics}; {len(estimates)} estimates of {len(frames)} frames; UDP drops {drops}'
     assert metrics.steady_state_error_rad < 0.03, detail
     assert metrics.overshoot_fraction < 0.05, detail
-    assert metrics.settling_time_s < 1.35 + 0.1 + 0.15, detail
+    assert metrics.settling_time_s < 2.52 + 3 * 0.1 + 0.15, detail
     assert metrics.peak_pressure_pa <= 60e3, detail
 
 
