@@ -494,7 +494,8 @@ def test_diagnostics_name_their_hardware_and_string_choices_are_constraints(sim)
     print(f'hardware_id: {ids}; constraints: {constraints} ({time.monotonic() - since:.1f} s)',
           file=sys.stderr)
     assert all(ids.values()), ids
-    assert constraints['mode'] == 'one of: operator, paper_loop, pi', constraints
+    from operator_controller.parameters import MODES
+    assert constraints['mode'] == 'one of: ' + ', '.join(MODES), constraints
     assert constraints['design_model'].startswith('one of: bellows'), constraints
 
 
