@@ -429,7 +429,8 @@ def test_plant_node_camera_latency_shows_the_state_d_frames_back(ros_context):
     ticks = []
     for k in range(8):
         node.simulator.advance(0.05)
-        stamp, _dropped, angle, _pressure, capture = node._render(1_000_000_000 + k * 50_000_000)
+        stamp, _dropped, angle, _pressure, capture, _force = node._render(
+            1_000_000_000 + k * 50_000_000)
         ticks.append((stamp, angle, capture, node._frames.pixels.copy()))
     assert ticks[0][2] is None and ticks[1][2] is None  # pipeline filling: nothing published
     for k in range(2, 8):
