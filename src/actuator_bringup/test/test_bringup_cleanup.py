@@ -114,7 +114,7 @@ PARTICIPANT = ('import rclpy, time\n'
                '    rclpy.try_shutdown()\n')
 
 
-def own_segments(pid):
+def own_segments(pid, pattern=r'^fastrtps_[0-9a-z]{16}_el$'):
     """Fast DDS segments whose _el lock the process holds (/proc/locks names the pid)."""
     inodes = set()
     for line in open('/proc/locks').read().splitlines():
@@ -122,8 +122,12 @@ def own_segments(pid):
         if '->' not in fields and len(fields) > 5 and fields[4] == str(pid):
             inodes.add(int(fields[5].split(':')[2]))
     return sorted(p.name[:-3] for p in cleanup.SHM_DIR.iterdir()
-                  if re.match(r'^fastrtps_[0-9a-z]{16}_el$', p.name)
-                  and p.stat().st_ino in inodes)
+                  if re.match(pattern, p.name) and p.stat().st_ino in inodes)
+
+
+def own_ports(pid):
+    """Fast DDS port files whose _el lock the process holds: the ports it listens on."""
+    return own_segments(pid, r'^fastrtps_port\d+_el$')
 
 
 @pytest.mark.process
@@ -135,6 +139,7 @@ def test_kill_9_a_participant_then_clean_removes_its_segment_only():
             assert proc.stdout.readline().strip() == 'ready'
         victim, survivor = procs
         dead_segments, living_segments = own_segments(victim.pid), own_segments(survivor.pid)
+        dead_ports = own_ports(victim.pid)
         assert dead_segments and living_segments    # one per SHM transport of the participant
         living_files = held_files() & {p.name for p in cleanup.SHM_DIR.iterdir()}
         victim.send_signal(signal.SIGKILL)
@@ -154,7 +159,10 @@ def test_kill_9_a_participant_then_clean_removes_its_segment_only():
         # itself removes them).
         # (Asked of the report, not of the directory: other runs on this host start and
         # stop participants meanwhile, and those remove their own files.)
-        dead_files = {f for s in dead_segments for f in (s, s + '_el')}
+        # Likewise the dead one's port files, which the survivor opens while it still sends
+        # to that port: the cleaner may see them unheld between two sends (CI saw it once).
+        dead_files = {f for s in dead_segments for f in (s, s + '_el')} | {
+            f for p in dead_ports for f in (p, p + '_el', f'sem.{p}_mutex')}
         kept = (living_files & held_files()) - dead_files
         assert kept and not kept & set(report.removed), kept & set(report.removed)
         assert survivor.poll() is None
