@@ -42,6 +42,7 @@ below port 65535, preferring the upper block that hardly anyone sets by hand;
 
 from __future__ import annotations
 
+import os
 import random
 import re
 import socket
@@ -157,6 +158,19 @@ class DomainReservation:
             self._sock = None
 
 
+def _inherited_domain() -> set:
+    """{ROS_DOMAIN_ID of this process's environment} (empty if unset or not a number).
+
+    The graph that started this process lives there (a user's shell, a test session),
+    so a domain "of its own" is never that one, even while none of its participants is
+    up and its reservation, if any, cannot be seen.
+    """
+    try:
+        return {int(os.environ['ROS_DOMAIN_ID'])}
+    except (KeyError, ValueError):
+        return set()
+
+
 def choose_domain(in_use=None, candidates=None, rng=None, reserve=DomainReservation.acquire):
     """A free domain and its reservation: (domain_id, DomainReservation).
 
@@ -165,7 +179,7 @@ def choose_domain(in_use=None, candidates=None, rng=None, reserve=DomainReservat
     the order is random, so that concurrent runners rarely contend.
     """
     if in_use is None:
-        in_use = domains_in_use(bound_udp_ports() | shm_port_numbers())
+        in_use = domains_in_use(bound_udp_ports() | shm_port_numbers()) | _inherited_domain()
     preferred, fallback = candidates or candidate_domains()
     rng = rng or random.Random()
     for group in (preferred, fallback):

@@ -152,3 +152,13 @@ def test_crosstalk_names_every_topic_with_a_second_publisher():
     assert lines == ['/actuator/pressure_cmd: 2 publishers (controller, controller), '
                      'one expected']
 
+
+
+def test_choose_domain_never_picks_the_domain_it_was_started_on(monkeypatch):
+    # The session's own domain, even when nothing of it is up or its reservation is gone.
+    monkeypatch.setenv('ROS_DOMAIN_ID', '203')
+    domain, reservation = choose_domain(candidates=([203], [204]), rng=random.Random(1))
+    try:
+        assert domain == 204
+    finally:
+        reservation.release()
