@@ -49,29 +49,49 @@ import numpy as np
 
 from actuator_model import TABLE1
 from actuator_model.grip import head_on_disc
+from actuator_model.rig import NOMINAL_DEAD_ZONE_PA
 from actuator_ros_utils import topics
 
 #: Force set points [N] and how long each is held [s].
 FORCE_STEPS_N = (0.2e-3, 0.4e-3, 0.6e-3, 0.3e-3)
 HOLD_S = 2.5
 FORCE_LIMIT_N = 1.0e-3
-RECORDED = (topics.ANGLE, topics.ANGLE_TRUE, topics.PRESSURE_TRUE, topics.PRESSURE_CMD,
-            topics.GRIP_FORCE_TRUE, topics.GRIP_FORCE, topics.CONTACT, topics.GRIP_FORCE_REF,
+RECORDED = (topics.ANGLE, topics.ANGLE_REF, topics.ANGLE_TRUE, topics.PRESSURE_TRUE,
+            topics.PRESSURE_CMD, topics.GRIP_FORCE_TRUE, topics.GRIP_FORCE, topics.CONTACT,
+            topics.GRIP_FORCE_REF,
             topics.GRASP)
 
 
 @dataclass(frozen=True)
 class ObjectCase:
+    """One object (met head-on at contact_angle_rad) and one true plant (SI units).
+
+    present=False: no object (the grasp approaches contact_angle_rad + 1 rad
+    and tracks it); youngs_ratio and dead_zone_pa: the true plant's E (times
+    Table 1's) and dead zone, the controller keeping the nominal ones.
+    """
+
     name: str
     contact_angle_rad: float
     radius_m: float = 1e-3
     stiffness_n_per_m: float = math.inf
+    youngs_ratio: float = 1.0
+    dead_zone_pa: float = NOMINAL_DEAD_ZONE_PA
+    force_steps_n: tuple = FORCE_STEPS_N
+    present: bool = True
 
     def plant_args(self) -> list:
+        args = []
+        if self.youngs_ratio != 1.0:
+            args += ['-p', f'youngs_modulus_pa:={TABLE1.youngs_modulus_pa * self.youngs_ratio}']
+        if self.dead_zone_pa != NOMINAL_DEAD_ZONE_PA:
+            args += ['-p', f'dead_zone_pa:={float(self.dead_zone_pa)}']
+        if not self.present:
+            return args
         obj = head_on_disc(self.contact_angle_rad, self.radius_m, TABLE1.length_m)
-        args = ['-p', 'object_enabled:=true', '-p', f'object_along_m:={obj.centre_along_m}',
-                '-p', f'object_lateral_m:={obj.centre_lateral_m}',
-                '-p', f'object_radius_m:={obj.radius_m}']
+        args += ['-p', 'object_enabled:=true', '-p', f'object_along_m:={obj.centre_along_m}',
+                 '-p', f'object_lateral_m:={obj.centre_lateral_m}',
+                 '-p', f'object_radius_m:={obj.radius_m}']
         if not math.isinf(self.stiffness_n_per_m):
             args += ['-p', 'object_rigid:=false',
                      '-p', f'object_stiffness_n_per_m:={self.stiffness_n_per_m}']
@@ -90,13 +110,13 @@ def _commands(case: ObjectCase, bag_dir: Path, storage: str) -> dict:
         'plant': [resolve_executable('plant_sim', 'plant'), '--ros-args', *case.plant_args()],
         'estimator': [resolve_executable('angle_estimator', 'estimator'), '--ros-args'],
         'grasp': [resolve_executable('operator_controller', 'grasp'), '--ros-args',
-                  '-p', f'force_limit_n:={FORCE_LIMIT_N}'],
+                  '-p', f'grasp.force_limit_n:={FORCE_LIMIT_N}'],
     }
 
 
 def run_case(case: ObjectCase, out_dir: Path, env: dict, storage: str = 'mcap',
              log=print) -> Path:
-    """Run one object case over DDS; returns its bag directory."""
+    """Run one object case over DDS; return its bag directory."""
     from std_msgs.msg import Bool, Float64
 
     from actuator_bringup.processes import ManagedProcess, stop_all
@@ -127,16 +147,16 @@ def run_case(case: ObjectCase, out_dir: Path, env: dict, storage: str = 'mcap',
                 raise RuntimeError(f'{case.name}: the graph did not come up (logs in {case_dir})')
             driver.publish_reference(0.0)
             driver.spin_for(0.2)
-        force_pub.publish(Float64(data=FORCE_STEPS_N[0]))
+        force_pub.publish(Float64(data=case.force_steps_n[0]))
         driver.publish_reference(case.contact_angle_rad + 1.0)
         grasp_pub.publish(Bool(data=True))
         deadline = time.monotonic() + 15.0
-        while not any(contact) and time.monotonic() < deadline:
+        while case.present and not any(contact) and time.monotonic() < deadline:
             driver.spin_for(0.05)
-        if not any(contact):
+        if case.present and not any(contact):
             log(f'[grasp {case.name}] no contact within 15 s')
         driver.spin_for(HOLD_S)
-        for force in FORCE_STEPS_N[1:]:
+        for force in case.force_steps_n[1:]:
             force_pub.publish(Float64(data=force))
             driver.spin_for(HOLD_S)
         driver.publish_reference(0.0)
@@ -152,7 +172,7 @@ def run_case(case: ObjectCase, out_dir: Path, env: dict, storage: str = 'mcap',
 
 
 def read_bag(bag_dir: Path) -> dict:
-    """Recorded topic -> (receive times [s], values) of the recorded Float64 / Bool topics."""
+    """Return recorded topic -> (receive times [s], values) of the Float64 / Bool topics."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
     out = {}
@@ -166,7 +186,7 @@ def read_bag(bag_dir: Path) -> dict:
 
 
 def metrics(data: dict) -> dict:
-    """The module docstring's figures from read_bag's arrays (SI units)."""
+    """Return the module docstring's figures from read_bag's arrays (SI units)."""
     tf, ff = data[topics.GRIP_FORCE_TRUE]
     tc, cc = data[topics.CONTACT]
     te, fe = data[topics.GRIP_FORCE]
@@ -200,7 +220,7 @@ def metrics(data: dict) -> dict:
 
 
 def write_outputs(case_dir: Path, data: dict, figures: dict) -> None:
-    """grasp.csv on the true force's times (the others held), metrics.json, grasp.png."""
+    """Write grasp.csv on the true force's times (the others held), metrics.json, grasp.png."""
     base, _ = data[topics.GRIP_FORCE_TRUE]
     columns = [topics.ANGLE, topics.ANGLE_TRUE, topics.PRESSURE_TRUE, topics.PRESSURE_CMD,
                topics.GRIP_FORCE_TRUE, topics.GRIP_FORCE, topics.CONTACT, topics.GRIP_FORCE_REF]
@@ -240,6 +260,32 @@ def write_outputs(case_dir: Path, data: dict, figures: dict) -> None:
     plt.close(fig)
 
 
+def free_metrics(data: dict) -> dict:
+    """Figures of a run without an object: contact never reported, the estimate's spread, tracking.
+
+    estimate_max_n: the largest published estimate (clipped at 0) while the
+    grasp is asked; tracking_error_rad: the largest |angle - reference| over
+    the last second before the release (the approach ramp has ended).
+    """
+    tc, cc = data[topics.CONTACT]
+    te, fe = data[topics.GRIP_FORCE]
+    tg, gg = data[topics.GRASP]
+    ta, ya = data[topics.ANGLE]
+    tr, rr = data[topics.ANGLE_REF]
+    start = tg[gg > 0.5][0]
+    release = tg[gg < 0.5][-1] if np.any(gg < 0.5) else ta[-1]
+    asked = (te >= start) & (te < release)
+    last = (ta >= release - 1.0) & (ta < release)
+    index = np.searchsorted(tr, ta[last], side='right') - 1   # held between its samples
+    reference = rr[np.clip(index, 0, len(rr) - 1)]
+    return {'contact_reported': bool(np.any(cc[(tc >= start) & (tc < release)] > 0.5)),
+            'estimate_max_n': float(fe[asked].max()) if asked.any() else math.nan,
+            'estimate_std_n': float(fe[asked].std()) if asked.any() else math.nan,
+            'tracking_error_rad': float(np.max(np.abs(ya[last] - reference))),
+            'reference_rad': float(reference[-1]),
+            'peak_command_pa': float(data[topics.PRESSURE_CMD][1].max())}
+
+
 def format_table(results: dict) -> str:
     lines = ['| object | contact delay [s] | worst settling ±5 % [s] | worst overshoot [% of step]'
              ' | worst estimate error [%] | peak true force [mN] | released |',
@@ -273,7 +319,9 @@ def main(args=None) -> int:
         for case in [c for c in CASES if not opts.case or c.name in opts.case]:
             bag_dir = run_case(case, out_dir, env, opts.storage)
             data = read_bag(bag_dir)
-            results[case.name] = figures = metrics(data)
+            figures = metrics(data) if case.present else free_metrics(data)
+            if case.present:
+                results[case.name] = figures
             write_outputs(bag_dir.parent, data, figures)
             print(f'[grasp {case.name}] bag, grasp.csv, metrics.json and grasp.png in '
                   f'{bag_dir.parent}', flush=True)

@@ -45,7 +45,10 @@ from actuator_ros_utils.qos import (REFERENCE_LATCHED_SUB_QOS, REFERENCE_SUB_QOS
 
 from .applied import BACK, LOST, STEP, AppliedMonitor
 from .controller import check_reference, make_controller, state_values
-from .node_parameters import SPECS, build_parameters, load_actuator_file, plausible_angle_limit_rad
+from .grasp import GRASP_MODE, MODE_SPECS
+from .grasp_mode import GraspMode, grasp_update_refused
+from .node_parameters import SPECS as LOOP_SPECS
+from .node_parameters import build_parameters, load_actuator_file, plausible_angle_limit_rad
 from .rest_levels import RestLevels, robustness_values
 from .scheduling import SampleTiming
 from .supervisor import STEP as STEP_VERDICT
@@ -56,6 +59,9 @@ SUMMARY = ('Operator-based nonlinear controller (robust right coprime factorizat
            'Sudani et al. 2018, Fig. 6), the paper loop or a baseline PI: actuator/angle + '
            'actuator/angle_ref -> actuator/pressure_cmd.')
 THROTTLE_S = 2.0
+#: The node's parameters: the control law's and, for mode grasp, grasp.* (declared in every
+#: mode, so that one YAML serves all).
+SPECS = LOOP_SPECS + MODE_SPECS
 #: Where appliers report the pressure they apply (the plant, a regulator driver).
 APPLIED_TOPICS = (topics.PRESSURE_TRUE, topics.PRESSURE_OUT, topics.PRESSURE_MEASURED)
 
@@ -88,7 +94,8 @@ class ControllerNode(Node):
         self._values = values = declare_parameters(self, SPECS, reject_unknown=reject_unknown)
         self._file_actuator = load_actuator_file(values)  # actuator_yaml is read-only
         self._params = build_parameters(values, self._file_actuator)
-        self._controller = make_controller(self._params)
+        self._grasp_mode = GraspMode(self, values) if values['mode'] == GRASP_MODE else None
+        self._controller = self._make_controller(self._params, values)
         self._reference = values['reference']
         self._last_angle = None
         self._last_command = SAFE_PRESSURE_PA
@@ -131,6 +138,16 @@ class ControllerNode(Node):
         return self._controller
 
     @property
+    def grasp_mode(self):
+        """The GraspMode of mode 'grasp' (grasp_mode.py), else None."""
+        return self._grasp_mode
+
+    def _make_controller(self, params, values):
+        if self._grasp_mode is None:
+            return make_controller(params)
+        return self._grasp_mode.controller(params, values)
+
+    @property
     def reference_rad(self) -> float:
         return self._reference
 
@@ -158,12 +175,14 @@ class ControllerNode(Node):
             return None
         values = dict(self._values, **updates)
         params = build_parameters(values, self._file_actuator)  # ValueError -> rejected
-        refused = refused_update(updates, params.actuator)
+        refused = refused_update(updates, params.actuator) or grasp_update_refused(
+            self._values, values) or (self._grasp_mode and self._grasp_mode.update_refused(
+                updates))
         if refused:
             return refused
         reference = values['reference'] if 'reference' in updates else self._reference
         check_reference(params, reference)  # the reference in force must stay valid
-        controller = make_controller(params)
+        controller = self._make_controller(params, values)
         if self._last_angle is not None and self.supervisor.state == RUNNING:
             controller.track(self._last_command, self._last_angle, reference)
         self._log_period(self.timing.watch.attach(controller))  # the period measured so far
@@ -212,7 +231,10 @@ class ControllerNode(Node):
         return verdict
 
     def _on_angle(self, msg: Float64):
-        self.angle_sample(msg.data)
+        if self._grasp_mode is not None:
+            self._grasp_mode.angle(msg.data)   # paired with its frame's pressure first
+        else:
+            self.angle_sample(msg.data)
 
     def angle_sample(self, angle_rad: float) -> None:
         """One measured angle [rad]: check it, run the control law, publish the command."""
@@ -348,6 +370,8 @@ class ControllerNode(Node):
                       **timing.values(self._values['sample_period_s']),
                       **self.applied.values(self._now_s()),
                       **robustness_values(self.rest, self._controller))
+        if self._grasp_mode is not None:
+            values.update(self._grasp_mode.values())
         return level, message, values
 
 

@@ -56,10 +56,11 @@ from typing import Callable, NamedTuple, Optional
 from actuator_model.grip import pressure_moment_per_pa_m3, tip_motion_m_per_rad
 from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_model.rig import SAFETY_CAP_PA
-from actuator_ros_utils.command_timeout import MAX_TIMEOUT_REASON, MAX_TIMEOUT_S
 from actuator_ros_utils.param_spec import ParamSpec, is_finite_real
 
-from .grip_estimator import GripForceEstimator
+from .controller import make_controller
+from .grip_estimator import SPECS as ESTIMATOR_SPECS
+from .grip_estimator import GripForceEstimator, estimator_parameters
 
 TRACK, APPROACH, GRIP, RELEASE = 'track', 'approach', 'grip', 'release'
 STATES = (TRACK, APPROACH, GRIP, RELEASE)
@@ -118,6 +119,7 @@ class GraspController:
         self.reset()
 
     def reset(self) -> None:
+        """Back to TRACK with nothing asked, the estimator uncalibrated, no events."""
         self.angle_controller.reset()
         self.estimator.reset()
         self.state = TRACK
@@ -132,17 +134,24 @@ class GraspController:
         self.limited = False
 
     # --- commands -------------------------------------------------------------------
+    @property
+    def asked(self) -> bool:
+        """Whether a grasp is asked (and not yet released or abandoned)."""
+        return self._grasp
+
     def grasp(self, on: bool) -> None:
         """Ask for a grasp (approach, grip) or a release."""
         self._grasp = bool(on)
 
     def set_force_ref(self, force_n: float) -> None:
+        """Set the force reference [N]; ValueError if it is not a finite number >= 0."""
         if not (is_finite_real(force_n) and force_n >= 0.0):
             raise ValueError(f'force reference must be a finite number >= 0 N, got {force_n!r}')
         self.force_ref_n = float(force_n)
 
     @property
     def force_command_n(self) -> float:
+        """The force regulated to [N]: the reference, at most the force limit."""
         return min(self.force_ref_n, self.params.force_limit_n)
 
     # --- model pieces ---------------------------------------------------------------
@@ -161,9 +170,7 @@ class GraspController:
     # --- one sample -----------------------------------------------------------------
     def update(self, angle_rad: float, pressure_pa: float, angle_ref_rad: float,
                dt_s: float) -> float:
-        """Measured angle [rad], chamber pressure [Pa], angle reference [rad], dt [s] ->
-        command.
-        """
+        """Return the command [Pa] for the angle [rad], pressure [Pa], reference [rad], dt [s]."""
         estimate = self.estimator.update(angle_rad, pressure_pa, dt_s)  # validates the inputs
         if not is_finite_real(angle_ref_rad):
             raise ValueError(f'angle reference must be a finite number, got {angle_ref_rad!r}')
@@ -226,6 +233,24 @@ class GraspController:
                 self.angle_controller.track(0.0, angle_rad, angle_ref_rad)
                 self._switch(TRACK, f'released at {angle_rad:.3g} rad after {waited:.2g} s')
 
+    def abandon(self, reason: str) -> None:
+        """Drop any grasp for a safe state the caller has entered (0 Pa sent by it).
+
+        The switch to TRACK is an event like any other (kept in `events`);
+        the angle controller and the estimator start afresh (the next grasp
+        calibrates again on its approach); the force reference is kept.
+        """
+        if self.state != TRACK:
+            self._switch(TRACK, reason)
+        self.angle_controller.reset()
+        self.estimator.reset()
+        self._grasp = False
+        self._ramp_rad = None
+        self._integral_pa = 0.0
+        self._contact_angle_rad = None
+        self.last_command_pa = 0.0
+        self.limited = False
+
     def _to_release(self, angle_rad, reason):
         self._grasp = False
         self._release_start_s = self._time_s
@@ -243,7 +268,7 @@ class GraspController:
 
 
 _G = GraspParameters()
-#: What `ros2 run operator_controller grasp` declares beyond the estimator's parameters.
+#: The grasp state machine's node parameters (the controller node declares them as grasp.*).
 SPECS = (
     ParamSpec('force_limit_n', _G.force_limit_n, 'No command asks for more force than this '
               '(by the calibrated model, at the present angle)', 'N', 1e-6, 0.1),
@@ -259,12 +284,6 @@ SPECS = (
               'rad', 0.01, 6.0),
     ParamSpec('release_timeout_s', _G.release_timeout_s, 'Release done after this long at the '
               'latest', 's', 0.1, 60.0),
-    ParamSpec('max_pressure_pa', _G.max_pressure_pa, 'The pressure limit: no command is ever '
-              'above it (nor above the angle controller\'s own clamp). Set at start-up only; '
-              'default the nominal actuator\'s rated limit; at most the 60 kPa safety cap',
-              'Pa', 1e3, SAFETY_CAP_PA, read_only=True),
-    ParamSpec('watchdog_timeout_s', 0.5, 'No angle for this long -> 0 Pa until angles are '
-              'back; ' + MAX_TIMEOUT_REASON, 's', 0.05, MAX_TIMEOUT_S),
 )
 
 
@@ -272,3 +291,108 @@ def grasp_parameters(values) -> GraspParameters:
     """GraspParameters from node parameter values (missing names: defaults)."""
     names = [f for f in GraspParameters.__dataclass_fields__]
     return GraspParameters(**{n: values.get(n, getattr(_G, n)) for n in names})
+
+
+#: The controller node's mode that runs GraspLoop.
+GRASP_MODE = 'grasp'
+#: Prefix of the grasp parameters on the controller node (YAML: a `grasp:` mapping).
+PREFIX = 'grasp.'
+#: Parameters the controller node already has under its own name (one fact, one place):
+#: the nominal model (youngs_modulus_pa, dead_zone_pa), the pressure limit (p_max_pa).
+_SHARED = ('youngs_modulus_pa', 'dead_zone_pa')
+#: What the controller node declares for its grasp mode: the estimator's and the state
+#: machine's parameters, prefixed.
+MODE_SPECS = tuple(replace(spec, name=PREFIX + spec.name)
+                   for spec in ESTIMATOR_SPECS + SPECS if spec.name not in _SHARED)
+
+
+def unprefixed(values) -> dict:
+    """Return {name: value} of the grasp.* entries of the node's `values`, prefix removed."""
+    return {name[len(PREFIX):]: value for name, value in values.items()
+            if name.startswith(PREFIX)}
+
+
+class GraspLoop:
+    """A GraspController behind the angle controllers' protocol: the controller's mode 'grasp'.
+
+    The node steps it as any controller (`update(angle_rad, reference_rad,
+    dt_s)`, `reset()`, `track(...)`, `set_sample_period(...)`), its
+    Supervisor, AppliedMonitor and clamp around it; the chamber pressure of
+    the angle's frame is set first (`pressure_pa`, operator_controller.grasp_mode
+    pairs them). The grasp's own dt is the period in force (the median of the
+    arrival intervals, which SampleTiming schedules), not one arrival
+    interval: over DDS a single interval jitters with the transport.
+    `reset()` (the node's safe state) abandons any grasp.
+    """
+
+    def __init__(self, params, grasp: GraspController):
+        self.params = params
+        self.grasp = grasp
+        self.pressure_pa = None
+        self.samples = 0
+
+    @property
+    def angle_controller(self):
+        """The angle controller of the approach and of plain tracking."""
+        return self.grasp.angle_controller
+
+    @property
+    def saturated(self) -> bool:
+        """Whether the last command was limited (force cap, clamp) or the angle loop saturated."""
+        return bool(self.grasp.limited or getattr(self.angle_controller, 'saturated', False))
+
+    @property
+    def period_s(self) -> float:
+        """The sample period in force [s]."""
+        return self.angle_controller.period_s
+
+    @property
+    def valid_period_range_s(self):
+        """The angle controller's verified periods [s] (the grasp was tuned at 10 Hz)."""
+        return self.angle_controller.valid_period_range_s
+
+    def set_sample_period(self, period_s: float) -> bool:
+        """Schedule the angle controller on period_s [s]; False outside its valid range."""
+        return self.angle_controller.set_sample_period(period_s)
+
+    def reset(self) -> None:
+        """Safe state: abandon any grasp (an event), start afresh."""
+        self.grasp.abandon('safe state of the controller node: grasp abandoned')
+
+    def track(self, command_pa: float, angle_rad: float, reference_rad: float) -> None:
+        """Bumpless start from command_pa [Pa] at angle_rad [rad] (angle tracking states)."""
+        if self.grasp.state in (TRACK, APPROACH):
+            self.angle_controller.track(command_pa, angle_rad, reference_rad)
+
+    def update(self, angle_rad: float, reference_rad: float, dt_s: float = None) -> float:
+        """Return the grasp's command [Pa] for the angle [rad] and the angle reference [rad]."""
+        if self.pressure_pa is None:
+            raise ValueError('no chamber pressure for this angle sample')
+        command = self.grasp.update(angle_rad, self.pressure_pa, reference_rad, self.period_s)
+        self.samples += 1
+        return command
+
+
+def check_grasp_values(values) -> None:
+    """Raise ValueError with the reason if the node's grasp.* `values` are not valid together."""
+    grasp_values = unprefixed(values)
+    estimator_parameters(grasp_values)
+    grasp_parameters(grasp_values)
+
+
+def make_grasp_loop(params, values, on_switch=None, previous: Optional[GraspLoop] = None):
+    """Return the GraspLoop for ControllerParameters `params` and the node's grasp.* `values`.
+
+    The approach's angle controller is the default law ('operator') with the
+    node's parameters; the estimator uses the node's nominal model; the
+    grasp's pressure limit is the node's clamp. ValueError if a value is
+    invalid. `previous`: its force reference carries over.
+    """
+    grasp_values = unprefixed(values)
+    estimator = GripForceEstimator(estimator_parameters(grasp_values, params.actuator))
+    grasp_params = grasp_parameters(grasp_values).replace(max_pressure_pa=params.max_pressure_pa)
+    controller = GraspController(make_controller(params.replace(mode='operator')), estimator,
+                                 grasp_params, on_switch)
+    if previous is not None:
+        controller.set_force_ref(previous.grasp.force_ref_n)
+    return GraspLoop(params, controller)

@@ -149,8 +149,10 @@ class GripForceEstimator:
 
     @property
     def armed(self) -> bool:
-        """Contact detection is on: not calibrating, or calibrated on at least arm_samples free
-        samples with the free curve known to arm_std_pa at the last angle (it stays on).
+        """Whether contact detection is on (once on, it stays on).
+
+        On when not calibrating, or once calibrated on at least arm_samples
+        free samples with the free curve known to arm_std_pa at the last angle.
         """
         p = self.params
         if not p.calibrate or self._armed:
@@ -296,11 +298,17 @@ SPECS = (
 )
 
 
-def estimator_parameters(values) -> GripEstimatorParameters:
-    """GripEstimatorParameters from node parameter values (missing names: defaults)."""
+def estimator_parameters(values, actuator: ActuatorParameters = None) -> GripEstimatorParameters:
+    """Return GripEstimatorParameters from node parameter values (missing names: defaults).
+
+    `actuator`, if given, is the nominal model (the controller node's, which
+    follows actuator_model.overrides); else Table 1 with youngs_modulus_pa
+    and dead_zone_pa of `values`.
+    """
     v = {spec.name: values.get(spec.name, spec.default) for spec in SPECS}
-    actuator = TABLE1.replace(youngs_modulus_pa=v['youngs_modulus_pa'],
-                              dead_zone_pa=v['dead_zone_pa'])
+    if actuator is None:
+        actuator = TABLE1.replace(youngs_modulus_pa=v['youngs_modulus_pa'],
+                                  dead_zone_pa=v['dead_zone_pa'])
     names = [f for f in GripEstimatorParameters.__dataclass_fields__ if f in v]
     return GripEstimatorParameters(actuator=actuator, **{name: v[name] for name in names})
 
@@ -327,7 +335,7 @@ class FramePairing:
         self.deferred = 0
 
     def pressure(self, t_s: float, pressure_pa: float):
-        """A pressure sample; returns (angle, pressure) of a waiting angle, else None."""
+        """Take a pressure sample; return (angle, pressure) of a waiting angle, else None."""
         self.pressure_pa, self.pressure_s = float(pressure_pa), float(t_s)
         if self._waiting is None:
             return None
@@ -336,7 +344,7 @@ class FramePairing:
         return angle, self.pressure_pa
 
     def angle(self, t_s: float, angle_rad: float, period_s: float):
-        """An angle sample; returns (angle, pressure) to use now, or None (it waits)."""
+        """Take an angle sample; return (angle, pressure) to use now, or None (it waits)."""
         if self.pressure_s is not None and t_s - self.pressure_s <= self.fresh_fraction * period_s:
             return float(angle_rad), self.pressure_pa
         self._waiting = (float(angle_rad), float(t_s))

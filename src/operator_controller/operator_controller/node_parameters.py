@@ -86,8 +86,9 @@ _STIFFNESS_LOW, _STIFFNESS_HIGH = StiffnessEstimator.STIFFNESS_RANGE
 SPECS = (
     _spec('mode', 'Control law: operator (the paper\'s loop, Figs. 6-7: A = 0, B = D^-1, 2-DOF '
           'C), inverse_adaptive (model-inverse feed-forward with lag predictor and online '
-          'adaptation), paper_loop (Fig. 6 sampled literally), pi, linearised_pi',
-          choices=MODES),
+          'adaptation), paper_loop (Fig. 6 sampled literally), pi, linearised_pi; grasp '
+          '(operator for the approach, then grip force control: grasp.*, docs/grip.md; '
+          'start-up only)', choices=MODES),
     # --- operator: C of eq. (21) on e~_1 = M(Z(r)) - Z(y) [Pa] ---------------------------
     _spec('tracking_kp', 'operator: proportional gain of C (eq. 21) on the effective-pressure '
           'error', '1', 0.0, 10.0),

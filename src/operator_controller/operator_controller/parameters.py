@@ -29,6 +29,9 @@ each law reads its own fields:
 * 'linearised_pi' (LinearisedPI: PI on the linearised angle Z(y) with a
   fixed model feed-forward and anti-windup): linearised_kp,
   linearised_ki_per_s, linearised_feedforward_gain.
+* 'grasp' (grasp.GraspLoop: approach with the 'operator' law and its
+  fields, contact, force regulation, release; its own parameters are the
+  controller node's grasp.*, docs/grip.md).
 
 All share period_s (the camera period, replaced at run time through
 set_sample_period) and the command clamp [p_min_pa, max_pressure_pa].
@@ -50,7 +53,7 @@ from .predictor import LagModel
 from .stiffness import StiffnessEstimator
 
 
-MODES = ('operator', 'inverse_adaptive', 'paper_loop', 'pi', 'linearised_pi')
+MODES = ('operator', 'inverse_adaptive', 'paper_loop', 'pi', 'linearised_pi', 'grasp')
 
 #: Sample periods [s] over which each law was verified headless on the
 #: staircase (docs/controller.md, section 9): the operator controller meets
@@ -58,7 +61,7 @@ MODES = ('operator', 'inverse_adaptive', 'paper_loop', 'pi', 'linearised_pi')
 #: behave as at 10 Hz from 8 to 100 Hz and degrade or diverge below 8 Hz.
 VALID_PERIOD_RANGE_S = {'operator': (0.01, 0.125), 'inverse_adaptive': (0.004, 0.25),
                         'paper_loop': (0.01, 0.125), 'pi': (0.01, 0.125),
-                        'linearised_pi': (0.01, 0.125)}
+                        'linearised_pi': (0.01, 0.125), 'grasp': (0.01, 0.125)}
 
 #: The paper loop's inner loop contracts per sample iff K D'(N^-1(r)) > 1/2
 #: (docs/controller.md, section 4): k_ratio must be above this (exclusive).
