@@ -16,6 +16,10 @@
 
 Usage (workspace sourced, e.g. via scripts/benchmarks.sh):
     python benchmarks/run_all.py [--only NAME ...] [--out docs/BENCHMARKS.md]
+
+Without --only the file is rewritten from this run alone; with --only the
+sections of the benchmarks that ran replace their former versions and the
+other sections stay, each with the date it was measured.
 """
 
 import argparse
@@ -24,6 +28,7 @@ import importlib.util
 import os
 import pathlib
 import platform
+import re
 import sys
 import traceback
 
@@ -57,30 +62,76 @@ def _fmt(value: float) -> str:
     return 'n/a' if value != value else f'{value:.4g}'
 
 
-def write_markdown(report: Report, path: pathlib.Path, failures: list) -> None:
-    lines = ['# Benchmarks', '',
-             'Written by `scripts/benchmarks.sh` (`benchmarks/run_all.py`); do not edit by hand.',
-             'Every ratio compares two figures measured in the same run.', '',
-             f'- Date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC',
-             f'- Machine: {_machine()}', '']
-    sections = []
-    for row in report.rows:
-        if row.section not in sections:
-            sections.append(row.section)
-    for section in sections:
-        lines += [f'## {section}', '',
-                  '| metric | median | baseline (same run) | ratio | target | met |',
+def _render_section(report: Report, section: str, stamp: str) -> list:
+    """Return the markdown lines of one section of this run: its table, notes and texts."""
+    lines = [f'## {section}', '', f'Measured {stamp} UTC.', '']
+    rows = [row for row in report.rows if row.section == section]
+    if rows:
+        lines += ['| metric | median | baseline (same run) | ratio | target | met |',
                   '|---|---|---|---|---|---|']
-        for row in report.rows:
-            if row.section != section:
-                continue
+        for row in rows:
             baseline = (f'{row.baseline}: {_fmt(row.baseline_value)} {row.unit}'
                         if row.baseline else '')
             met = '' if row.met is None else ('yes' if row.met else '**no**')
             lines.append(f'| {row.metric} | {_fmt(row.value)} {row.unit} | {baseline} | '
                          f'{_fmt(row.ratio) if row.baseline else ""} | {row.target} | {met} |')
-        notes = [row.note for row in report.rows if row.section == section and row.note]
+        notes = [row.note for row in rows if row.note]
         lines += [''] + [f'- {note}' for note in notes] + ([''] if notes else [])
+    for name, markdown in report.texts:
+        if name == section:
+            lines += markdown.split('\n') + ['']
+    return lines
+
+
+def parse_sections(text: str) -> list:
+    """Split a BENCHMARKS.md into [(section name, lines)] in file order.
+
+    A section written before sections carried their own date gets the file's
+    former `- Date:` line as its `Measured ...` line, so that every kept
+    figure still says when it was measured.
+    """
+    date = re.search(r'^- Date: (.+?) UTC$', text, re.MULTILINE)
+    sections, current = [], None
+    for line in text.split('\n'):
+        if line.startswith('## '):
+            current = (line[3:].strip(), [line])
+            sections.append(current)
+        elif current is not None:
+            current[1].append(line)
+    for name, lines in sections:
+        if date and not any(line.startswith('Measured ') for line in lines[:4]):
+            lines[1:1] = ['', f'Measured {date.group(1)} UTC.']
+        while lines and not lines[-1].strip():
+            lines.pop()
+        lines.append('')
+    return [(name, lines) for name, lines in sections if name != 'Failed benchmarks']
+
+
+def write_markdown(report: Report, path: pathlib.Path, failures: list,
+                   keep_others: bool = False) -> None:
+    """Write the run's sections to path; with keep_others, keep the file's other sections.
+
+    Sections of this run replace the same-named sections in place; new ones are
+    appended. Each section says when it was measured, and each ratio compares
+    figures of one run.
+    """
+    stamp = f'{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M}'
+    fresh = {name: _render_section(report, name, stamp) for name in report.sections()}
+    kept = parse_sections(path.read_text(encoding='utf-8')) if keep_others and path.exists() \
+        else []
+    body, done = [], set()
+    for name, lines in kept:
+        body += fresh.get(name, lines)
+        done.add(name)
+    for name in report.sections():
+        if name not in done:
+            body += fresh[name]
+    lines = ['# Benchmarks', '',
+             'Written by `scripts/benchmarks.sh` (`benchmarks/run_all.py`); do not edit by hand.',
+             '`--only NAME ...` reruns some benchmarks and keeps the other sections. Every',
+             'section says when it was measured; every ratio compares two figures measured',
+             'in the same run.', '',
+             f'- Machine: {_machine()}', ''] + body
     if failures:
         lines += ['## Failed benchmarks', ''] + [f'- `{name}`: {err}' for name, err in failures]
         lines.append('')
@@ -106,7 +157,7 @@ def main(argv=None) -> int:
         except Exception as exc:  # one failing benchmark must not hide the others
             traceback.print_exc()
             failures.append((name, f'{type(exc).__name__}: {exc}'))
-    write_markdown(report, pathlib.Path(args.out), failures)
+    write_markdown(report, pathlib.Path(args.out), failures, keep_others=bool(args.only))
     print(f'wrote {args.out}')
     return 1 if failures else 0
 

@@ -134,3 +134,48 @@ def test_jpeg_hop_roles_between_two_processes(benchlib_on_path):
     latencies = dds.json_out(sub, 60)['latencies_ms']
     assert sent['published'] == 10 and 1_000 < sent['bytes'] < 640 * 480 * 3
     assert len(latencies) == 10 and all(lat > 0.0 for lat in latencies)
+
+
+def _run_all(benchlib_on_path):
+    return _load(BENCHMARKS / 'run_all.py')
+
+
+def test_run_all_only_replaces_the_sections_it_ran(benchlib_on_path, tmp_path):
+    run_all = _run_all(benchlib_on_path)
+    from benchlib import Report
+    path = tmp_path / 'BENCHMARKS.md'
+    path.write_text('# Benchmarks\n\n- Date: 2026-01-02 03:04 UTC\n- Machine: old\n\n'
+                    '## kept\n\n| metric |\n|---|\n| old kept row |\n\n'
+                    '## rerun\n\n| metric |\n|---|\n| old rerun row |\n', encoding='utf-8')
+    report = Report()
+    report.add('rerun', 'new figure', 2.0, 's', baseline='base', baseline_value=4.0)
+    report.add('added', 'other figure', 1.0, 'ms', note='a note')
+    report.text('added', '| a | b |\n|---|---|\n| 1 | 2 |')
+    run_all.write_markdown(report, path, [], keep_others=True)
+    text = path.read_text(encoding='utf-8')
+    names = [line[3:] for line in text.split('\n') if line.startswith('## ')]
+    assert names == ['kept', 'rerun', 'added']
+    kept = text[text.index('## kept'):text.index('## rerun')]
+    assert 'Measured 2026-01-02 03:04 UTC.' in kept and 'old kept row' in kept
+    rerun = text[text.index('## rerun'):text.index('## added')]
+    assert 'old rerun row' not in rerun and '| new figure | 2 s | base: 4 s | 0.5 |' in rerun
+    assert 'Measured 2026-01-02' not in rerun and 'Measured ' in rerun
+    added = text[text.index('## added'):]
+    assert '- a note' in added and '| 1 | 2 |' in added
+    assert '- Date:' not in text
+    # written again from the same run, the file does not change (the dates stay per section)
+    run_all.write_markdown(Report(), path, [], keep_others=True)
+    assert path.read_text(encoding='utf-8').split('## ', 1)[1] == text.split('## ', 1)[1]
+
+
+def test_run_all_without_only_writes_this_run_alone(benchlib_on_path, tmp_path):
+    run_all = _run_all(benchlib_on_path)
+    from benchlib import Report
+    path = tmp_path / 'BENCHMARKS.md'
+    path.write_text('# Benchmarks\n\n## stale\n\nold\n', encoding='utf-8')
+    report = Report()
+    report.add('fresh', 'figure', 1.0, 's')
+    run_all.write_markdown(report, path, [('broken', 'ValueError: x')])
+    text = path.read_text(encoding='utf-8')
+    assert '## stale' not in text and '## fresh' in text
+    assert '## Failed benchmarks' in text and '`broken`: ValueError: x' in text

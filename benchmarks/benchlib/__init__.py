@@ -64,6 +64,20 @@ class Row:
 @dataclass
 class Report:
     rows: list = field(default_factory=list)
+    texts: list = field(default_factory=list)   # (section, markdown) in the order added
+
+    def text(self, section, markdown):
+        """Add a free-form markdown block (a table, a paragraph) to a section of this run."""
+        self.texts.append((section, markdown.strip('\n')))
+        print(f'  {section}: text block, {markdown.count(chr(10)) + 1} lines', flush=True)
+
+    def sections(self) -> list:
+        """Return the sections this run wrote into, in the order they first appear."""
+        names = []
+        for name in [row.section for row in self.rows] + [sec for sec, _ in self.texts]:
+            if name not in names:
+                names.append(name)
+        return names
 
     def add(self, section, metric, value, unit, baseline='', baseline_value=float('nan'),
             target='', met=None, note=''):
