@@ -12,20 +12,25 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""A grasp over DDS: plant (with an object), angle estimator and grasp node as processes.
+"""Grasps over DDS: plant (with an object), angle estimator and the controller in mode grasp.
 
 The real executables, as a user starts them: `plant_sim plant` with a rigid
 disc the tip meets head-on at 2 rad and a 10 Hz camera, `angle_estimator
-estimator` on its images, `operator_controller grasp` on the estimated angle
-and the plant's chamber pressure. The test publishes the angle reference,
-the force set points and the grasp switch, and records the true contact
-force (plant/grip_force_true), the estimate and the contact flag.
+estimator` on its images, and `operator_controller grasp` (or `controller
+--ros-args -p mode:=grasp`, the same node) on the estimated angle and the
+plant's chamber pressure. The test publishes the angle reference, the force
+set points and the grasp switch, and records the true contact force
+(plant/grip_force_true), the estimate, the contact flag, the commands and
+the chamber pressure.
 
-Bounds: contact within 0.3 s of touch (touch = the first true-force sample
-> 0; both sampled at 10 Hz, so the figure has a 0.1 s resolution), each
-force step within +-5 % after 1.0 s, the estimate within 10 % of the true
-force, no command above the force limit's pressure (the true force stays
-under the limit), released to 0 N. Figures printed (docs/grip.md).
+The grasp: contact within 0.3 s of touch (touch = the first true-force
+sample > 0; both sampled at 10 Hz, so the figure has a 0.1 s resolution),
+each force step within +-5 % after 1.0 s, the estimate within 10 % of the
+true force, a set point above the force limit held at the limit, released to
+0 N. The safety cases of docs/safety.md in grasp mode: the controller killed
+(SIGKILL) or stopped (SIGINT) mid-grip, the estimator killed mid-grip, the
+object removed mid-grip. In every run every command is in [0, p_max_pa].
+Figures printed (docs/grip.md).
 """
 
 import math
@@ -40,6 +45,7 @@ from std_msgs.msg import Bool, Float64
 
 from actuator_model import TABLE1
 from actuator_model.grip import head_on_disc
+from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_ros_utils.executables import resolve_executable
 from testkit import stop_process
 from actuator_ros_utils.qos import REFERENCE_PUB_QOS, STATE_PUB_QOS, STATE_SUB_QOS
@@ -48,92 +54,138 @@ pytestmark = pytest.mark.process
 
 FORCE_STEPS_N = (0.3e-3, 0.5e-3)
 HOLD_S = 3.0
-FORCE_LIMIT_N = 0.8e-3
+FORCE_LIMIT_N = 0.5e-3
+#: A set point above the force limit: the grasp holds the limit.
+ABOVE_LIMIT_N = 0.7e-3
+CONTACT_RAD = 2.0
+#: The controller node in grasp mode, either way it can be started.
+GRASP = ('operator_controller', 'grasp')
+CONTROLLER_IN_GRASP_MODE = ('operator_controller', 'controller', '-p', 'mode:=grasp')
 
 
-def _commands(namespace):
-    obj = head_on_disc(2.0, 1e-3, TABLE1.length_m)
+def _commands(namespace, controller=GRASP):
+    obj = head_on_disc(CONTACT_RAD, 1e-3, TABLE1.length_m)
     ns = ['-r', f'__ns:={namespace}']
+    package, executable, *extra = controller
     return {
         'plant': [resolve_executable('plant_sim', 'plant'), '--ros-args', *ns,
                   '-p', 'object_enabled:=true', '-p', f'object_along_m:={obj.centre_along_m}',
                   '-p', f'object_lateral_m:={obj.centre_lateral_m}',
                   '-p', f'object_radius_m:={obj.radius_m}'],
         'estimator': [resolve_executable('angle_estimator', 'estimator'), '--ros-args', *ns],
-        'grasp': [resolve_executable('operator_controller', 'grasp'), '--ros-args', *ns,
-                  '-p', f'force_limit_n:={FORCE_LIMIT_N}'],
+        'grasp': [resolve_executable(package, executable), '--ros-args', *ns, *extra,
+                  '-p', f'grasp.force_limit_n:={FORCE_LIMIT_N}'],
     }
 
 
 class _Record:
     def __init__(self, node, namespace):
         self.true, self.estimate, self.contact, self.commands = [], [], [], []
+        self.pressures, self.angles = [], []
         for topic, kind, store in (('plant/grip_force_true', Float64, self.true),
                                    ('actuator/grip_force', Float64, self.estimate),
                                    ('actuator/contact', Bool, self.contact),
-                                   ('actuator/pressure_cmd', Float64, self.commands)):
+                                   ('actuator/pressure_cmd', Float64, self.commands),
+                                   ('plant/pressure', Float64, self.pressures),
+                                   ('plant/angle_true', Float64, self.angles)):
             node.create_subscription(kind, f'{namespace}/{topic}', lambda m, s=store: s.append(
                 (time.monotonic(), float(m.data))), STATE_SUB_QOS)
 
     @staticmethod
-    def between(samples, start, end):
+    def between(samples, start, end=math.inf):
         return [(t, v) for t, v in samples if start <= t < end]
 
 
+class _Graph:
+    """The three processes in one namespace and the probe's publishers."""
+
+    def __init__(self, ros_context, tmp_path, namespace, controller=GRASP):
+        import rclpy
+        self.context, executor, self.spin_until = ros_context
+        self.node = rclpy.create_node('grasp_dds_probe', context=self.context)
+        executor.add_node(self.node)
+        self.namespace, self.tmp_path = namespace, tmp_path
+        self.record = _Record(self.node, namespace)
+        self.reference = self.node.create_publisher(
+            Float64, f'{namespace}/actuator/angle_ref', REFERENCE_PUB_QOS)
+        self.force_ref = self.node.create_publisher(
+            Float64, f'{namespace}/actuator/grip_force_ref', STATE_PUB_QOS)
+        self.grasp = self.node.create_publisher(Bool, f'{namespace}/actuator/grasp',
+                                                STATE_PUB_QOS)
+        self.processes, self.logs = {}, {}
+        for name, argv in _commands(namespace, controller).items():
+            self.logs[name] = open(tmp_path / f'{name}.log', 'w+')
+            self.processes[name] = subprocess.Popen(
+                argv, stdout=self.logs[name], stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL, env=dict(os.environ))
+
+    def ready(self):
+        record = self.record
+        self.reference.publish(Float64(data=0.0))
+        assert self.spin_until(lambda: len(record.commands) >= 10 and self.force_ref
+                               .get_subscription_count() and self.grasp
+                               .get_subscription_count(), 60.0), len(record.commands)
+
+    def grip(self, force_n):
+        """Grasp towards the contact angle + 1 rad; return once the true force is held."""
+        self.ready()
+        self.force_ref.publish(Float64(data=force_n))
+        self.reference.publish(Float64(data=CONTACT_RAD + 1.0))
+        self.grasp.publish(Bool(data=True))
+        true = self.record.true
+        assert self.spin_until(lambda: true and abs(true[-1][1] - force_n) < 0.05 * force_n,
+                               20.0), true[-3:]
+
+    def hold(self, seconds):
+        end = time.monotonic() + seconds
+        self.spin_until(lambda: time.monotonic() > end, seconds + 2.0)
+
+    def close(self, show=('grasp',)):
+        for process in self.processes.values():
+            stop_process(process)
+        for name, log in self.logs.items():
+            log.seek(0)
+            text = log.read()
+            log.close()
+            if name in show:
+                print(text[-3000:], file=sys.stderr)
+
+    def commands_in_limits(self):
+        values = [v for _, v in self.record.commands]
+        return values and all(0.0 <= v <= NOMINAL_RATED_PRESSURE_PA for v in values)
+
+
 def test_grasp_over_dds(ros_context, tmp_path):
-    import rclpy
-    context, executor, spin_until = ros_context
-    node = rclpy.create_node('grasp_dds_probe', context=context)
-    executor.add_node(node)
-    namespace = '/grip'
-    record = _Record(node, namespace)
-    reference = node.create_publisher(Float64, f'{namespace}/actuator/angle_ref',
-                                      REFERENCE_PUB_QOS)
-    force_ref = node.create_publisher(Float64, f'{namespace}/actuator/grip_force_ref',
-                                      STATE_PUB_QOS)
-    grasp = node.create_publisher(Bool, f'{namespace}/actuator/grasp', STATE_PUB_QOS)
-    processes, logs = {}, {}
+    graph = _Graph(ros_context, tmp_path, '/grip')
+    record = graph.record
     try:
-        for name, argv in _commands(namespace).items():
-            logs[name] = open(tmp_path / f'{name}.log', 'w+')
-            processes[name] = subprocess.Popen(argv, stdout=logs[name], stderr=subprocess.STDOUT,
-                                               stdin=subprocess.DEVNULL, env=dict(os.environ))
-        reference.publish(Float64(data=0.0))
-        assert spin_until(lambda: len(record.commands) >= 10 and force_ref
-                          .get_subscription_count() and grasp.get_subscription_count(), 60.0), \
-            len(record.commands)
-        force_ref.publish(Float64(data=FORCE_STEPS_N[0]))
-        reference.publish(Float64(data=3.0))
-        grasp.publish(Bool(data=True))
+        graph.ready()
+        graph.force_ref.publish(Float64(data=FORCE_STEPS_N[0]))
+        graph.reference.publish(Float64(data=CONTACT_RAD + 1.0))
+        graph.grasp.publish(Bool(data=True))
         start = time.monotonic()
-        assert spin_until(lambda: any(v > 0.5 for _, v in record.contact), 15.0), 'no contact'
+        assert graph.spin_until(lambda: any(v > 0.5 for _, v in record.contact), 15.0), \
+            'no contact'
         contact_s = next(t for t, v in record.contact if v > 0.5)
         touch_s = next(t for t, v in record.true if v > 0.0)
         step_times = [contact_s]
-        spin_until(lambda: time.monotonic() > contact_s + HOLD_S, HOLD_S + 2.0)
-        for force in FORCE_STEPS_N[1:]:
+        graph.hold(contact_s + HOLD_S - time.monotonic())
+        for force in (*FORCE_STEPS_N[1:], ABOVE_LIMIT_N):
             step_times.append(time.monotonic())
-            force_ref.publish(Float64(data=force))
-            spin_until(lambda: time.monotonic() > step_times[-1] + HOLD_S, HOLD_S + 2.0)
+            graph.force_ref.publish(Float64(data=force))
+            graph.hold(HOLD_S)
         release_s = time.monotonic()
-        reference.publish(Float64(data=0.0))
-        grasp.publish(Bool(data=False))
-        spin_until(lambda: time.monotonic() > release_s + 2.0, 4.0)
-        assert all(p.poll() is None for p in processes.values())
+        graph.reference.publish(Float64(data=0.0))
+        graph.grasp.publish(Bool(data=False))
+        graph.hold(2.0)
+        assert all(p.poll() is None for p in graph.processes.values())
     finally:
-        for process in processes.values():
-            stop_process(process)
-    for name, log in logs.items():
-        log.seek(0)
-        text = log.read()
-        log.close()
-        if name == 'grasp':
-            print(text[-3000:], file=sys.stderr)
+        graph.close()
     delay = contact_s - touch_s
     print(f'over DDS: approach {contact_s - start:.2f} s, contact {delay:.2f} s after touch',
           file=sys.stderr)
     ends = (*step_times[1:], release_s)
-    for force, begin, end in zip(FORCE_STEPS_N, step_times, ends):
+    for force, begin, end in zip((*FORCE_STEPS_N, FORCE_LIMIT_N), step_times, ends):
         true = np.array(_Record.between(record.true, begin, end))
         estimate = np.array(_Record.between(record.estimate, end - 0.5, end))
         settled = true[true[:, 0] >= begin + 1.0, 1]
@@ -145,62 +197,138 @@ def test_grasp_over_dds(ros_context, tmp_path):
         assert np.all(np.abs(settled - force) <= 0.05 * force), (force, settled)
         assert abs(estimate[:, 1].mean() - settled[-5:].mean()) <= 0.10 * force
     assert 0.0 <= delay <= 0.3 + 0.1, delay   # + one 10 Hz sample of the true force
-    assert max(v for _, v in record.true) <= FORCE_LIMIT_N
-    released = _Record.between(record.true, release_s + 1.5, math.inf)
+    # The set point above the limit is held at the limit (the estimate's model error aside).
+    assert max(v for _, v in record.true) <= 1.05 * FORCE_LIMIT_N
+    assert graph.commands_in_limits()
+    released = _Record.between(record.true, release_s + 1.5)
     assert released and all(v == 0.0 for _, v in released)
 
 
-def test_grasp_node_killed_mid_grip_vents_the_chamber(ros_context, tmp_path):
-    """SIGKILL of the grasp node while it holds 0.5 mN: the plant's command timeout (0.5 s)
-    brings the setpoint to 0 Pa; the chamber and the force follow.
+def _vented_after(record, since_s, held_pa):
+    """Seconds from since_s to the chamber below 1 % of held_pa with no force, less stalls."""
+    pressures = record.pressures
+    vented_s = pressures[-1][0] - since_s
+    # A starved plant (the loaded machine) publishes nothing for a while and checks its
+    # timeout late: that stall is the machine's, not the contract's.
+    after = [since_s] + [t for t, _ in pressures if t > since_s]
+    stall_s = max(0.0, max(b - a for a, b in zip(after, after[1:])) - 0.1)
+    return vented_s, stall_s
+
+
+def test_controller_in_grasp_mode_killed_mid_grip_vents_the_chamber(ros_context, tmp_path):
+    """SIGKILL of the controller (mode grasp) holding 0.5 mN: the chamber vents.
+
+    The plant's command timeout (0.5 s) brings the setpoint to 0 Pa; the
+    chamber and the force follow.
     """
-    import rclpy
-    context, executor, spin_until = ros_context
-    node = rclpy.create_node('grasp_kill_probe', context=context)
-    executor.add_node(node)
-    namespace = '/grip_kill'
-    record = _Record(node, namespace)
-    pressures = []
-    node.create_subscription(Float64, f'{namespace}/plant/pressure', lambda m: pressures.append(
-        (time.monotonic(), m.data)), STATE_SUB_QOS)
-    reference = node.create_publisher(Float64, f'{namespace}/actuator/angle_ref',
-                                      REFERENCE_PUB_QOS)
-    force_ref = node.create_publisher(Float64, f'{namespace}/actuator/grip_force_ref',
-                                      STATE_PUB_QOS)
-    grasp = node.create_publisher(Bool, f'{namespace}/actuator/grasp', STATE_PUB_QOS)
-    processes = {}
+    graph = _Graph(ros_context, tmp_path, '/grip_kill', CONTROLLER_IN_GRASP_MODE)
+    record = graph.record
     try:
-        for name, argv in _commands(namespace).items():
-            processes[name] = subprocess.Popen(argv, stdout=subprocess.DEVNULL,
-                                               stderr=subprocess.DEVNULL,
-                                               stdin=subprocess.DEVNULL, env=dict(os.environ))
-        reference.publish(Float64(data=0.0))
-        assert spin_until(lambda: len(record.commands) >= 10 and force_ref
-                          .get_subscription_count() and grasp.get_subscription_count(), 60.0)
-        force_ref.publish(Float64(data=0.5e-3))
-        reference.publish(Float64(data=3.0))
-        grasp.publish(Bool(data=True))
-        assert spin_until(lambda: record.true and abs(record.true[-1][1] - 0.5e-3) < 0.05e-3,
-                          20.0), record.true[-3:]
-        held_pa = pressures[-1][1]
-        processes['grasp'].kill()
+        graph.grip(0.5e-3)
+        held_pa = record.pressures[-1][1]
+        graph.processes['grasp'].kill()
         killed_s = time.monotonic()
-        processes['grasp'].wait(timeout=10.0)
-        assert spin_until(lambda: pressures[-1][1] < 0.01 * held_pa and record.true[-1][1] == 0.0,
-                          5.0), pressures[-3:]
-        vented_s = pressures[-1][0] - killed_s
+        graph.processes['grasp'].wait(timeout=10.0)
+        assert graph.spin_until(lambda: record.pressures[-1][1] < 0.01 * held_pa
+                                and record.true[-1][1] == 0.0, 5.0), record.pressures[-3:]
+        vented_s, stall_s = _vented_after(record, killed_s, held_pa)
         last_command_s = record.commands[-1][0] - killed_s
-        trace = [(round(t - killed_s, 3), round(p)) for t, p in pressures if t > killed_s]
-        # A starved plant (the loaded machine) publishes nothing for a while and checks its
-        # timeout late: that stall is the machine's, not the contract's.
-        after = [killed_s] + [t for t, _ in pressures if t > killed_s]
-        stall_s = max(0.0, max(b - a for a, b in zip(after, after[1:])) - 0.1)
     finally:
-        for process in processes.values():
-            stop_process(process)
-    print(f'grasp node killed holding {held_pa:.0f} Pa: chamber below 1 % and no force after '
-          f'{vented_s:.2f} s (last command {last_command_s:.2f} s, plant stalled '
-          f'{stall_s:.2f} s); chamber {trace}', file=sys.stderr)
+        graph.close(show=())
+    print(f'controller (mode grasp) killed holding {held_pa:.0f} Pa: chamber below 1 % and no '
+          f'force after {vented_s:.2f} s (last command {last_command_s:.2f} s, plant stalled '
+          f'{stall_s:.2f} s)', file=sys.stderr)
     # the plant's timeout 0.5 s + its 0.1 s check + 1 % of the 50 ms regulator lag (0.25 s)
-    # + one frame (0.1 s) = 0.95 s; measured 0.80-0.87 s (1.30 s with a 0.9 s plant stall)
+    # + one frame (0.1 s) = 0.95 s
     assert last_command_s < 0.2 and vented_s - stall_s <= 1.0
+    assert graph.commands_in_limits()
+
+
+def test_grasp_stopped_mid_grip_sends_zero(ros_context, tmp_path):
+    """SIGINT of the grasp node holding 0.5 mN: its last command is 0 Pa, the chamber follows."""
+    graph = _Graph(ros_context, tmp_path, '/grip_int')
+    record = graph.record
+    try:
+        graph.grip(0.5e-3)
+        held_pa = record.pressures[-1][1]
+        graph.processes['grasp'].send_signal(2)
+        stopped_s = time.monotonic()
+        assert graph.processes['grasp'].wait(timeout=10.0) == 0
+        assert graph.spin_until(lambda: record.commands[-1][1] == 0.0
+                                and record.pressures[-1][1] < 0.01 * held_pa, 5.0)
+        zero_s = next(t for t, v in record.commands if t >= stopped_s and v == 0.0) - stopped_s
+        vented_s, stall_s = _vented_after(record, stopped_s, held_pa)
+    finally:
+        graph.close(show=())
+    print(f'grasp stopped (SIGINT) holding {held_pa:.0f} Pa: 0 Pa on the wire after '
+          f'{zero_s:.3f} s, chamber below 1 % after {vented_s:.2f} s', file=sys.stderr)
+    # 0 Pa is sent at once on the stop (run_node's on_shutdown); the chamber follows with the
+    # regulator's lag (1 % after 5 time constants, 0.25 s) and a frame or two.
+    assert zero_s < 1.0 and vented_s - stall_s <= 1.0
+    assert graph.commands_in_limits()
+
+
+def test_estimator_killed_mid_grip_the_watchdog_sends_zero(ros_context, tmp_path):
+    """SIGKILL of the angle estimator while the grasp holds 0.5 mN: 0 Pa from the watchdog.
+
+    The controller's watchdog (0.5 s without an angle) sends 0 Pa; the
+    chamber follows.
+    """
+    graph = _Graph(ros_context, tmp_path, '/grip_blind')
+    record = graph.record
+    try:
+        graph.grip(0.5e-3)
+        held_pa = record.pressures[-1][1]
+        graph.processes['estimator'].kill()
+        killed_s = time.monotonic()
+        graph.processes['estimator'].wait(timeout=10.0)
+        assert graph.spin_until(lambda: record.commands[-1][1] == 0.0
+                                and record.pressures[-1][1] < 0.01 * held_pa, 5.0)
+        zero_s = next(t for t, v in record.commands if t >= killed_s and v == 0.0) - killed_s
+        assert graph.processes['grasp'].poll() is None
+    finally:
+        graph.close()
+    print(f'estimator killed mid-grip: 0 Pa from the controller after {zero_s:.2f} s',
+          file=sys.stderr)
+    # the watchdog's 0.5 s + its timer (0.1 s) + the last angle's age (one 0.1 s frame)
+    assert zero_s <= 0.5 + 0.1 + 0.1 + 0.3   # + 0.3 s for a loaded machine's callbacks
+    assert graph.commands_in_limits()
+
+
+def test_object_removed_mid_grip_no_runaway(ros_context, tmp_path):
+    """The object vanishes while the grasp holds 0.3 mN: no runaway to the limit.
+
+    (The plant's parameter object_enabled goes false.) The contact is lost,
+    the grasp vents and goes back to tracking the angle reference; no command
+    runs to the pressure limit, the angle ends at the reference.
+    """
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    graph = _Graph(ros_context, tmp_path, '/grip_gone')
+    record = graph.record
+    try:
+        graph.grip(0.3e-3)
+        client = AsyncParameterClient(graph.node, f'{graph.namespace}/plant')
+        assert client.wait_for_services(10.0)
+        future = client.set_parameters([Parameter('object_enabled', value=False)])
+        assert graph.spin_until(future.done, 10.0) and future.result().results[0].successful
+        removed_s = time.monotonic()
+        graph.hold(6.0)
+        assert all(p.poll() is None for p in graph.processes.values())
+    finally:
+        graph.close()
+    after = _Record.between(record.commands, removed_s)
+    lost_s = next(t for t, v in _Record.between(record.contact, removed_s) if v < 0.5)
+    vent_s = next(t for t, v in after if v == 0.0)
+    angles = [v for _, v in _Record.between(record.angles, removed_s)]
+    peak_pa = max(v for _, v in after)
+    print(f'object removed mid-grip: contact lost after {lost_s - removed_s:.2f} s, 0 Pa after '
+          f'{vent_s - removed_s:.2f} s; afterwards peak command {peak_pa:.0f} Pa (limit '
+          f'{NOMINAL_RATED_PRESSURE_PA:.0f} Pa), angle {max(angles):.2f} rad at most, '
+          f'{angles[-1]:.2f} rad at the end (reference {CONTACT_RAD + 1.0:g} rad)',
+          file=sys.stderr)
+    assert lost_s - removed_s <= 1.0 and vent_s - removed_s <= 1.0
+    # No runaway: below the limit, and back to tracking the reference.
+    assert peak_pa < 0.95 * NOMINAL_RATED_PRESSURE_PA
+    assert abs(angles[-1] - (CONTACT_RAD + 1.0)) < 0.1
+    assert graph.commands_in_limits()

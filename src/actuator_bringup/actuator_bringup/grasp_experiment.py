@@ -56,6 +56,8 @@ from actuator_ros_utils import topics
 FORCE_STEPS_N = (0.2e-3, 0.4e-3, 0.6e-3, 0.3e-3)
 HOLD_S = 2.5
 FORCE_LIMIT_N = 1.0e-3
+#: Free samples above this angle count for the no-contact noise (docs/grip.md) [rad].
+FREE_ANGLE_RAD = 0.3
 RECORDED = (topics.ANGLE, topics.ANGLE_REF, topics.ANGLE_TRUE, topics.PRESSURE_TRUE,
             topics.PRESSURE_CMD, topics.GRIP_FORCE_TRUE, topics.GRIP_FORCE, topics.CONTACT,
             topics.GRIP_FORCE_REF,
@@ -263,9 +265,12 @@ def write_outputs(case_dir: Path, data: dict, figures: dict) -> None:
 def free_metrics(data: dict) -> dict:
     """Figures of a run without an object: contact never reported, the estimate's spread, tracking.
 
-    estimate_max_n: the largest published estimate (clipped at 0) while the
-    grasp is asked; tracking_error_rad: the largest |angle - reference| over
-    the last second before the release (the approach ramp has ended).
+    estimate_max_n, estimate_std_n: the largest published estimate (clipped
+    at 0) and its spread while the grasp is asked and the last angle is at
+    least FREE_ANGLE_RAD (docs/grip.md's noise floor: above the dead zone's
+    edge, where the estimator has calibrated); tracking_error_rad: the
+    largest |angle - reference| over the last second before the release
+    (the approach ramp has ended).
     """
     tc, cc = data[topics.CONTACT]
     te, fe = data[topics.GRIP_FORCE]
@@ -274,7 +279,8 @@ def free_metrics(data: dict) -> dict:
     tr, rr = data[topics.ANGLE_REF]
     start = tg[gg > 0.5][0]
     release = tg[gg < 0.5][-1] if np.any(gg < 0.5) else ta[-1]
-    asked = (te >= start) & (te < release)
+    angle_index = np.clip(np.searchsorted(ta, te, side='right') - 1, 0, len(ta) - 1)
+    asked = (te >= start) & (te < release) & (ya[angle_index] >= FREE_ANGLE_RAD)
     last = (ta >= release - 1.0) & (ta < release)
     index = np.searchsorted(tr, ta[last], side='right') - 1   # held between its samples
     reference = rr[np.clip(index, 0, len(rr) - 1)]
