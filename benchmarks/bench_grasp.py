@@ -14,7 +14,7 @@
 
 """Grasp over DDS at a 10 Hz camera: objects soft to rigid across the reach, E and dead zone off.
 
-    python benchmarks/bench_grasp.py [--case NAME ...]    (or run_all.py --only grasp)
+    python benchmarks/bench_grasp.py [--case NAME ...] [--out DIR]   (or run_all.py --only grasp)
 
 Every case is one `experiment --scenario grasp` run (actuator_bringup.grasp_experiment:
 plant with the object, angle estimator, the controller node in mode grasp
@@ -39,6 +39,9 @@ CONTACT_LIMIT_S = 0.3
 SETTLE_LIMIT_S = 1.0
 OVERSHOOT_LIMIT = 0.10
 ESTIMATE_LIMIT = 0.10
+#: The no-contact bound of docs/grip.md section 7: the largest |estimate| of the headless
+#: free approaches above 0.3 rad over E x0.8-1.2 and the dead zone +-1 kPa [N].
+FREE_LIMIT_N = 11.3e-6
 
 
 def cases():
@@ -120,6 +123,7 @@ def worst(m: dict):
 
 def report_rows(report, results: dict, load_before: str, load_after: str) -> None:
     """Add the rows (the worst over the object cases, the no-object case) and the table."""
+    from actuator_bringup.grasp_experiment import FREE_ANGLE_RAD
     present = {n: m for n, (c, m) in results.items() if c.present and not isinstance(m, dict)}
     figures = {n: m for n, (c, m) in results.items() if c.present and isinstance(m, dict)}
     note = (f'{len(figures)} object cases over DDS ({", ".join(figures)}); load average '
@@ -150,11 +154,13 @@ def report_rows(report, results: dict, load_before: str, load_after: str) -> Non
             report.add(SECTION, f'{name}: run failed', math.nan, '', target='a run', met=False,
                        note=f'{name}: {m}')
             continue
-        report.add(SECTION, f'{name}: largest published estimate', 1e6 * m['estimate_max_n'],
-                   'µN', target='< contact_on_n 30 µN', met=m['estimate_max_n'] < 30e-6,
-                   note=(f'{name}: no object; contact reported: '
-                         f"{'yes' if m['contact_reported'] else 'no'}; estimate spread "
-                         f"{1e6 * m['estimate_std_n']:.1f} µN (clipped at 0)"))
+        report.add(SECTION, f'{name}: largest published estimate above {FREE_ANGLE_RAD:g} rad',
+                   1e6 * m['estimate_max_n'], 'µN', target=f'<= {1e6 * FREE_LIMIT_N:g} µN',
+                   met=m['estimate_max_n'] <= FREE_LIMIT_N,
+                   note=(f'{name}: no object (the grasp asked, towards 3 rad); contact '
+                         f"reported: {'yes' if m['contact_reported'] else 'no'}; spread of "
+                         f"the published estimate {1e6 * m['estimate_std_n']:.2f} µN (it is "
+                         f"clipped at 0); peak command {m['peak_command_pa'] / 1e3:.2f} kPa"))
         report.add(SECTION, f'{name}: |angle - reference| over the last 1 s of the hold',
                    m['tracking_error_rad'], 'rad', target='< 0.05 rad (angle tracking)',
                    met=m['tracking_error_rad'] < 0.05 and not m['contact_reported'])
@@ -162,12 +168,19 @@ def report_rows(report, results: dict, load_before: str, load_after: str) -> Non
         report.text(SECTION, table(results))
 
 
-def run(report, names=None) -> None:
-    """run_all's entry: run every case (or those named) and add the rows to `report`."""
+def run(report, names=None, out=None) -> None:
+    """run_all's entry: run every case (or those named) and add the rows to `report`.
+
+    out: a directory to keep each case's bag and logs in (default: a
+    temporary one, removed).
+    """
     selected = [c for c in cases() if not names or c.name in names]
     before = _load()
-    with tempfile.TemporaryDirectory(prefix='bench_grasp_') as tmp:
-        results = run_cases(selected, Path(tmp))
+    if out is not None:
+        results = run_cases(selected, Path(out))
+    else:
+        with tempfile.TemporaryDirectory(prefix='bench_grasp_') as tmp:
+            results = run_cases(selected, Path(tmp))
     report_rows(report, results, before, _load())
 
 
@@ -177,9 +190,10 @@ def main(argv=None) -> int:
     from benchlib import Report
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--case', action='append', help='only this case (repeatable)')
+    parser.add_argument('--out', help='keep the runs\' outputs in this directory')
     args = parser.parse_args(argv)
     report = Report()
-    run(report, args.case)
+    run(report, args.case, args.out)
     for section, markdown in getattr(report, 'texts', []):
         print(markdown)
     return 0

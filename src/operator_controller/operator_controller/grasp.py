@@ -20,11 +20,15 @@ GraspController sits on an angle controller of the package's protocol
 returns) and a GripForceEstimator (grip_estimator.py). States:
 
 * TRACK: plain angle tracking of the angle reference (no grasp asked); the
-  estimator runs and reports, nothing switches on it.
+  estimator runs and reports, nothing switches on it, and it does not
+  calibrate (the steps of plain tracking are pressure transients its lag
+  alignment does not model: over DDS a start-up step taught it a 1.35 kPa
+  offset, 0.14 mN).
 * APPROACH (grasp asked): angle tracking of a reference ramped from the
   angle at the start towards the angle reference at approach_rate_rad_s (a
   step would drive the body into the object at full pressure). The
-  estimator calibrates the free curve on the way (docs/grip.md).
+  estimator calibrates the free curve on the way (docs/grip.md), and only
+  here.
 * GRIP (the estimator sees contact): force regulation,
       u = p_free(y) + F_c h(y) / G + I,    I += (F_c - F^) h(y) / G * dt / T_i,
   p_free the estimator's calibrated free curve, F_c = min(F_ref, force limit)
@@ -171,7 +175,9 @@ class GraspController:
     def update(self, angle_rad: float, pressure_pa: float, angle_ref_rad: float,
                dt_s: float) -> float:
         """Return the command [Pa] for the angle [rad], pressure [Pa], reference [rad], dt [s]."""
-        estimate = self.estimator.update(angle_rad, pressure_pa, dt_s)  # validates the inputs
+        # validates the inputs; the free curve is learnt on the approach only (module doc)
+        estimate = self.estimator.update(angle_rad, pressure_pa, dt_s,
+                                         learn=self.state == APPROACH)
         if not is_finite_real(angle_ref_rad):
             raise ValueError(f'angle reference must be a finite number, got {angle_ref_rad!r}')
         self._time_s += dt_s

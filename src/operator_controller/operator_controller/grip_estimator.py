@@ -199,8 +199,15 @@ class GripForceEstimator:
         return True
 
     # --- one sample -------------------------------------------------------------
-    def update(self, angle_rad: float, pressure_pa: float, dt_s: float) -> GripEstimate:
-        """Measured angle [rad], chamber pressure [Pa], time since the last sample [s]."""
+    def update(self, angle_rad: float, pressure_pa: float, dt_s: float,
+               learn: bool = True) -> GripEstimate:
+        """Estimate from the measured angle [rad], chamber pressure [Pa], time since the last [s].
+
+        learn=False: this sample does not calibrate the free curve (whatever
+        it looks like): the grasp learns only on its approach, a ramp, not
+        from the steps of plain angle tracking, whose pressure transients the
+        lag alignment does not model.
+        """
         for name, value in (('angle_rad', angle_rad), ('pressure_pa', pressure_pa),
                             ('dt_s', dt_s)):
             if not is_finite_real(value):
@@ -226,7 +233,7 @@ class GripForceEstimator:
         free = (not self.contact and y >= p.min_calibration_angle_rad
                 and abs(rate) >= p.min_calibration_rate_rad_s
                 and (not self.armed or force < p.contact_off_n))
-        if p.calibrate and free and self._calibrate(measured, z_nom, variance, dt_s):
+        if p.calibrate and learn and free and self._calibrate(measured, z_nom, variance, dt_s):
             self.calibration_samples += 1
         moment = self._g * (measured - self.offset_pa - self.scale * z_nom)
         force = moment / h

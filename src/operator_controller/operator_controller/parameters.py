@@ -246,7 +246,7 @@ class ControllerParameters:
         return model if self.p_max_pa is None else min(float(self.p_max_pa), model)
 
     def design(self):
-        """The static design model (models.py) of these parameters (built once)."""
+        """Return the static design model (models.py) of these parameters (built once)."""
         return self._design
 
     @cached_property
@@ -275,7 +275,7 @@ class ControllerParameters:
 
 
 def check_reference(params: ControllerParameters, reference_rad: float) -> float:
-    """The reference as float; ValueError with the reason if it is not finite, < 0 or unreachable.
+    """Return the reference as float; ValueError if it is not finite, < 0 or unreachable.
 
     Unreachable: above params.max_reference_rad, the angle the design model
     reaches at the pressure limit in force; the message gives that maximum.
