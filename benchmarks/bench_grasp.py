@@ -161,7 +161,7 @@ def report_rows(report, results: dict, load_before: str, load_after: str) -> Non
                          f"reported: {'yes' if m['contact_reported'] else 'no'}; spread of "
                          f"the published estimate {1e6 * m['estimate_std_n']:.2f} µN (it is "
                          f"clipped at 0); peak command {m['peak_command_pa'] / 1e3:.2f} kPa"))
-        report.add(SECTION, f'{name}: |angle - reference| over the last 1 s of the hold',
+        report.add(SECTION, f'{name}: largest angle tracking error over the last 1 s of the hold',
                    m['tracking_error_rad'], 'rad', target='< 0.05 rad (angle tracking)',
                    met=m['tracking_error_rad'] < 0.05 and not m['contact_reported'])
     if hasattr(report, 'text'):
