@@ -163,3 +163,16 @@ def test_other_modes_refuse_a_switch_to_grasp(ros_context):
     result = node.set_parameters([Parameter('mode', value='grasp')])[0]
     assert not result.successful and 'start-up only' in result.reason
     assert node.grasp_mode is None
+
+
+def test_grasp_parameters_from_yaml(ros_context, tmp_path):
+    """A `grasp:` mapping under ros__parameters sets the grasp.* parameters."""
+    context, executor, _ = ros_context
+    path = tmp_path / 'grasp.yaml'
+    path.write_text('controller:\n  ros__parameters:\n    mode: grasp\n    grasp:\n'
+                    '      force_limit_n: 0.00045\n      approach_rate_rad_s: 0.4\n')
+    node = ControllerNode(context=context, cli_args=['--ros-args', '--params-file', str(path)])
+    executor.add_node(node)
+    grasp = node.controller.grasp
+    assert node.get_parameter('mode').value == 'grasp'
+    assert grasp.params.force_limit_n == 0.00045 and grasp.params.approach_rate_rad_s == 0.4
