@@ -22,6 +22,8 @@ fail-safe state machines (plausibility, start-up grace, watchdog, safe
 state) in supervisor, the sample-period schedule in scheduling, the running
 robustness estimate in rest_levels; this node only glues them to ROS. It
 sends 0 Pa when it stops for any catchable reason (run_node calls on_shutdown).
+In mode grasp (`-p mode:=grasp`) the law is grasp.GraspLoop and grasp_mode
+adds the grasp's topics (docs/grip.md); the machinery above is the same.
 """
 
 import math
