@@ -26,12 +26,12 @@ from __future__ import annotations
 import csv
 import re
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from actuator_bags.bag_format import BagError
+from actuator_bags.bag_format import BagError, full_type_name
 from actuator_bags.bag_reader import Bag
 from actuator_bags.message_types import typestore_for
 
@@ -46,12 +46,17 @@ class NothingToExport(BagError):
 
 @dataclass
 class Signals:
-    """Numeric signals of one bag: topic (no leading '/') -> (time_s, values)."""
+    """Hold the numeric signals of one bag: topic (no leading '/') -> (time_s, values).
+
+    `stamps_s` holds, for each topic asked for as a header topic, the header stamps of its
+    messages [s since t0] in the order received (read in the same pass as the numbers).
+    """
 
     name: str
     t0_ns: int
     series: dict
     warnings: tuple = ()     # counts read that disagree with metadata.yaml
+    stamps_s: dict = field(default_factory=dict)
 
     def get(self, topic: str):
         return self.series.get(topic, (np.empty(0), np.empty(0)))
@@ -68,11 +73,14 @@ def relative_name(topic: str, namespace: str = '') -> str:
 
 
 def load_signals(bag_dir, name: str | None = None, t0_topics=(), types=NUMBER_TYPES,
-                 topics=None, namespace: str = '') -> Signals:
-    """Every topic of `types` (of `topics`, if given) as arrays, time 0 as the module says.
+                 topics=None, namespace: str = '', header_topics=()) -> Signals:
+    """Read every topic of `types` (of `topics`, if given) as arrays, time 0 as the module says.
 
-    BagError (one line, naming what the bag has) if there is nothing to load or a file
-    is damaged; counts read that disagree with metadata.yaml are in `warnings`.
+    header_topics: topics (relative to `namespace`) whose messages start with a
+    std_msgs/Header; their header stamps go into `Signals.stamps_s`, read in the same
+    pass (none if the bag lacks the topic). BagError (one line, naming what the bag has)
+    if there is nothing to load or a file is damaged; counts read that disagree with
+    metadata.yaml are in `warnings`.
     """
     bag_dir = Path(bag_dir)
     with Bag(bag_dir) as bag:
@@ -82,10 +90,18 @@ def load_signals(bag_dir, name: str | None = None, t0_topics=(), types=NUMBER_TY
             has = ', '.join(f'{n} ({t.msgtype})' for n, t in sorted(bag.topics.items()))
             raise NothingToExport(f'{bag_dir} has no topic to export (numbers: std_msgs Float64, '
                            f'Float32, Int*, UInt*, Bool); it has: {has or "no topics"}')
-        store = typestore_for(chosen.values())
+        stamped = {full: bag.topics[full] for full in (_full_name(t, namespace)
+                                                       for t in header_topics)
+                   if full in bag.topics and full not in chosen}
+        store = typestore_for([*chosen.values(), *stamped.values()])
         raw = {relative_name(n, namespace): ([], []) for n in chosen}
+        headers = {relative_name(n, namespace): [] for n in stamped}
         read = {}
-        for msg in bag.messages(chosen):
+        for msg in bag.messages({**chosen, **stamped}):
+            if msg.topic in stamped:
+                headers[relative_name(msg.topic, namespace)].append(
+                    _header_stamp_ns(store, bag_dir, msg))
+                continue
             read[msg.topic] = read.get(msg.topic, 0) + 1
             try:
                 value = float(store.deserialize_cdr(msg.data, msg.msgtype).data)
@@ -105,7 +121,23 @@ def load_signals(bag_dir, name: str | None = None, t0_topics=(), types=NUMBER_TY
                if relative_name(t, namespace) in firsts), min(firsts.values()))
     series = {t: ((np.asarray(s, dtype=np.int64) - t0) * 1e-9, np.asarray(v, dtype=float))
               for t, (s, v) in raw.items()}
-    return Signals(name or bag_dir.name, int(t0), series, tuple(mismatches))
+    stamps_s = {t: (np.asarray(s, dtype=np.int64) - t0) * 1e-9 for t, s in headers.items()}
+    return Signals(name or bag_dir.name, int(t0), series, tuple(mismatches), stamps_s)
+
+
+def _full_name(topic: str, namespace: str) -> str:
+    """Return the recorded name of a topic relative to `namespace` ('/<ns>/<topic>')."""
+    return '/' + '/'.join(p for p in (namespace.strip('/'), topic.strip('/')) if p)
+
+
+def _header_stamp_ns(store, bag_dir, msg) -> int:
+    """Return the header stamp [ns] of a message whose first field is a std_msgs/Header."""
+    try:
+        stamp = store.deserialize_cdr(msg.data, full_type_name(msg.msgtype)).header.stamp
+    except Exception as exc:  # noqa: BLE001 - damaged bytes: say which message
+        raise BagError(f'{bag_dir}: cannot decode the {msg.msgtype} message on '
+                       f'{msg.topic} at {msg.timestamp_ns} ns ({exc})') from exc
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def held(signals: Signals, topic: str, at_s, before=math.nan):

@@ -44,7 +44,7 @@ import numpy as np
 from actuator_bags import bag_export
 from actuator_bags.bag_export import export_csv, held, relative_name  # noqa: F401 - API
 from actuator_bags.bag_format import BagError
-from actuator_ros_utils.topics import PRESSURE_MEASURED, PRESSURE_OUT
+from actuator_ros_utils.topics import IMAGE, PRESSURE_MEASURED, PRESSURE_OUT
 
 ANGLE_TRUE = 'plant/angle_true'
 ANGLE_EST = 'actuator/angle'
@@ -64,33 +64,29 @@ RunSignals = bag_export.Signals
 
 
 def load_signals(bag_dir, name: str | None = None, namespace: str = '') -> RunSignals:
-    """Read every Float64 topic of a bag into arrays; time 0 at the step (see module doc).
+    """Read a run's bag in one pass: every Float64 topic and the camera frames' stamps.
 
-    namespace: the experiment's namespace; topic names are kept relative to it.
+    Time 0 is at the step (see the module doc); the frames' header stamps are
+    `image_stamps_s`'s. namespace: the experiment's namespace; topic names are kept
+    relative to it.
     """
     try:
         return bag_export.load_signals(bag_dir, name, t0_topics=(ANGLE_REF, PRESSURE_CMD),
-                                       types=(FLOAT64,), namespace=namespace)
+                                       types=(FLOAT64,), namespace=namespace,
+                                       header_topics=(IMAGE,))
     except bag_export.NothingToExport as exc:
         raise BagError(f'{bag_dir} has no Float64 messages to analyse') from exc
 
 
-def image_stamps_s(bag_dir, signals: RunSignals, namespace: str = ''):
-    """Header stamps [s since signals' t0] of the recorded camera frames, or None without any.
+def image_stamps_s(signals: RunSignals):
+    """Return the header stamps [s since t0] of the recorded camera frames, or None.
 
     The stamp is the frame's exposure (the plant renders the state of that
     instant); a bag records the frames it was told to keep (image decimation).
+    None when the bag has no frame.
     """
-    from actuator_bags.bag_reader import bag_summary, decoded_messages
-    from actuator_ros_utils.topics import IMAGE
-    topic = '/' + '/'.join(p for p in (namespace.strip('/'), IMAGE) if p)
-    if topic not in {t.name for t in bag_summary(bag_dir).topics}:
-        return None
-    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-              for _t, _s, m in decoded_messages(bag_dir, topics={topic})]
-    if not stamps:
-        return None
-    return (np.asarray(stamps, dtype=np.int64) - signals.t0_ns) * 1e-9
+    stamps = signals.stamps_s.get(IMAGE)
+    return stamps if stamps is not None and stamps.size else None
 
 
 def metric_signals(signals: RunSignals) -> dict:

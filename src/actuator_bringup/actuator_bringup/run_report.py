@@ -81,10 +81,9 @@ def rehearsal_check(signals, truth_csv: Path) -> dict:
             'compared_with': "the nearest of the video's known angles"}
 
 
-def _timing(signals, bag_dir: Path, namespace: str, params):
+def _timing(signals, params):
     from actuator_bringup import staircase_analysis as sa
-    stamps = analysis.image_stamps_s(bag_dir, signals, namespace)
-    return sa.loop_timing(signals, 1.0 / params.camera_rate_hz, stamps)
+    return sa.loop_timing(signals, 1.0 / params.camera_rate_hz, analysis.image_stamps_s(signals))
 
 
 def analyse_run(scenario, bag_dir: Path, namespace: str = '', mode: str = SIM,
@@ -107,7 +106,7 @@ def analyse_run(scenario, bag_dir: Path, namespace: str = '', mode: str = SIM,
         notes['reference'] = plan.describe()
     if params is not None and mode == SIM:
         notes['loop'] = describe_loop(params)
-        result.timing = _timing(signals, bag_dir, namespace, params)
+        result.timing = _timing(signals, params)
         notes['timing'] = result.timing.describe()
     if truth_csv is not None and Path(truth_csv).is_file():
         notes['rehearsal'] = rehearsal_check(signals, Path(truth_csv))

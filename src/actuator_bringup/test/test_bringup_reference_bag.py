@@ -53,6 +53,21 @@ def test_reference_bag_reads_the_same_with_the_mcap_library():
     np.testing.assert_array_equal(angles, signals.get('plant/angle_true')[1])
 
 
+def test_frame_stamps_of_the_one_pass_are_the_mcap_library_headers():
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    stamps_ns = []
+    with open(BAG / read_metadata(BAG)['relative_file_paths'][0], 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _s, _channel, _m, msg in reader.iter_decoded_messages(topics=['/camera/image_raw'],
+                                                                 log_time_order=True):
+            stamps_ns.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+    signals = analysis.load_signals(BAG)
+    assert stamps_ns
+    np.testing.assert_array_equal(analysis.image_stamps_s(signals),
+                                  (np.asarray(stamps_ns, dtype=np.int64) - signals.t0_ns) * 1e-9)
+
+
 def test_metrics_recomputed_from_the_bag_equal_the_recorded_ones():
     recorded = json.loads((BAG / 'metrics.json').read_text())['paper']
     metrics = analysis.metrics_dict(analysis.run_metrics(analysis.load_signals(BAG)))

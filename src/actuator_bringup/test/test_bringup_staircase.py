@@ -155,7 +155,7 @@ def test_the_runner_never_publishes_a_level_out_of_reach(staircase_run):
     # Every step within a few ms of its planned time after the first: no drift. On a loaded
     # machine the runner's timer and the recorder's delivery are late by what this run's
     # own frames show.
-    stamps = analysis.image_stamps_s(bag, signals)
+    stamps = analysis.image_stamps_s(signals)
     allowed_s = 0.05 + timer_jitter_s(stamps) + arrival_jitter_s(signals, stamps)
     for got, want in zip(schedule.step_times_s, plan.schedule.step_times_s):
         assert abs(got - want) < allowed_s, (got, want, allowed_s)
@@ -179,7 +179,7 @@ def test_every_step_settles_over_dds_within_a_bound_noise_cannot_break(staircase
 @pytest.mark.process
 def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
     _result, bag, params, plan, signals, schedule, steps = staircase_run
-    stamps = analysis.image_stamps_s(bag, signals)
+    stamps = analysis.image_stamps_s(signals)
     timing = sa.loop_timing(signals, PERIOD_S, stamps)
     assert timing.latency_source == 'image stamps'
     assert 0.0 < timing.latency_s < PERIOD_S and timing.noise_std_rad < 0.02
