@@ -290,3 +290,140 @@ def test_every_python_file_has_the_license_header(path):
         lines.pop(0)
     assert ''.join(lines).startswith(LICENSE_HEADER), f'{path}: no Apache-2.0 header first'
 
+
+
+# -- the import graph ------------------------------------------------------------------------
+def _python_roots():
+    """Return (import root, files, is test code) for every tree of the workspace's Python."""
+    roots = [(pkg_dir, sorted((pkg_dir / pkg_dir.name).rglob('*.py')), False)
+             for pkg_dir in PACKAGE_DIRS]
+    roots += [(pkg_dir / 'launch', sorted((pkg_dir / 'launch').glob('*.py')), False)
+              for pkg_dir in PACKAGE_DIRS]
+    roots += [(pkg_dir, [pkg_dir / 'setup.py'], False) for pkg_dir in PACKAGE_DIRS]
+    roots.append((WORKSPACE / 'benchmarks', sorted((WORKSPACE / 'benchmarks').rglob('*.py')),
+                  False))
+    roots += [(pkg_dir / 'test', sorted((pkg_dir / 'test').rglob('*.py')), True)
+              for pkg_dir in PACKAGE_DIRS]
+    roots.append((WORKSPACE / 'tests', sorted((WORKSPACE / 'tests').glob('*.py')), True))
+    roots.append((WORKSPACE, [WORKSPACE / 'conftest.py'], True))
+    return roots
+
+
+def _module_name(root, path) -> str:
+    parts = list(path.relative_to(root).with_suffix('').parts)
+    return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
+
+
+def _imports(path, module: str) -> set:
+    """Return the modules `path` (module `module`) imports, anywhere in the file.
+
+    `from a import b` names a.b when b is a module, else a; relative imports are resolved
+    against `module`.
+    """
+    is_package = path.name == '__init__.py'
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names.update((alias.name, None) for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ''
+            if node.level:
+                package = module.split('.') if is_package else module.split('.')[:-1]
+                package = package[:len(package) - (node.level - 1)]
+                base = '.'.join(p for p in (*package, base) if p)
+            names.update((base, alias.name) for alias in node.names)
+    return names
+
+
+def _import_graph():
+    """Return {(root, module): set of imported (root, module)}, test code, and the file map.
+
+    Modules are keyed by their tree as well as their name: the package test folders each
+    have a `conftest`, and a name resolves to the module of the first tree that has it
+    (package code, then benchmarks, then the test trees).
+    """
+    modules, files, test_code = {}, {}, set()
+    for root, paths, is_test in _python_roots():
+        for path in paths:
+            key = (root, _module_name(root, path))
+            files[key] = path
+            if is_test:
+                test_code.add(key)
+            modules.setdefault(key[1], []).append(key)
+
+    def resolve(importer, name):
+        same_tree = (importer[0], name)
+        if same_tree in files:
+            return same_tree
+        found = modules.get(name)
+        return found[0] if found else None
+
+    graph = {}
+    for key, path in files.items():
+        edges = set()
+        for base, member in _imports(path, key[1]):
+            target = (resolve(key, f'{base}.{member}') if member and member != '*' else None) \
+                or resolve(key, base)
+            if target is not None and target != key:
+                edges.add(target)
+        graph[key] = edges
+    return graph, test_code, files
+
+
+def _cycles(graph) -> list:
+    """Return the strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+
+    def visit(node):
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for nxt in graph.get(node, ()):
+            if nxt not in index:
+                visit(nxt)
+                low[node] = min(low[node], low[nxt])
+            elif nxt in on_stack:
+                low[node] = min(low[node], index[nxt])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                top = stack.pop()
+                on_stack.discard(top)
+                component.append(top)
+                if top == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return found
+
+
+def test_no_import_circle_anywhere():
+    """No module reaches itself through imports, lazy (function-level) ones included."""
+    graph, _test_code, _files = _import_graph()
+    assert sum(len(edges) for edges in graph.values()) > 100      # the graph was read
+    circles = [' -> '.join(name for _root, name in component)
+               for component in _cycles(graph)]
+    assert not circles, 'import circles: ' + '; '.join(circles)
+
+
+def test_the_import_circle_check_finds_a_circle():
+    a, b, c = (WORKSPACE, 'a'), (WORKSPACE, 'b'), (WORKSPACE, 'c')
+    assert _cycles({a: {b}, b: {c}, c: {a}}) == [[a, b, c]]
+    assert _cycles({a: {b}, b: {c}, c: set()}) == []
+
+
+def test_nothing_outside_the_test_trees_imports_test_code():
+    """Package code, launch files, setup.py and benchmarks import no module of tests/ or of
+    a package test folder (testkit, the fault graphs, conftest, ...).
+    """
+    graph, test_code, files = _import_graph()
+    assert test_code and any('testkit' == name for _root, name in test_code)
+    wrong = [f'{files[key].relative_to(WORKSPACE)} imports '
+             f'{files[target].relative_to(WORKSPACE)}'
+             for key, edges in sorted(graph.items()) if key not in test_code
+             for target in sorted(edges) if target in test_code]
+    assert not wrong, '; '.join(wrong)

@@ -60,10 +60,10 @@ from actuator_bringup.graphs import (BENCH, DRY_RUN, SIM, BenchOptionError, Benc
 # (tests/test_cross_host.py): re-exported under their earlier names.
 from actuator_bringup.graphs import node_commands  # noqa: F401
 from actuator_bringup.graphs import sim_record_command as record_command  # noqa: F401
-from actuator_bringup.isolation import (IsolationError, check_domain_id, choose_domain,
-                                        normalize_namespace)
-from actuator_bringup.scenario import (ScenarioError, available_scenarios, config_dir,
-                                       load_scenario)
+from actuator_bringup.isolation import (IsolationError, check_domain_id,
+                                        experiment_environment, normalize_namespace,
+                                        select_domain)
+from actuator_bringup.scenario import ScenarioError, available_scenarios, load_scenario
 from actuator_ros_utils.topics import ANGLE_REF
 
 READY_TIMEOUT_S = 30.0
@@ -158,19 +158,6 @@ def build_parser() -> argparse.ArgumentParser:
                        help='estimator parameter file applied after estimator.yaml (the '
                             'calibration from `ros2 run angle_estimator calibrate`)')
     return parser
-
-
-def experiment_environment(domain_id: int) -> dict:
-    """The environment of every process: its domain, localhost discovery, the transport profile."""
-    env = dict(os.environ)
-    if 'ROS_AUTOMATIC_DISCOVERY_RANGE' not in env and 'ROS_LOCALHOST_ONLY' not in env:
-        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['ROS_DOMAIN_ID'] = str(check_domain_id(domain_id))
-    profile = config_dir() / 'fastdds_shm.xml'
-    if 'FASTRTPS_DEFAULT_PROFILES_FILE' not in env and profile.is_file():
-        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(profile)
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
 
 
 def unique_dir(parent: Path, name: str) -> Path:
@@ -332,17 +319,6 @@ def clean_leftovers(when: str) -> str:
     if dirs:
         done.append(f'{len(dirs)} run directories of killed runners')
     return f'experiment: {when}: removed ' + ' and '.join(done) if done else ''
-
-
-def select_domain(domain_id):
-    """(domain id, reservation or None, how it was chosen) for --domain-id or a free domain."""
-    if domain_id is not None:
-        return check_domain_id(domain_id), None, 'joined with --domain-id'
-    start = time.perf_counter()
-    chosen, reservation = choose_domain()
-    took_ms = (time.perf_counter() - start) * 1e3
-    return chosen, reservation, (f'free on this host, found in {took_ms:.1f} ms; '
-                                 '--domain-id N joins another')
 
 
 def _interrupt(_signum, _frame):

@@ -263,7 +263,7 @@ def main(args=None) -> int:
     parser.add_argument('--storage', default='mcap', choices=('mcap', 'sqlite3'))
     parser.add_argument('--domain-id', type=int, default=None)
     opts = parser.parse_args(sys.argv[1:] if args is None else args)
-    from actuator_bringup.experiment import experiment_environment, select_domain
+    from actuator_bringup.isolation import experiment_environment, select_domain
     domain_id, reservation, how = select_domain(opts.domain_id)
     results = {}
     try:

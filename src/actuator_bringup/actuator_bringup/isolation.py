@@ -47,7 +47,10 @@ import random
 import re
 import socket
 import sys
+import time
 from pathlib import Path
+
+from actuator_bringup.scenario import config_dir
 
 PORT_BASE = 7400
 DOMAIN_GAIN = 250
@@ -210,3 +213,27 @@ def normalize_namespace(namespace: str) -> str:
                              '(tokens of letters, digits and _, not starting with a digit, '
                              "separated by '/')")
     return '/' + '/'.join(tokens)
+
+
+def experiment_environment(domain_id: int) -> dict:
+    """Return the environment of every process: its domain, localhost discovery, the profile."""
+    env = dict(os.environ)
+    if 'ROS_AUTOMATIC_DISCOVERY_RANGE' not in env and 'ROS_LOCALHOST_ONLY' not in env:
+        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['ROS_DOMAIN_ID'] = str(check_domain_id(domain_id))
+    profile = config_dir() / 'fastdds_shm.xml'
+    if 'FASTRTPS_DEFAULT_PROFILES_FILE' not in env and profile.is_file():
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(profile)
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+def select_domain(domain_id):
+    """Return (domain id, reservation or None, how it was chosen) for --domain-id or a free one."""
+    if domain_id is not None:
+        return check_domain_id(domain_id), None, 'joined with --domain-id'
+    start = time.perf_counter()
+    chosen, reservation = choose_domain()
+    took_ms = (time.perf_counter() - start) * 1e3
+    return chosen, reservation, (f'free on this host, found in {took_ms:.1f} ms; '
+                                 '--domain-id N joins another')

@@ -1,4 +1,4 @@
-# Fig. 14 with real model error (issue 12): the shipped operator controller (design model
+# Fig. 14 with real model error: the shipped operator controller (design model
 # eq. 10, Table 1, p_dead 2 kPa) on a true plant that differs from it: E x1.2 and the exact
 # moment balance of eqs. (5)-(9) as the truth (static_model: exact), so dN != 0. This plant
 # holds only 2.57 rad at the controller's 15.9 kPa clamp (the runner refuses 3 rad), so the

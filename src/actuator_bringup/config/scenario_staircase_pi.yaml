@@ -1,4 +1,4 @@
-# Issue 12: the baseline PI (baseline_pi.yaml: kp 250 Pa/rad, ki 6000 Pa/(rad s), tuned by
+# The baseline PI (baseline_pi.yaml: kp 250 Pa/rad, ki 6000 Pa/(rad s), tuned by
 # the same procedure) on the staircase of scenario_staircase.yaml, same true plant.
 scenario:
   name: staircase_pi

@@ -1,4 +1,4 @@
-# Issue 12, Fig. 12/13 analog: the operator design of scenario_staircase.yaml on the
+# Fig. 12/13 analog: the operator design of scenario_staircase.yaml on the
 # previous-model stand-in (design_model hooke_fit: the same moment balance with Hooke's law,
 # slope fitted to eq. 10 up to the clamp; docs/controller.md section 12): the default loop
 # with Z of the Hooke model instead of eq. 10's operators, the same gains. Its model reaches only 3.65 rad at the

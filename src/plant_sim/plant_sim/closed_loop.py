@@ -26,11 +26,10 @@ So the command computed from the frame at t_k acts during
 controller, plus the latency L from the frame's exposure to the command
 reaching the regulator. Over DDS L is the frame -> command latency that
 `benchmarks/bench_bringup.py` measures (frame stamp to the pressure command
-it causes: 8.9 ms median / 12.7 ms p99 at a 10 Hz camera, 5.0 / 8.4 ms at
-100 Hz on the 2-core team machine; issue 10 aims at <= 5 ms).
-DEFAULT_COMMAND_LATENCY_S is the measured 10 Hz median rounded to the
-plant's 1 ms step, so that headless figures are those of the slower, current
-transport; pass 0.0 for the ideal loop of the paper's Simulink model.
+it causes). DEFAULT_COMMAND_LATENCY_S is that latency's median at a 10 Hz
+camera rounded to the plant's 1 ms step (the figure: docs/controller.md),
+so that headless figures are those of the current transport; pass 0.0 for
+the ideal loop of the paper's Simulink model.
 
 Row k of the result holds the values at t_k (measurement, reference, command
 computed then, the chamber pressure at t_k, and the true contact force of

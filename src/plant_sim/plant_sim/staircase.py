@@ -14,7 +14,7 @@
 
 """Staircase reference across the range and its per-step metrics (pure, no ROS).
 
-Issue 12's scenario: the reference steps through levels up and down, e.g.
+The main job's scenario: the reference steps through levels up and down, e.g.
 0.5, 1, 2, 3, 4, the reachable maximum, 2.5, 0.5 rad, holding each for
 dwell_s. The same functions serve the headless loop (plant_sim.closed_loop)
 and recorded runs (bags): they take plain time arrays, the measured or true
@@ -50,7 +50,7 @@ from .closed_loop import DEFAULT_COMMAND_LATENCY_S, ClosedLoopResult, run_closed
 from .dynamics import PlantSimulator
 from .metrics import step_metrics
 
-#: Levels of issue 12's staircase; None stands for the reachable maximum.
+#: Levels of the main job's staircase; None stands for the reachable maximum.
 STAIRCASE_LEVELS_RAD = (0.5, 1.0, 2.0, 3.0, 4.0, None, 2.5, 0.5)
 #: Settling band: max(BAND_FRACTION |step|, MIN_BAND_RAD).
 BAND_FRACTION = 0.02
@@ -102,7 +102,7 @@ class Schedule:
 def staircase(max_reachable_rad: float, dwell_s: float = 3.0,
               levels: Sequence[Optional[float]] = STAIRCASE_LEVELS_RAD,
               start_s: float = 0.0, initial_rad: float = 0.0) -> Schedule:
-    """Issue 12's staircase: `levels` (None -> max_reachable_rad) each held dwell_s [s].
+    """Return the staircase of `levels` (None -> max_reachable_rad), each held dwell_s [s].
 
     Levels above max_reachable_rad stay in the schedule (the table marks them
     unreachable); the first step is at start_s, the schedule ends after the
