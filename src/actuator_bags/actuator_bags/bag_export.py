@@ -66,7 +66,7 @@ class Signals:
 
 
 def relative_name(topic: str, namespace: str = '') -> str:
-    """A topic name relative to `namespace` ('/arm1/actuator/angle' -> 'actuator/angle')."""
+    """Return a topic name relative to `namespace` ('/arm1/actuator/angle' -> 'actuator/angle')."""
     prefix = namespace.strip('/') + '/' if namespace.strip('/') else ''
     name = topic.lstrip('/')
     return name[len(prefix):] if prefix and name.startswith(prefix) else name
@@ -155,8 +155,10 @@ _NUMBER = re.compile(r'[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?')
 
 
 def csv_cell(text: str) -> str:
-    """A cell a spreadsheet shows as text: one that would start a formula (=, +, -, @, tab,
-    CR; OWASP's list) and is not a plain number gets a leading apostrophe.
+    """Return a cell a spreadsheet shows as text.
+
+    A cell that would start a formula (=, +, -, @, tab, CR; OWASP's list) and is not a
+    plain number gets a leading apostrophe.
     """
     text = str(text)
     if text[:1] in ('=', '+', '-', '@', '\t', '\r') and not _NUMBER.fullmatch(text):

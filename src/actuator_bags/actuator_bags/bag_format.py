@@ -62,7 +62,7 @@ FILE_FLOOR_BYTES, FILE_MAX_BYTES = 64 << 20, 64 << 30
 
 
 def output_limit(input_bytes: int, floor: int, absolute: int) -> int:
-    """The most bytes `input_bytes` of zstd may decompress to here."""
+    """Return the most bytes `input_bytes` of zstd may decompress to here."""
     return min(absolute, max(floor, MAX_RATIO * input_bytes))
 
 
@@ -73,9 +73,10 @@ class BagError(RuntimeError):
 
 
 class RefusedBag(BagError):
-    """A bag that would make a tool read or write outside it (a path leaving the bag, a
-    symbolic link) or do unbounded work (YAML aliases, sizes, decompression bombs): refused
-    in one line, exit code 2.
+    """Refuse a bag that would lead a tool outside it or into unbounded work.
+
+    Outside: a path leaving the bag, a symbolic link; unbounded work: YAML aliases, sizes,
+    decompression bombs. Refused in one line, exit code 2.
     """
 
     exit_code = 2
@@ -140,8 +141,10 @@ class BagMetadata:
 
 
 def full_type_name(msgtype: str) -> str:
-    """A type name as rosbag2's typesupport lookup reads it: `pkg/Type` is `pkg/msg/Type`
-    (rosbag2_cpp's extract_type_identifier), every other form is left as it is.
+    """Return a type name as rosbag2's typesupport lookup reads it.
+
+    `pkg/Type` is `pkg/msg/Type` (rosbag2_cpp's extract_type_identifier), every other
+    form is left as it is.
     """
     parts = str(msgtype).split('/')
     return f'{parts[0]}/msg/{parts[1]}' if len(parts) == 2 and all(parts) else str(msgtype)
@@ -171,7 +174,7 @@ def split_name(bag_dir: Path, index: int) -> str:
 
 
 def ros_distro() -> str:
-    """The distro written into metadata: $ROS_DISTRO, `jazzy` when unset (pip wheels)."""
+    """Return the distro written into metadata: $ROS_DISTRO, `jazzy` when unset (pip wheels)."""
     return os.environ.get('ROS_DISTRO') or 'jazzy'
 
 
@@ -179,7 +182,7 @@ def ros_distro() -> str:
 def qos_from_values(history: int, depth: int, reliability: int, durability: int,
                     deadline_ns: int = 0, lifespan_ns: int = 0, liveliness: int = 1,
                     lease_ns: int = 0, avoid_ros_namespace_conventions: bool = False) -> Qos:
-    """A rosbags Qos from rmw enum values (rclpy's QoSProfile fields) and durations in ns."""
+    """Build a rosbags Qos from rmw enum values (rclpy's QoSProfile fields), durations in ns."""
     def enum(cls, value, unknown):
         try:
             return cls(int(value))
@@ -199,9 +202,11 @@ def qos_from_values(history: int, depth: int, reliability: int, durability: int,
 
 
 def parse_offered_qos(value) -> list:
-    """offered_qos_profiles (v9 list, or the YAML string of v4-v8 and of storage files)
-    -> list of rosbags Qos; [] when empty or unreadable (QoS is advisory). A string is
-    parsed with bounded work (load_yaml) before rosbags normalises the profiles.
+    """Parse offered_qos_profiles into a list of rosbags Qos.
+
+    The input is the v9 list, or the YAML string of v4-v8 and of storage files; [] when
+    empty or unreadable (QoS is advisory). A string is parsed with bounded work
+    (load_yaml) before rosbags normalises the profiles.
     """
     if not value:
         return []
@@ -214,15 +219,18 @@ def parse_offered_qos(value) -> list:
 
 
 def dump_yaml(data) -> str:
-    """Block-style YAML with keys in the given order, one line per scalar (the long
-    RIHS01 hashes stay on their key's line, as rosbag2 writes them).
+    """Dump block-style YAML with keys in the given order, one line per scalar.
+
+    The long RIHS01 hashes stay on their key's line, as rosbag2 writes them.
     """
     return yaml.safe_dump(data, default_flow_style=False, sort_keys=False, width=4096)
 
 
 def offered_qos_yaml(profiles) -> str:
-    """The offered QoS as the YAML string Jazzy stores next to each topic in a storage file
-    (mcap channel metadata `offered_qos_profiles`, sqlite3 `topics.offered_qos_profiles`).
+    """Return the offered QoS as the YAML string Jazzy stores next to each topic in a file.
+
+    That is mcap channel metadata `offered_qos_profiles`, sqlite3
+    `topics.offered_qos_profiles`.
     """
     profiles = list(profiles)
     return dump_yaml(dump_qos_v9(profiles)).rstrip('\n') if profiles else ''
@@ -245,9 +253,11 @@ def service_of_event_topic(name: str, msgtype: str) -> tuple:
 def compose_metadata(storage: str, files: list, topics: list,
                      custom_data: dict | None = None, compression=None,
                      distro: str | None = None) -> dict:
-    """The `rosbag2_bagfile_information` dict for these files and topics, keys in
-    the order rosbag2 Jazzy writes them; `compression` a compression.Compression
-    (None: not compressed); `distro` the ROS distro (None: this one's).
+    """Return the `rosbag2_bagfile_information` dict for these files and topics.
+
+    Keys are in the order rosbag2 Jazzy writes them; `compression` a
+    compression.Compression (None: not compressed); `distro` the ROS distro (None: this
+    one's).
     """
     counts = {}
     for info in files:
@@ -291,20 +301,23 @@ def metadata_text(info: dict) -> str:
 
 
 def embedded_metadata_text(info: dict) -> str:
-    """The metadata as a storage file embeds it (mcap `rosbag2` metadata record's
-    `serialized_metadata`, sqlite3 `metadata` table): the bare map, as rosbag2's
-    `YAML::convert<BagMetadata>::encode` writes it and `decode` reads it (`version` first,
-    no `rosbag2_bagfile_information` key).
+    """Return the metadata as a storage file embeds it.
+
+    That is the mcap `rosbag2` metadata record's `serialized_metadata` and the sqlite3
+    `metadata` table: the bare map, as rosbag2's `YAML::convert<BagMetadata>::encode`
+    writes it and `decode` reads it (`version` first, no `rosbag2_bagfile_information`
+    key).
     """
     return dump_yaml(info)
 
 
 # -- files inside the bag ---------------------------------------------------------------------
 def write_inside(target: Path, fill) -> None:
-    """Create `target` (in the bag directory) as a new file written by `fill(stream)`: a
-    temporary file created exclusively beside it (O_EXCL, a name nobody can foresee), then
-    renamed over `target` (a symbolic link there is replaced, never followed). The
-    temporary file is removed if anything fails.
+    """Create `target` (in the bag directory) as a new file written by `fill(stream)`.
+
+    The file is a temporary one created exclusively beside it (O_EXCL, a name nobody can
+    foresee), then renamed over `target` (a symbolic link there is replaced, never
+    followed). The temporary file is removed if anything fails.
     """
     target = Path(target)
     fd, tmp = tempfile.mkstemp(prefix=f'.{target.name}.', suffix='.tmp', dir=target.parent)
@@ -321,9 +334,10 @@ def write_inside(target: Path, fill) -> None:
 
 
 def create_exclusive(folder: Path, names) -> tuple:
-    """(path, open binary stream) of the first name in `names` that does not exist in
-    `folder`, created exclusively (O_CREAT|O_EXCL: a symbolic link of that name, even a
-    dangling one, counts as existing and is never followed).
+    """Create the first name in `names` that does not exist in `folder`; return (path, stream).
+
+    The file is created exclusively (O_CREAT|O_EXCL: a symbolic link of that name, even a
+    dangling one, counts as existing and is never followed) and opened binary.
     """
     for name in names:
         path = Path(folder) / name
@@ -353,8 +367,9 @@ def open_inside(path: Path, what='file'):
 
 
 def inside(bag_dir: Path, relative, what='storage file') -> Path:
-    """The path a name from metadata.yaml gives inside the bag; RefusedBag if it leaves the
-    bag (absolute, `..`, empty) or passes a symbolic link.
+    """Return the path a name from metadata.yaml gives inside the bag.
+
+    RefusedBag if it leaves the bag (absolute, `..`, empty) or passes a symbolic link.
     """
     text = str(relative)
     pure = PurePath(text)
@@ -382,8 +397,10 @@ def write_metadata(bag_dir: Path, info: dict) -> Path:
 
 # -- YAML with bounded work ---------------------------------------------------------------------
 class _BoundedLoader(yaml.SafeLoader):
-    """PyYAML's safe loader without aliases (an alias bomb costs exponential work) or tags
-    beyond YAML's own, and with nesting capped.
+    """Load YAML as PyYAML's safe loader does, without aliases and with nesting capped.
+
+    Aliases are refused (an alias bomb costs exponential work), as are tags beyond
+    YAML's own.
     """
 
     def compose_node(self, parent, index):
@@ -411,8 +428,9 @@ _BoundedLoader.add_constructor(None, _refuse_tag)
 
 
 def load_yaml(text: str, where):
-    """Parse YAML text with bounded work; RefusedBag (aliases, tags, depth) or BagError (not
-    YAML) in one line naming `where`.
+    """Parse YAML text with bounded work.
+
+    RefusedBag (aliases, tags, depth) or BagError (not YAML) in one line naming `where`.
     """
     try:
         return yaml.load(text, Loader=_BoundedLoader)  # noqa: S506 - a SafeLoader subclass
@@ -426,8 +444,10 @@ def load_yaml(text: str, where):
 
 
 def read_metadata(bag_dir: Path) -> dict:
-    """The `rosbag2_bagfile_information` dict of a bag; BagError if missing or broken,
-    RefusedBag if metadata.yaml is a symbolic link, too large or a YAML bomb.
+    """Return the `rosbag2_bagfile_information` dict of a bag.
+
+    BagError if missing or broken, RefusedBag if metadata.yaml is a symbolic link, too
+    large or a YAML bomb.
     """
     path = Path(bag_dir) / 'metadata.yaml'
     if not Path(bag_dir).is_dir():
@@ -482,9 +502,11 @@ def parse_metadata(meta: dict, where='metadata.yaml') -> BagMetadata:
 
 
 def resolve_file(bag_dir: Path, relative: str) -> Path:
-    """A storage file named by metadata: relative to the bag, or (older rosbag2, which
-    wrote `<bag>/<file>`) by its name alone; RefusedBag for a path that leaves the bag or
-    a symbolic link (`inside`).
+    """Return the path of a storage file named by metadata.
+
+    The name is relative to the bag, or (older rosbag2, which wrote `<bag>/<file>`) the
+    file's name alone; RefusedBag for a path that leaves the bag or a symbolic link
+    (`inside`).
     """
     path = inside(bag_dir, relative)
     return path if path.exists() else inside(bag_dir, PurePath(str(relative)).name)

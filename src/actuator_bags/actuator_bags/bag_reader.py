@@ -73,8 +73,10 @@ class Bag:
         self.topics = self._merge_topics()
 
     def _merge_topics(self) -> dict:
-        """Topic name -> TopicInfo: type, QoS, hash as metadata.yaml recorded them, the
-        message definition (and what metadata lacks) from the storage files.
+        """Map topic name -> TopicInfo, from metadata.yaml and the storage files.
+
+        Type, QoS and hash as metadata.yaml recorded them; the message definition (and
+        what metadata lacks) from the storage files.
         """
         in_files = {}
         for storage in self.files:
@@ -106,8 +108,9 @@ class Bag:
         self.close()
 
     def messages(self, topics=None):
-        """Every message (of `topics`, if given) of every file as RawMessage, in time order;
-        payloads of a message-compressed bag decompressed.
+        """Yield every message (of `topics`, if given) of every file as RawMessage, in time order.
+
+        Payloads of a message-compressed bag come out decompressed.
         """
         wanted = None if topics is None else set(topics)
         codec = MessageCodec(self.compression.format) if self.compression.per_message else None
@@ -179,8 +182,9 @@ class BagSummary:
 
 
 def bag_summary(bag_dir) -> BagSummary:
-    """Topics, types, counts, duration and size as metadata.yaml records them, and the
-    problems found comparing it with the storage files (their own counts).
+    """Summarise a bag: topics, types, counts, duration and size as metadata.yaml records them.
+
+    Also the problems found comparing it with the storage files (their own counts).
     """
     bag_dir = Path(bag_dir)
     meta = parse_metadata(read_metadata(bag_dir), bag_dir / 'metadata.yaml')
@@ -202,7 +206,8 @@ def bag_summary(bag_dir) -> BagSummary:
 
 
 def _file_problems(bag_dir, meta, paths) -> list:
-    """Counts in the storage files (their own statistics) that disagree with metadata.yaml.
+    """List the counts in the storage files (their own statistics) that disagree with metadata.
+
     Files compressed whole are decompressed one at a time into a temporary directory.
     """
     try:
@@ -261,8 +266,10 @@ def _stamp(ns: int) -> str:
 
 
 def format_summary(s: BagSummary, topic_names_only: bool = False) -> str:
-    """The summary laid out as `ros2 bag info` prints it (times in UTC); service event
-    topics listed apart as services; then one `Warning:` line per problem found.
+    """Lay the summary out as `ros2 bag info` prints it (times in UTC).
+
+    Service event topics are listed apart as services; then one `Warning:` line per
+    problem found.
     """
     if topic_names_only:
         return '\n'.join(t.name for t in s.plain_topics)
@@ -300,8 +307,10 @@ def raw_messages(bag_dir, topics=None):
 
 
 def decoded_messages(bag_dir, topics=None):
-    """(topic, timestamp_ns, message object) in time order, decoded with rosbags' type
-    store from the definitions stored in the bag (Jazzy's types where none is stored).
+    """Yield (topic, timestamp_ns, message object) in time order.
+
+    Messages are decoded with rosbags' type store from the definitions stored in the bag
+    (Jazzy's types where none is stored).
     """
     from actuator_bags.message_types import typestore_for
     with Bag(bag_dir) as bag:

@@ -184,8 +184,10 @@ def _salvage_mcap(path: Path) -> _Scan:
 
 
 def _salvage_sqlite3(path: Path, work_dir: Path) -> _Scan:
-    """Rows of a db3 that does not open read-only, read from a copy (with its journal,
-    so SQLite rolls back an interrupted transaction on the copy, never on the original).
+    """Read the rows of a db3 that does not open read-only, from a copy.
+
+    The copy has its journal, so SQLite rolls back an interrupted transaction on the copy,
+    never on the original.
     """
     copy = work_dir / path.name
     shutil.copy2(path, copy)
@@ -234,9 +236,11 @@ def _salvage_sqlite3(path: Path, work_dir: Path) -> _Scan:
 
 
 def _fit_page_count(copy: Path) -> None:
-    """A cut-off db3 (e.g. the readable part of a cut-off `.db3.zstd`): its header still
-    counts the pages it had, and SQLite then calls the whole file malformed. On the copy,
-    make the header count the pages that are there, so the rows on them can be read.
+    """Make the header of a cut-off db3 copy count the pages that are there.
+
+    A cut-off db3 (e.g. the readable part of a cut-off `.db3.zstd`) still counts the pages
+    it had in its header, and SQLite then calls the whole file malformed; with the header
+    mended, the rows on the pages present can be read.
     """
     try:
         with copy.open('r+b') as stream:
@@ -254,8 +258,10 @@ def _fit_page_count(copy: Path) -> None:
 
 
 def _copy_aside(path: Path, suffix: str) -> str:
-    """Copy `path` to `<name><suffix>[.N]` beside it, created exclusively (an existing name,
-    also a symbolic link, is never written through); returns the copy's name.
+    """Copy `path` to `<name><suffix>[.N]` beside it; return the copy's name.
+
+    The copy is created exclusively (an existing name, also a symbolic link, is never
+    written through).
     """
     names = (f'{path.name}{suffix}' + (f'.{n}' if n else '') for n in range(1000))
     target, out = create_exclusive(path.parent, names)
@@ -271,9 +277,10 @@ def _copy_aside(path: Path, suffix: str) -> str:
 
 def _write_recovered(scan: _Scan, target: Path, storage: str, embedded: str,
                      work_dir: Path) -> None:
-    """Write the recovered messages as a complete file at `target` (written in the private
-    work folder, then placed by `_place`); compressed whole if `target` is a `.zstd` name.
-    `embedded`: the metadata the file embeds.
+    """Write the recovered messages as a complete file at `target`.
+
+    The file is written in the private work folder, then placed by `_place`; compressed
+    whole if `target` is a `.zstd` name. `embedded`: the metadata the file embeds.
     """
     folder = Path(tempfile.mkdtemp(prefix='out-', dir=work_dir))
     tmp = folder / split_compressed_name(target)[0]
@@ -293,8 +300,10 @@ def _write_recovered(scan: _Scan, target: Path, storage: str, embedded: str,
 
 
 def _place(src: Path, target: Path) -> None:
-    """Put a copy of `src` at `target`, compressed whole if `target` is a `.zstd` name: into
-    an exclusive temporary file beside `target`, renamed into place (write_inside).
+    """Put a copy of `src` at `target`, compressed whole if `target` is a `.zstd` name.
+
+    The copy goes into an exclusive temporary file beside `target`, renamed into place
+    (write_inside).
     """
     packed = bool(split_compressed_name(target)[1])
 
@@ -308,8 +317,9 @@ def _place(src: Path, target: Path) -> None:
 
 
 def _decompressed(path: Path, work_dir: Path) -> tuple:
-    """(decompressed copy in work_dir, '' or what is wrong with the compressed file); the
-    copy holds what decompressed before any damage.
+    """Decompress into work_dir; return (the copy, '' or what is wrong with the file).
+
+    The copy holds what decompressed before any damage.
     """
     folder = work_dir / 'unpacked'         # not work_dir itself: sqlite3 salvage copies there
     folder.mkdir(exist_ok=True)
@@ -327,9 +337,11 @@ def _decompressed(path: Path, work_dir: Path) -> tuple:
 
 
 def _candidates(bag_dir: Path) -> tuple:
-    """(top-level storage files, compressed whole or not; unfinished ones in their folder;
-    superseded ones). A compressed file whose uncompressed twin is next to it (what a
-    writer killed while compressing leaves) is superseded by the twin.
+    """Sort the bag's files: (top-level storage files, unfinished ones, superseded ones).
+
+    Top-level files may be compressed whole or not; unfinished ones are in their folder. A
+    compressed file whose uncompressed twin is next to it (what a writer killed while
+    compressing leaves) is superseded by the twin.
     """
     links = [p for p in bag_dir.iterdir() if p.is_symlink() and bag_storage_of(p)]
     top = [p for p in bag_dir.iterdir() if p.is_file() and not p.is_symlink()
@@ -353,9 +365,11 @@ def _candidates(bag_dir: Path) -> tuple:
 
 
 def _bag_compression(scans: list, previous: Compression) -> Compression:
-    """What the files say: compressed whole if any file is kept as `.zstd`; message
-    compression if every payload is a zstd frame (CDR starts with 0x00, never with zstd's
-    magic); no messages at all: what the previous metadata said.
+    """Return the compression the files show.
+
+    Compressed whole if any file is kept as `.zstd`; message compression if every payload
+    is a zstd frame (CDR starts with 0x00, never with zstd's magic); no messages at all:
+    what the previous metadata said.
     """
     if any(s.info.stored_as for s in scans):
         return Compression('file', 'zstd')
@@ -369,10 +383,12 @@ def _bag_compression(scans: list, previous: Compression) -> Compression:
 
 
 def _merge_topics(scans: list, previous) -> list:
-    """Topics of every file; the previous metadata's type name, serialization format, QoS
-    and hash win where it recorded the same type (in any form rosbag2 reads: `pkg/Type` is
-    `pkg/msg/Type`): the recorder knew the publishers' QoS better than the file may, and a
-    format the metadata names is what rosbag2 plays by.
+    """Collect the topics of every file, the previous metadata's record winning where it fits.
+
+    The previous metadata's type name, serialization format, QoS and hash win where it
+    recorded the same type (in any form rosbag2 reads: `pkg/Type` is `pkg/msg/Type`): the
+    recorder knew the publishers' QoS better than the file may, and a format the metadata
+    names is what rosbag2 plays by.
     """
     known = {t.name: t for t in previous.topics} if previous else {}
     topics = {}
@@ -426,8 +442,9 @@ def repair_bag(bag_dir) -> RepairReport:
         return (order.index(name) if name in order else len(order),) + _file_index(path)
 
     def embed(scan, target):
-        """What a rewritten file embeds: the metadata of that file (rosbag2's reader takes
-        counts and times from the storage itself).
+        """Return what a rewritten file embeds: the metadata of that file.
+
+        rosbag2's reader takes counts and times from the storage itself.
         """
         info = FileInfo(split_compressed_name(target)[0], scan.info.start_ns,
                         scan.info.end_ns, scan.info.message_count, dict(scan.info.topic_counts),
@@ -499,9 +516,11 @@ def repair_bag(bag_dir) -> RepairReport:
 
 def _healthy(previous, reports, files, counts, compression, previous_compression,
              scans) -> bool:
-    """True if metadata.yaml already says what the files hold: every file present is
-    intact and listed, every listed file present, the counts and the compression agree,
-    and every topic of the files is in it (then `repair` changes nothing).
+    """Tell whether metadata.yaml already says what the files hold.
+
+    True if every file present is intact and listed, every listed file present, the counts
+    and the compression agree, and every topic of the files is in it (then `repair`
+    changes nothing).
     """
     if previous is None or any(r.status != 'ok' for r in reports):
         return False
@@ -516,7 +535,7 @@ def _healthy(previous, reports, files, counts, compression, previous_compression
 
 
 def _embedded_facts(scans):
-    """The metadata the first storage file embeds that parses, else None."""
+    """Return the metadata the first storage file embeds that parses, else None."""
     for scan in scans:
         if scan.embedded:
             try:
@@ -528,8 +547,9 @@ def _embedded_facts(scans):
 
 def _repair_file(path: Path, bag_dir: Path, storage: str, packed: bool,
                  work_dir: Path, embed) -> tuple:
-    """(FileReport, _Scan or None) for one storage file of the bag (module doc); `packed`:
-    the bag is compressed whole, so an unfinished file joins it compressed too.
+    """Scan one storage file of the bag (module doc); return (FileReport, _Scan or None).
+
+    `packed`: the bag is compressed whole, so an unfinished file joins it compressed too.
     """
     in_place = path.parent == bag_dir
     compressed = bool(split_compressed_name(path)[1])
@@ -571,16 +591,19 @@ def _repair_file(path: Path, bag_dir: Path, storage: str, packed: bool,
 
 
 def _stored_as(info: FileInfo, target: Path) -> None:
-    """Name the file as the bag holds it: `files[].path` the storage file's own name,
-    `relative_file_paths` the `.zstd` one of a file compressed whole.
+    """Name the file as the bag holds it.
+
+    `files[].path` is the storage file's own name, `relative_file_paths` the `.zstd` one of
+    a file compressed whole.
     """
     info.path, fmt = split_compressed_name(target)
     info.stored_as = target.name if fmt else ''
 
 
 def _keep_previous_metadata(bag_dir: Path, new_text: str) -> str:
-    """Copy metadata.yaml to metadata.yaml.bak[.N] (created exclusively) unless it says
-    what we write.
+    """Copy metadata.yaml to metadata.yaml.bak[.N] unless it says what we write.
+
+    The backup is created exclusively.
     """
     path = bag_dir / 'metadata.yaml'
     if not path.is_file():

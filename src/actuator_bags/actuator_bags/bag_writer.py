@@ -190,8 +190,10 @@ class SplitBagWriter:
             self._fail(_io_error(action, self._split_path(), exc))
 
     def _fail(self, error: BagError):
-        """Stop writing: keep what the open file holds (see the module doc), rewrite the
-        metadata for it, raise `error` (with a note if the metadata could not be written).
+        """Stop writing: keep what the open file holds (see the module doc) and raise `error`.
+
+        The metadata is rewritten for that file; `error` gets a note if the metadata could
+        not be written.
         """
         self.failed = str(error)
         writer, self._writer = self._writer, None
@@ -271,9 +273,11 @@ class SplitBagWriter:
             self._guarded('write', self._writer.add_topic, topic)
 
     def _finish_split(self) -> None:
-        """Close the open file and move it up next to metadata.yaml; in file compression
-        mode compress it first (`<name>.zstd`, moved up before the original is removed, so
-        a kill at any point leaves a complete file for `repair`).
+        """Close the open file and move it up next to metadata.yaml.
+
+        In file compression mode it is compressed first (`<name>.zstd`, moved up before
+        the original is removed, so a kill at any point leaves a complete file for
+        `repair`).
         """
         src, split_dir = self._split_path(), self._split_dir()
         suffix = self.compression.suffix

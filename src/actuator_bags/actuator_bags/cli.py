@@ -79,7 +79,7 @@ def key_value(value) -> tuple:
 
 
 def cli_args(args=None, program: str = 'ros2 bag') -> list:
-    """The command's own arguments: `args`, else sys.argv[1:], without --ros-args ...
+    """Return the command's own arguments: `args`, else sys.argv[1:], without --ros-args ...
 
     A bad `--ros-args` part (a params file that is missing or not YAML, an
     unknown ROS argument, a malformed `-p`) ends the program here with one
@@ -113,8 +113,10 @@ def init_rclpy(program: str, args, **kwargs) -> None:
 
 
 def error(program: str, message) -> int:
-    """One error line on stderr; returns the exit code: 2 for a refused bag (RefusedBag: a
-    path out of the bag, a symbolic link, a bomb), else 1.
+    """Print one error line on stderr; return the exit code.
+
+    2 for a refused bag (RefusedBag: a path out of the bag, a symbolic link, a bomb),
+    else 1.
     """
     print(f'{program}: {message}', file=sys.stderr, flush=True)
     return getattr(message, 'exit_code', 1)

@@ -120,7 +120,8 @@ NONE = Compression()
 
 
 def compression_of(mode: str, fmt: str, where) -> Compression:
-    """The Compression a metadata.yaml names (any case; '' and 'none' mean none);
+    """Return the Compression a metadata.yaml names (any case; '' and 'none' mean none).
+
     BagError naming `where` for a mode or format this reader does not know.
     """
     mode = (mode or '').strip().lower() or 'none'
@@ -139,8 +140,9 @@ def compression_of(mode: str, fmt: str, where) -> Compression:
 
 # -- names -------------------------------------------------------------------------------------
 def split_compressed_name(name) -> tuple:
-    """(storage file name, compression format or '') of a file name: `a_0.mcap.zstd` ->
-    ('a_0.mcap', 'zstd'), `a_0.db3` -> ('a_0.db3', '').
+    """Split a file name into (storage file name, compression format or '').
+
+    `a_0.mcap.zstd` -> ('a_0.mcap', 'zstd'), `a_0.db3` -> ('a_0.db3', '').
     """
     name = Path(name).name
     for fmt in FORMATS:
@@ -161,7 +163,7 @@ def _zstandard():
 
 
 def looks_compressed(data) -> bool:
-    """True if the bytes start like a zstd frame (a CDR payload starts with 0x00)."""
+    """Tell whether the bytes start like a zstd frame (a CDR payload starts with 0x00)."""
     return bytes(data[:4]) == ZSTD_MAGIC
 
 
@@ -180,9 +182,11 @@ class MessageCodec:
         return self._compressor.compress(bytes(data))
 
     def decompress(self, data, what='a message') -> bytes:
-        """The payload of one frame; CorruptData (one line) if it is not an intact frame,
-        RefusedBag if it would decompress past output_limit (the content size its header
-        claims, or what streaming it gives).
+        """Return the payload of one frame.
+
+        CorruptData (one line) if it is not an intact frame, RefusedBag if it would
+        decompress past output_limit (the content size its header claims, or what
+        streaming it gives).
         """
         data = bytes(data)
         if not looks_compressed(data):
@@ -218,8 +222,9 @@ class MessageCodec:
 
 
 class PayloadCheck:
-    """How many message payloads are zstd frames, and which of those do not decompress:
-    what tells a message-compressed bag without metadata, and what `repair` reports.
+    """Count the message payloads that are zstd frames, and find those that do not decompress.
+
+    This tells a message-compressed bag without metadata, and is what `repair` reports.
     """
 
     def __init__(self):
@@ -242,8 +247,9 @@ class PayloadCheck:
                 self.corrupt.append((topic, stamp, str(exc)))
 
     def note(self, message_mode: bool) -> str:
-        """What is wrong with the payloads of a file of a message-compressed bag ('' if all
-        decompress).
+        """Return what is wrong with the payloads of a file of a message-compressed bag.
+
+        '' if all decompress.
         """
         if not message_mode:
             return ''
@@ -260,8 +266,9 @@ class PayloadCheck:
 
 # -- whole files -------------------------------------------------------------------------------
 def compress_stream(fin, fout, size: int) -> int:
-    """Compress the `size` bytes of `fin` into `fout` (one zstd frame with content size, as
-    rosbag2's compress_uri writes, plus a checksum); returns the bytes written.
+    """Compress the `size` bytes of `fin` into `fout`; return the bytes written.
+
+    One zstd frame with content size, as rosbag2's compress_uri writes, plus a checksum.
     """
     compressor = _zstandard().ZstdCompressor(level=ZSTD_LEVEL, write_checksum=True)
     return compressor.copy_stream(fin, fout, size=size, read_size=_CHUNK_BYTES,
@@ -269,9 +276,7 @@ def compress_stream(fin, fout, size: int) -> int:
 
 
 def compress_file(src, dst) -> int:
-    """Compress `src` into a new file `dst` (created exclusively); returns the bytes
-    written.
-    """
+    """Compress `src` into a new file `dst` (created exclusively); return the bytes written."""
     src, dst = Path(src), Path(dst)
     with src.open('rb') as fin, dst.open('xb') as fout:
         written = compress_stream(fin, fout, src.stat().st_size)
@@ -281,10 +286,11 @@ def compress_file(src, dst) -> int:
 
 
 def decompress_file(src, dst) -> int:
-    """Decompress the zstd file `src` (one or more frames) into a new file `dst`; returns the
-    bytes written. CorruptData if `src` is damaged or cut off, after writing to `dst`
-    everything that decompressed before the damage (`repair` salvages from it); RefusedBag
-    if the output would pass output_limit (`dst` then holds what came before).
+    """Decompress the zstd file `src` (one or more frames) into a new file `dst`.
+
+    Return the bytes written. CorruptData if `src` is damaged or cut off, after writing to
+    `dst` everything that decompressed before the damage (`repair` salvages from it);
+    RefusedBag if the output would pass output_limit (`dst` then holds what came before).
     """
     from actuator_bags.bag_format import open_inside
     zstd = _zstandard()
@@ -322,8 +328,10 @@ def decompress_file(src, dst) -> int:
 
 
 class Scratch:
-    """A private temporary directory (under $TMPDIR, never beside a bag) for decompressed
-    storage files; removed by close(), at the latest when the object is collected.
+    """Hold a private temporary directory for decompressed storage files.
+
+    It lies under $TMPDIR, never beside a bag, and is removed by close(), at the latest
+    when the object is collected.
     """
 
     def __init__(self):
@@ -342,9 +350,10 @@ class Scratch:
         return self._dir
 
     def decompress(self, path, label=None) -> Path:
-        """Decompress a file-compressed storage file here; returns the decompressed copy.
-        BagError (one line, naming `label` or the file) if it is damaged or the disk is full;
-        the partial output is removed then.
+        """Decompress a file-compressed storage file here; return the decompressed copy.
+
+        BagError (one line, naming `label` or the file) if it is damaged or the disk is
+        full; the partial output is removed then.
         """
         path = Path(path)
         name, _fmt = split_compressed_name(path)
@@ -376,8 +385,10 @@ class Scratch:
 
 
 def open_bag_file(path, scratch: Scratch):
-    """A read-only storage reader for one file a bag lists: a file compressed whole
-    (`.zstd`) is decompressed into `scratch` first; errors name the file of the bag.
+    """Open a read-only storage reader for one file a bag lists.
+
+    A file compressed whole (`.zstd`) is decompressed into `scratch` first; errors name the
+    file of the bag.
     """
     path = Path(path)
     if split_compressed_name(path)[1]:

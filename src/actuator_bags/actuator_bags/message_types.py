@@ -71,8 +71,10 @@ def _interfaces(package: str) -> tuple:
 
 
 def split_type(msgtype: str) -> tuple:
-    """'pkg/msg/Name' -> ('pkg', 'msg', 'Name'), also 'pkg/Name' (as rosbag2's typesupport
-    lookup reads a type without its middle part: a message); UnknownType otherwise.
+    """Split 'pkg/msg/Name' into ('pkg', 'msg', 'Name'); 'pkg/Name' too.
+
+    'pkg/Name' is read as rosbag2's typesupport lookup reads a type without its middle
+    part: a message. UnknownType otherwise.
     """
     parts = str(msgtype).split('/')
     if len(parts) == 2:
@@ -83,8 +85,10 @@ def split_type(msgtype: str) -> tuple:
 
 
 def _listed(files: frozenset, kind: str, name: str) -> bool:
-    """Whether `kind/name` is an interface of these files (or a part of one: a service's
-    `Name_Event`, `Name_Request`; an action's `Name_Goal`, `Name_FeedbackMessage`, ...).
+    """Tell whether `kind/name` is an interface of these files (or a part of one).
+
+    Parts: a service's `Name_Event`, `Name_Request`; an action's `Name_Goal`,
+    `Name_FeedbackMessage`, ...
     """
     for entry in files:
         folder, _, filename = entry.partition('/')
@@ -103,7 +107,7 @@ def is_installed(msgtype: str) -> bool:
 
 
 def message_class(msgtype: str):
-    """The Python class of an installed type; UnknownType (why) if it is not installed."""
+    """Return the Python class of an installed type; UnknownType (why) if it is not installed."""
     package, kind, name = split_type(msgtype)
     prefix, files = _interfaces(package)
     if prefix is None:
@@ -129,8 +133,9 @@ def _jazzy_store():
 
 
 def _register_installed(store, msgtype: str) -> None:
-    """Register an installed type from its .msg file, then each type it needs that the
-    store lacks (rosbags names the first missing one in its error).
+    """Register an installed type from its .msg file, then each type it needs that is missing.
+
+    rosbags names the first missing one in its error.
     """
     from rosbags.typesys import TypesysError
     from rosbags.typesys.msg import get_types_from_msg
@@ -169,8 +174,9 @@ def describe_type(msgtype: str) -> tuple:
 
 
 def typestore_for(topics):
-    """A rosbags type store that can decode these TopicInfo's types: Jazzy's types, the
-    definitions the bag stores, then installed .msg files.
+    """Return a rosbags type store that can decode these TopicInfo's types.
+
+    Its types: Jazzy's, the definitions the bag stores, then installed .msg files.
     """
     from rosbags.typesys import get_types_from_idl, get_types_from_msg
     store = _jazzy_store()

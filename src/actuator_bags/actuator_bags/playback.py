@@ -63,7 +63,7 @@ class PlaybackTiming:
         return max(0.0, since_start_s) / self.rate
 
     def bag_time_ns(self, elapsed_s: float) -> int:
-        """The bag's time `elapsed_s` seconds (wall) after playback started."""
+        """Return the bag's time `elapsed_s` seconds (wall) after playback started."""
         return int(self.bag_start_ns + round((self.start_offset_s + elapsed_s * self.rate) * 1e9))
 
 
@@ -139,14 +139,16 @@ def _ns(qos_time):
 
 
 def _compatibility_key(qos) -> tuple:
-    """What rosbag2 compares: all but history and lifespan."""
+    """Return what rosbag2 compares: all but history and lifespan."""
     return (qos.reliability, qos.durability, _ns(qos.deadline), qos.liveliness,
             _ns(qos.liveliness_lease_duration))
 
 
 def playback_qos(offered) -> tuple:
-    """(OfferQos to publish with, warning or '') for a topic recorded with these offered
-    profiles (rosbags Qos), as rosbag2's player chooses (see the module doc).
+    """Choose the QoS to publish a topic with, as rosbag2's player does (see the module doc).
+
+    Return (OfferQos, warning or '') for a topic recorded with these offered profiles
+    (rosbags Qos).
     """
     offered = list(offered)
     if not offered:

@@ -194,10 +194,12 @@ class Player:
         return self.result
 
     def _start_ns(self, first_ns: int) -> int:
-        """The bag time playback starts from: `starting_time` if it lies before the first
-        message by at most the bag's duration (and MAX_LEAD_NS), else the first message
-        (also when a wrong `starting_time` lies after it); a `starting_time` ignored is
-        one line (0, or years before the first message, would mean waiting silently).
+        """Return the bag time playback starts from.
+
+        That is `starting_time` if it lies before the first message by at most the bag's
+        duration (and MAX_LEAD_NS), else the first message (also when a wrong
+        `starting_time` lies after it); a `starting_time` ignored is one line (0, or years
+        before the first message, would mean waiting silently).
         """
         meta = self.bag.metadata
         lead = first_ns - meta.start_ns

@@ -38,7 +38,7 @@ from actuator_bags.recording import Decimator, RecordOptions, TopicSelection, su
 
 
 def offered_qos(endpoint_qos):
-    """The rclpy QoSProfile of a discovered publisher -> rosbags Qos for the metadata."""
+    """Convert the rclpy QoSProfile of a discovered publisher into rosbags Qos for metadata."""
     return qos_from_values(
         int(endpoint_qos.history), endpoint_qos.depth, int(endpoint_qos.reliability),
         int(endpoint_qos.durability), endpoint_qos.deadline.nanoseconds,

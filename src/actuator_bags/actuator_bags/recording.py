@@ -82,7 +82,7 @@ class RecordOptions:
                            self.compression_format if self.compression_mode != 'none' else '')
 
     def bag_dir(self) -> str:
-        """The output, or a timestamped folder as `ros2 bag record` names it."""
+        """Return the output, or a timestamped folder as `ros2 bag record` names it."""
         return self.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
 
 
@@ -124,8 +124,10 @@ class TopicSelection:
 
 
 def subscription_qos(offers) -> tuple:
-    """(reliable, transient_local) to request from publishers offering these
-    (reliability, durability) rmw values, as rosbag2 adapts its subscriptions.
+    """Return (reliable, transient_local) to request from publishers offering these values.
+
+    The values are (reliability, durability) rmw enums; adapted as rosbag2 adapts its
+    subscriptions.
     """
     offers = list(offers)
     reliable = bool(offers) and all(r == RELIABLE for r, _ in offers)

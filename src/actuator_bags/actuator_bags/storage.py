@@ -85,8 +85,10 @@ def channel_topic(channel, schema) -> TopicInfo:
 
 
 def open_storage(path, label=None) -> 'McapFile | Sqlite3File':
-    """A read-only reader for a .mcap or .db3 file (BagError if it is neither). Errors name
-    `label` (default: the path), e.g. the compressed file a decompressed copy came from.
+    """Open a read-only reader for a .mcap or .db3 file (BagError if it is neither).
+
+    Errors name `label` (default: the path), e.g. the compressed file a decompressed copy
+    came from.
     """
     storage = storage_of(path)
     if storage == 'mcap':
@@ -140,7 +142,7 @@ class McapFile:
         self._stream.close()
 
     def embedded_metadata(self) -> dict | None:
-        """The metadata the last `rosbag2` metadata record embeds (None: none readable)."""
+        """Return the metadata the last `rosbag2` metadata record embeds (None: none readable)."""
         try:
             texts = [m.metadata.get('serialized_metadata', '')
                      for m in self._reader.iter_metadata() if m.name == 'rosbag2']
@@ -231,12 +233,12 @@ class Sqlite3File:
         return str(row[0]) if row and row[0] is not None else ''
 
     def embedded_metadata(self) -> dict | None:
-        """The metadata the last row of the `metadata` table holds (None: none readable)."""
+        """Return the metadata the last row of the `metadata` table holds (None: none readable)."""
         return _embedded(self._one('SELECT metadata FROM metadata ORDER BY id DESC LIMIT 1'),
                          self.label)
 
     def distro(self) -> str:
-        """The ROS distro the `schema` table names ('' for schema versions before 3)."""
+        """Return the ROS distro the `schema` table names ('' for schema versions before 3)."""
         return self._one('SELECT ros_distro FROM schema')
 
     def _read_topics(self) -> dict:
@@ -292,9 +294,10 @@ class Sqlite3File:
 
 
 def _embedded(text: str, label) -> dict | None:
-    """Embedded metadata text -> the map rosbag2 decodes (the whole-document form this
-    project wrote before is read too); None if there is none or it is not a map. A bomb in
-    it is refused as in metadata.yaml (RefusedBag).
+    """Parse embedded metadata text into the map rosbag2 decodes.
+
+    The whole-document form this project wrote before is read too; None if there is none
+    or it is not a map. A bomb in it is refused as in metadata.yaml (RefusedBag).
     """
     if not text:
         return None
