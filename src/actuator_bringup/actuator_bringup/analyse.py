@@ -78,7 +78,7 @@ def _step_tables(runs, metrics_path):
 
 
 def _staircase_tables(runs, metrics_path):
-    """The per-step table of each run (ValueError: no reference recorded)."""
+    """Print the per-step table of each run (ValueError: no reference recorded)."""
     import json
 
     from actuator_bringup import staircase_analysis as sa

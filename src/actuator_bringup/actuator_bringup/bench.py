@@ -77,7 +77,7 @@ class NodeSpec:
     params_files: Tuple[str, ...] = ()
 
     def argv(self, resolve_executable, config_path, extra_params_files=()) -> list:
-        """The command line `ros2 run` would run: exe --ros-args --params-file ... -p k:=v.
+        """Return the command line `ros2 run` would run: exe --ros-args --params-file ... -p k:=v.
 
         Order (later wins): installed config files, the caller's
         `extra_params_files` (the experiment runner's scenario overrides),
@@ -95,7 +95,7 @@ class NodeSpec:
 
 
 def _yaml_value(value) -> str:
-    """A `-p name:=value` value that rcl reads back as the same type.
+    """Format a `-p name:=value` value that rcl reads back as the same type.
 
     rcl parses the value as YAML: a bare `0` is an integer, so strings are
     always single-quoted (YAML doubles a quote inside), which rcl keeps as a
@@ -111,7 +111,7 @@ def _yaml_value(value) -> str:
 
 
 def frame_timeouts_s(frame_rate_hz: float) -> float:
-    """Controller watchdog and regulator command timeout for a camera rate [s].
+    """Return the controller watchdog and regulator command timeout for a camera rate [s].
 
     TIMEOUT_S (five periods of the 10 Hz camera) at 10 Hz and faster,
     TIMEOUT_PERIODS frame periods below; ValueError for a camera so slow that
@@ -131,7 +131,7 @@ def frame_timeouts_s(frame_rate_hz: float) -> float:
 def bench_nodes(dry_run: bool, device: str = '0', video: str = '', port: str = '/dev/ttyACM0',
                 reference_rad: float = 0.0, controller_config: str = 'operator.yaml',
                 frame_rate_hz: float = 10.0, estimator_params: str = '') -> Tuple[NodeSpec, ...]:
-    """The four nodes of the bench (or of its dry run); ValueError if a dry run has no video.
+    """List the four nodes of the bench (or of its dry run); ValueError: a dry run lacks a video.
 
     device: the camera of the bench; video: the recording a dry run replays;
     port: the microcontroller's serial port; reference_rad: the controller's

@@ -231,7 +231,7 @@ def process_start_ticks(pid: int, proc: Path = Path('/proc')) -> int | None:
 
 
 def make_run_dir(label: str, parent: Path | None = None) -> Path:
-    """A new temporary run directory that names its owner (this process)."""
+    """Create a new temporary run directory that names its owner (this process)."""
     pid = os.getpid()
     start = process_start_ticks(pid) or 0
     return Path(tempfile.mkdtemp(prefix=f'{RUN_DIR_PREFIX}{pid}-{start}_{label}_',

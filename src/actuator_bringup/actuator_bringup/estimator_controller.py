@@ -65,7 +65,7 @@ SPECS = [*ESTIMATOR_SPECS, *CONTROLLER_SPECS]
 
 
 def make_nodes(**node_kwargs):
-    """[controller, estimator], wired; the controller first, so it stops (0 Pa) first.
+    """Build [controller, estimator], wired; the controller first, so it stops (0 Pa) first.
 
     `node_kwargs` go to both nodes (tests pass a context). A refusal
     destroys what was built and raises.

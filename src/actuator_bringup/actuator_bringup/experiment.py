@@ -212,7 +212,7 @@ def _check_hardware(driver) -> None:
 
 
 def with_rehearsal_video(bench: BenchOptions, run_dir: Path, log=print) -> BenchOptions:
-    """A dry run without --video: write one of plant_sim renders into run_dir and use it."""
+    """Give a dry run without --video a video: one of plant_sim renders written into run_dir."""
     if not bench.dry_run or bench.video:
         return bench
     from dataclasses import replace
@@ -227,9 +227,11 @@ def with_rehearsal_video(bench: BenchOptions, run_dir: Path, log=print) -> Bench
 
 
 def publish_plan(driver, plan, check=lambda: None, clock=time.monotonic) -> None:
-    """Publish plan.value(t) from t = 0 (now) to plan.duration_s: at every change of the
-    value (a staircase's step times, a ramp's RAMP_PUBLISH_S ticks) and at least every
-    REFERENCE_REPEAT_S; `check()` between publications (it raises to stop the run).
+    """Publish plan.value(t) from t = 0 (now) to plan.duration_s.
+
+    It is published at every change of the value (a staircase's step times, a ramp's
+    RAMP_PUBLISH_S ticks) and at least every REFERENCE_REPEAT_S; `check()` runs between
+    publications (it raises to stop the run).
     """
     start = clock()
     while True:
@@ -428,9 +430,7 @@ def _mode(bench) -> str:
 
 
 def _truth_csv(bench, bag_dir: Path):
-    """The known angles of a dry run's video: the one it wrote, or <video>.csv beside a
-    given one.
-    """
+    """Return the known angles of a dry run's video: the one it wrote, or <video>.csv beside it."""
     if bench is None or not bench.dry_run:
         return None
     return (Path(f'{bench.video}.csv') if bench.video
@@ -445,8 +445,10 @@ def _plan(scenario, bench):
 
 
 def _apply_options(scenario, opts, bench=None, follow=False):
-    """The scenario with the command line's changes; follow: a run after the comparison
-    (its own duration and reference: only the recording options apply).
+    """Return the scenario with the command line's changes.
+
+    follow: a run after the comparison (its own duration and reference: only the
+    recording options apply).
     """
     changes = {}
     if not follow:
@@ -463,8 +465,9 @@ def _apply_options(scenario, opts, bench=None, follow=False):
 
 
 def _reference_options(scenario, opts) -> dict:
-    """--duration, --reference, --dwell as changes of the scenario; ScenarioError if they
-    do not fit its kind.
+    """Return --duration, --reference, --dwell as changes of the scenario.
+
+    ScenarioError if they do not fit its kind.
     """
     changes = {}
     staircase = scenario.kind == 'staircase'

@@ -101,7 +101,7 @@ COMPOSED = 'estimator_controller'
 
 
 def compose(commands: dict) -> dict:
-    """The commands with the estimator's and controller's argv merged into one COMPOSED process.
+    """Merge the estimator's and controller's argv into one COMPOSED process in the commands.
 
     Each argv is [executable, '--ros-args', ...]; the merged one is
     actuator_bringup's estimator_controller with the estimator's ROS
@@ -158,7 +158,7 @@ def namespace_args(namespace: str) -> list:
 
 def record_command(recorded, bag_dir: Path, storage: str, namespace: str = '',
                    images: bool = True, image_decimation: int = 1) -> list:
-    """The recorder's argv: the topics, into bag_dir, in the namespace."""
+    """Return the recorder's argv: the topics, into bag_dir, in the namespace."""
     from actuator_bringup.executables import resolve_executable
     command = [resolve_executable(*RECORDER), *recorded, '-o', bag_dir, '--storage', storage]
     if not images:
@@ -176,7 +176,7 @@ def _override_file(tmp: Path, scenario, node: str, values: dict) -> Path:
 
 
 def plant_camera_rate_hz(scenario) -> float:
-    """The simulated camera's rate: the scenario's plant camera_rate_hz, else plant.yaml's."""
+    """Return the simulated camera's rate: the scenario's camera_rate_hz, else plant.yaml's."""
     return float(plant_values(scenario)['camera_rate_hz'])
 
 
@@ -216,7 +216,7 @@ def node_commands(scenario, tmp: Path, namespace: str = '', composed: bool = Fal
 
 def sim_record_command(scenario, bag_dir: Path, storage: str = 'mcap',
                        namespace: str = '') -> list:
-    """The simulation's recorder: the contract topics, images as the scenario says."""
+    """Return the simulation's recorder: the contract topics, images as the scenario says."""
     return record_command(topics.CONTRACT_TOPICS, bag_dir, storage, namespace,
                           scenario.record_images, scenario.image_decimation)
 
@@ -281,7 +281,7 @@ def bench_graph(scenario, tmp: Path, bag_dir: Path, bench: BenchOptions,
 
 
 def not_ready(graph: Graph, driver) -> list:
-    """What keeps the run from starting, one line each ([] = ready).
+    """List what keeps the run from starting, one line each ([] = ready).
 
     driver: the runner's node (runner_node.RunnerNode) or anything with its
     received, reference_matched(), recorder_has(), unreported(), faults() and
@@ -315,7 +315,7 @@ class BenchOptionError(ValueError):
 
 
 def video_rate_hz(video: str):
-    """The frame rate a video file declares (OpenCV), or None (a folder, or none declared)."""
+    """Return the frame rate a video file declares (OpenCV), or None (a folder, or none)."""
     path = Path(video)
     if not path.is_file():
         return None
@@ -330,7 +330,7 @@ def video_rate_hz(video: str):
 
 def bench_options(bench: bool, dry_run: bool, device=None, port=None, video=None,
                   frame_rate_hz=None, estimator_params=None) -> BenchOptions | None:
-    """The experiment runner's bench options -> BenchOptions (None: a simulated run).
+    """Turn the experiment runner's bench options into BenchOptions (None: a simulated run).
 
     Defaults come from the installed driver files (camera.yaml's device and
     frame rate, regulator.yaml's port); a dry run's video file sets the

@@ -75,7 +75,7 @@ def check_domain_id(domain_id: int) -> int:
 
 
 def domain_ports(domain_id: int) -> range:
-    """The UDP ports RTPS reserves for one domain: [7400 + 250 d, 7650 + 250 d)."""
+    """Return the UDP ports RTPS reserves for one domain: [7400 + 250 d, 7650 + 250 d)."""
     start = PORT_BASE + DOMAIN_GAIN * domain_id
     return range(start, start + DOMAIN_GAIN)
 
@@ -175,7 +175,7 @@ def _inherited_domain() -> set:
 
 
 def choose_domain(in_use=None, candidates=None, rng=None, reserve=DomainReservation.acquire):
-    """A free domain and its reservation: (domain_id, DomainReservation).
+    """Find a free domain and reserve it: return (domain_id, DomainReservation).
 
     in_use: domains seen in use (default: scanned from /proc/net/udp* and
     /dev/shm now); candidates: (preferred, fallback) lists. Within each list

@@ -64,7 +64,7 @@ class LoopParameters:
 
 
 def loop_parameters(scenario, **plant_changes) -> LoopParameters:
-    """The dataclasses the scenario's processes build from their parameters.
+    """Build the dataclasses the scenario's processes build from their parameters.
 
     plant_changes: plant parameters on top of the scenario's (e.g.
     youngs_modulus_pa for a sweep). The controller's sample period is the
@@ -110,7 +110,7 @@ def describe_loop(params: LoopParameters) -> str:
 
 
 def describe_true_plant(params: LoopParameters) -> str:
-    """'true plant: ...' alone (for a comparison of controllers on one plant)."""
+    """Describe the true plant alone, 'true plant: ...' (for controllers compared on one plant)."""
     return describe_loop(params).split('; controller ')[0]
 
 
@@ -160,7 +160,7 @@ def floor_rad(angle_rad: float) -> float:
 
 
 def reach(params: LoopParameters, bench: bool = False) -> Reach:
-    """The reachable maximum under the limits in force (see the module docstring).
+    """Return the reachable maximum under the limits in force (see the module docstring).
 
     bench: the plant is real and unknown; only the controller's reach counts.
     """
@@ -199,7 +199,7 @@ class ReferencePlan:
         return self.reference_rad
 
     def next_change_s(self, t_s: float) -> float:
-        """The first time after t_s [s] at which value() changes (inf: never)."""
+        """Return the first time after t_s [s] at which value() changes (inf: never)."""
         if self.schedule is not None:
             later = [s for s in self.schedule.step_times_s if s > t_s]
             return later[0] if later else math.inf
@@ -226,7 +226,7 @@ class ReferencePlan:
 
 def plan_reference(scenario, params: LoopParameters | None = None,
                    bench: bool = False) -> ReferencePlan:
-    """The reference the runner publishes for `scenario` (ScenarioError if out of reach).
+    """Plan the reference the runner publishes for `scenario` (ScenarioError if out of reach).
 
     bench: on the bench (reach: the controller's only; the scenario's plant
     section has no meaning there).

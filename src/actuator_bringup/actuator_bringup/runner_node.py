@@ -60,7 +60,7 @@ def crosstalk(publishers: dict) -> list:
 
 
 def status_owner(status_name: str, namespace: str, watched) -> str | None:
-    """The watched node a /diagnostics status belongs to, or None.
+    """Return the watched node a /diagnostics status belongs to, or None.
 
     DiagnosticsPublisher names a status `<fully qualified node name>: <task>`
     ('/rig/regulator: regulator'), so nodes of other namespaces never match.
@@ -128,7 +128,7 @@ class RunnerNode:
                 self.reported[owner] = {kv.key: kv.value for kv in status.values}
 
     def reported_number(self, node: str, key: str) -> float:
-        """The number `key` of the node's latest /diagnostics status (NaN if not reported)."""
+        """Return the number `key` of the node's latest /diagnostics status (NaN: not reported)."""
         try:
             return float(self.reported.get(node, {})[key])
         except (KeyError, ValueError):

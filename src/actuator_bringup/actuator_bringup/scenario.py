@@ -79,7 +79,7 @@ class Scenario:
 
 
 def config_dir() -> Path:
-    """The installed config/ of this package (falls back to the source tree)."""
+    """Return the installed config/ of this package (falls back to the source tree)."""
     try:
         from ament_index_python.packages import get_package_share_directory
         return Path(get_package_share_directory(PACKAGE)) / 'config'
@@ -114,7 +114,7 @@ def _number(data, key, where, minimum=None):
 
 
 def _names(data, key, where) -> tuple:
-    """A scenario name or a list of them -> tuple of names ('' or missing: none)."""
+    """Turn a scenario name or a list of them into a tuple of names ('' or missing: none)."""
     value = data.get(key) or ()
     names = (value,) if isinstance(value, str) else value
     if not isinstance(names, (list, tuple)) or not all(
@@ -206,14 +206,14 @@ def load_scenario(name_or_path: str, directory: Path | None = None) -> Scenario:
 
 
 def parameter_file_text(node_name: str, values: dict, comment: str = '') -> str:
-    """A ROS 2 parameter file for one node (`<node>: ros__parameters: ...`)."""
+    """Write a ROS 2 parameter file for one node (`<node>: ros__parameters: ...`)."""
     text = yaml.safe_dump({node_name: {'ros__parameters': dict(values)}}, sort_keys=False)
     header = ''.join(f'# {line}\n' for line in comment.splitlines()) if comment else ''
     return header + text
 
 
 def package_config(package: str, filename: str) -> Path:
-    """An installed config file of another package; ScenarioError listing what exists."""
+    """Return an installed config file of another package; ScenarioError listing what exists."""
     from ament_index_python.packages import (PackageNotFoundError,
                                              get_package_share_directory)
     try:
@@ -240,7 +240,7 @@ def parameters_in_file(path: Path, node_name: str) -> dict:
 
 
 def controller_values(scenario: Scenario) -> dict:
-    """The controller's parameters in this scenario: its config file, then the overrides."""
+    """Return the controller's parameters in this scenario: its config file, then overrides."""
     values = {}
     if scenario.controller_config:
         values.update(parameters_in_file(
@@ -250,7 +250,7 @@ def controller_values(scenario: Scenario) -> dict:
 
 
 def plant_values(scenario: Scenario) -> dict:
-    """The plant's parameters in this scenario: plant_sim's plant.yaml, then the scenario's."""
+    """Return the plant's parameters in this scenario: plant_sim's plant.yaml, then its own."""
     values = parameters_in_file(package_config('plant_sim', 'plant.yaml'), 'plant')
     values.update(scenario.plant)
     return values

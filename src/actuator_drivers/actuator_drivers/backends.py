@@ -45,9 +45,10 @@ class BackendError(RuntimeError):
 
 @dataclass(frozen=True)
 class BackendOptions:
-    """port: device or address (serial: /dev/ttyACM0); baud_rate [Bd];
-    ack_timeout_s: longest wait for a reply [s]; watchdog_ms: firmware
-    watchdog armed at open (0 = off).
+    """Hold the options of a regulator backend.
+
+    port: device or address (serial: /dev/ttyACM0); baud_rate [Bd]; ack_timeout_s:
+    longest wait for a reply [s]; watchdog_ms: firmware watchdog armed at open (0 = off).
     """
 
     port: str = '/dev/ttyACM0'
@@ -176,7 +177,7 @@ def available_backends() -> dict:
 
 def make_backend(name: str, options: BackendOptions, calibration: RegulatorCalibration,
                  log: Callable[[str], None] = lambda _text: None):
-    """The backend called `name`; ValueError naming the available ones if there is none."""
+    """Return the backend called `name`; ValueError naming the available ones if there is none."""
     found = available_backends()
     if name not in found:
         raise ValueError(f'no regulator backend {name!r}; available: {", ".join(sorted(found))}')

@@ -149,7 +149,7 @@ class RegulatorCalibration:
         return self.dac_signal_at_zero + counts / self.max_counts * span
 
     def pressure_of_counts(self, counts: int) -> float:
-        """The pressure a DAC code asks the regulator for [Pa]."""
+        """Return the pressure a DAC code asks the regulator for [Pa]."""
         return self.pressure_of_signal(self.signal_of_counts(counts))
 
     def measured_pa(self, adc_counts: int) -> float:
@@ -171,7 +171,7 @@ class RegulatorCalibration:
                         self.pressure_of_counts(counts), pressure != requested_pa)
 
     def zero(self) -> Setpoint:
-        """The safe state: 0 Pa."""
+        """Return the safe state: 0 Pa."""
         return self.setpoint(0.0)
 
 

@@ -101,7 +101,7 @@ def classify_source(device: str) -> SourceSpec:
 
 
 def v4l2_index(target: Union[int, str]) -> Union[int, str]:
-    """The index of /dev/videoN (also through /dev/v4l/by-id links), else `target` as is.
+    """Return the index of /dev/videoN (also through /dev/v4l/by-id links), else `target`.
 
     OpenCV's V4L2 backend opens every build's devices by index; by path only
     in some builds.
@@ -319,7 +319,7 @@ class CaptureSource:
 
 def make_source(spec: SourceSpec, width_px: int = 0, height_px: int = 0, fps: float = 0.0,
                 loop: bool = False):
-    """The FrameSource for `spec` (see the module docstring)."""
+    """Open the FrameSource for `spec` (see the module docstring)."""
     if spec.kind == 'folder':
         return FolderSource(spec.target, loop)
     return CaptureSource(spec, width_px, height_px, fps, loop)

@@ -164,7 +164,7 @@ class RegulatorLogic:
         return self._timeout.timed_out
 
     def command(self, pressure_pa, now_s: float) -> Optional[Action]:
-        """Action for a received command, or None if it is not a finite number (ignored)."""
+        """Return the action for a received command, or None if it is not a finite number."""
         if not (isinstance(pressure_pa, (int, float)) and math.isfinite(pressure_pa)):
             self.ignored += 1
             return None

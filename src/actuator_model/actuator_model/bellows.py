@@ -51,7 +51,9 @@ class Saturated(NamedTuple):
 
 
 def coefficients(params: ActuatorParameters) -> BellowsCoefficients:
-    """C1 = (R2^4 - R1^4)/(2 l^2) (11), C2 = 3 (R2^3 - R1^3)/(4 l) (12),
+    """Return the geometry constants (C1, C2, C3) of eqs. (11)-(13).
+
+    C1 = (R2^4 - R1^4)/(2 l^2) (11), C2 = 3 (R2^3 - R1^3)/(4 l) (12),
     C3 = 4 (r2^3 - (r1 + t)^3)/(E t) (13).
     """
     l_m = params.unit_length_m
@@ -176,7 +178,7 @@ def _pressure_closed_form(theta, params):
 
 
 def angle_slope_rad_per_pa(pressure_pa, params: ActuatorParameters):
-    """The slope d theta / d p [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p_eff).
+    """Return the slope d theta / d p [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p_eff).
 
     Zero inside the dead zone (p < p_dead), the right derivative n C3 / C2 at
     p = p_dead (so p = 0 without a dead zone gives the small-signal slope, not 0);

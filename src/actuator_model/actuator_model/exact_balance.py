@@ -228,7 +228,7 @@ def small_strain_coefficients(params: ActuatorParameters, normalisation='paper',
 
 
 def quadratic_angle_rad(pressure_pa, coeffs: SmallStrainCoefficients, n_bellows: int):
-    """The angle theta = n (c2 - sqrt(c2^2 - 4 c1 c3 p)) / (2 c1) [rad], the form of eq. (10).
+    """Return theta = n (c2 - sqrt(c2^2 - 4 c1 c3 p)) / (2 c1) [rad], the form of eq. (10).
 
     NaN where the root is imaginary (beyond that quadratic's critical pressure).
     """

@@ -97,7 +97,7 @@ def free_effective_pressure_pa(angle_rad, params: ActuatorParameters, law: str =
 
 def free_effective_pressure_slope_pa_per_rad(angle_rad, params: ActuatorParameters,
                                              law: str = 'bellows'):
-    """The slope d p_free_eff / d theta [Pa/rad].
+    """Return the slope d p_free_eff / d theta [Pa/rad].
 
     'bellows': (n C2 - 2 C1 theta) / (n^2 C3), 0 beyond theta_crit (clipped);
     'exact': central difference of the explicit inverse (step 1e-5 rad).
@@ -294,8 +294,10 @@ def contact_angle_rad(length_m: float, obj: DiscObject, max_angle_rad: float,
 
 def head_on_disc(contact_angle: float, radius_m: float, length_m: float,
                  stiffness_n_per_m: float = math.inf) -> DiscObject:
-    """A disc the tip meets head-on at theta = contact_angle [rad]: centre = tip + radius *
-    (unit direction of the tip's motion). A placement helper for tests and scenarios.
+    """Place a disc the tip meets head-on at theta = contact_angle [rad].
+
+    Its centre = tip + radius * (unit direction of the tip's motion). A placement helper
+    for tests and scenarios.
     """
     x, y = arc_point_m(length_m, contact_angle, length_m)
     dx, dy = arc_point_dtheta_m(length_m, contact_angle, length_m)

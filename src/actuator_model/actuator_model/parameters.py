@@ -64,7 +64,7 @@ class ActuatorParameters:
         return self.n_bellows * self.unit_length_m
 
     def replace(self, **changes) -> 'ActuatorParameters':
-        """A copy with some fields changed (validated)."""
+        """Return a copy with some fields changed (validated)."""
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:

@@ -114,7 +114,7 @@ class Decoded(NamedTuple):
 
 
 def format_string(encoding: str, codec: str) -> str:
-    """The `format` the compressed plugin writes for an image of `encoding` coded by `codec`."""
+    """Return the `format` the compressed plugin writes for an `encoding` image `codec` codes."""
     _check_encoding(encoding)
     _check_codec(codec)
     grey = encoding == 'mono8'

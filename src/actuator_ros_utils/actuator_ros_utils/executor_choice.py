@@ -39,7 +39,7 @@ def executor_choice(environ=None) -> str:
 
 
 def make_executor(choice: str, context=None):
-    """The executor for `choice`; 'events' falls back to single-threaded on an older rclpy."""
+    """Return the executor for `choice`; 'events' falls back to single-threaded on older rclpy."""
     if choice == 'events':
         try:
             from rclpy.experimental import EventsExecutor

@@ -111,7 +111,7 @@ _DTYPES = {(1, False): np.dtype(np.uint8), (1, True): np.dtype(np.uint8),
 
 
 def pixel_dtype(encoding: str, is_bigendian: int) -> Optional[np.dtype]:
-    """The numpy dtype of a channel of `encoding` (None if unknown), byte order per the flag."""
+    """Return the numpy dtype of a channel of `encoding` (None if unknown), byte order per flag."""
     fmt = PIXEL_FORMATS.get(encoding)
     return None if fmt is None else _DTYPES[fmt[1], bool(is_bigendian)]
 
@@ -304,7 +304,7 @@ class ImageCdrWriter:
         self.set_stamp(sec, nanosec)
 
     def to_bytes(self) -> bytes:
-        """A bytes copy of the current frame: what rclpy's Publisher.publish accepts."""
+        """Return a bytes copy of the current frame: what rclpy's Publisher.publish accepts."""
         return bytes(self._buffer)
 
     def serialize(self, sec: int, nanosec: int, image=None) -> bytes:

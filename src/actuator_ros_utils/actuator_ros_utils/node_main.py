@@ -48,7 +48,7 @@ STOP_POLL_S = 0.1
 
 
 def one_line(exc: BaseException) -> str:
-    """The exception as one line of text, its type named where the text alone is unclear."""
+    """Return the exception as one line of text, its type named where the text is unclear."""
     text = ' '.join(str(exc).split()) or type(exc).__name__
     if isinstance(exc, (OSError, KeyError, LookupError)) and type(exc).__name__ not in text:
         text = f'{type(exc).__name__}: {text}'

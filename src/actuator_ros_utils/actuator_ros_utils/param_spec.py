@@ -66,8 +66,10 @@ class ParamSpec:
 
 
 def is_real(value) -> bool:
-    """A real number: any numbers.Real (numpy floats and ints too; numpy.bool_ is not one), not
-    a bool. The one number check of every parameter dataclass and spec.
+    """Tell whether `value` is a real number: any numbers.Real, not a bool.
+
+    numpy floats and ints count too; numpy.bool_ is not one. The one number check of every
+    parameter dataclass and spec.
     """
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 

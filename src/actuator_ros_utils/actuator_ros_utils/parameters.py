@@ -98,7 +98,7 @@ def reject_unknown_overrides(node, *others) -> None:
 
 
 def make_set_parameters_callback(specs, apply):
-    """Callback for `node.add_on_set_parameters_callback`.
+    """Return a callback for `node.add_on_set_parameters_callback`.
 
     Each update is checked against its spec; then `apply(new_values)` is
     called with {name: value} for the parameters in this update. `apply`
@@ -135,7 +135,7 @@ def make_set_parameters_callback(specs, apply):
 
 
 def changed(updates: dict, values: dict) -> dict:
-    """The updates whose value differs from the one in force (`values`).
+    """Return the updates whose value differs from the one in force (`values`).
 
     A node's `apply` starts with this: setting a parameter to the value it
     has (`ros2 param load` of the node's own `ros2 param dump`) changes

@@ -23,9 +23,11 @@ import time
 
 
 def escalate(processes, stages) -> dict:
-    """Send each stage's signal to every process still running, then wait up to the stage's
-    timeout for all of them; `stages` is ((signal, timeout_s), ...), e.g. SIGINT, SIGTERM,
-    SIGKILL. Stopping n processes takes as long as the slowest, not the sum.
+    """Stop processes in stages: each stage's signal to every one still running, then a wait.
+
+    `stages` is ((signal, timeout_s), ...), e.g. SIGINT, SIGTERM, SIGKILL; after each
+    signal the wait lasts up to the stage's timeout for all of them. Stopping n processes
+    takes as long as the slowest, not the sum.
 
     Returns {process: name of the last signal sent} for the processes that got one.
     Safe on processes that already ended.

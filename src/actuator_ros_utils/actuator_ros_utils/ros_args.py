@@ -28,7 +28,7 @@ import yaml
 
 
 def ros_arguments(argv) -> list:
-    """The arguments between each `--ros-args` and the next `--` (or the end)."""
+    """Return the arguments between each `--ros-args` and the next `--` (or the end)."""
     found, inside = [], False
     for arg in argv:
         if arg == '--ros-args':

@@ -49,7 +49,7 @@ class Throttle:
         self._period_s = value
 
     def ready(self, key) -> bool:
-        """True if a message for `key` may go out now (then it counts as sent)."""
+        """Tell whether a message for `key` may go out now (then it counts as sent)."""
         now = self._clock()
         last = self._last_s.get(key)
         if last is not None and now - last < self._period_s:

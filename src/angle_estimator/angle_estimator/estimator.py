@@ -331,7 +331,7 @@ class AngleEstimator:
             (x0, y0, x1, y1)
 
     def _tracked(self, image, order, i, stamp_s, root_px) -> Optional[Component]:
-        """The marker in the window where it is expected, or None (then: search)."""
+        """Find the marker in the window where it is expected, or None (then: search)."""
         p, track = self._params, self._tracks[i]
         dx = dy = 0.0
         if track.velocity is not None:

@@ -100,7 +100,7 @@ class FrameStream:
         return self._estimator.params
 
     def set_parameters(self, params: EstimatorParameters) -> None:
-        """A new AngleEstimator for new parameters; the counts so far are kept."""
+        """Build a new AngleEstimator for new parameters; the counts so far are kept."""
         self._retired = self.stats
         self._estimator = AngleEstimator(params)
 
@@ -123,7 +123,7 @@ class FrameStream:
 
     # ---- per frame ---------------------------------------------------------------------
     def process_raw(self, buffer, receive_s: float):
-        """A serialized sensor_msgs/Image (raw subscription bytes): Measurement or Rejection."""
+        """Estimate from a serialized sensor_msgs/Image (raw bytes): Measurement or Rejection."""
         try:
             msg = decode_image(buffer)
         except ImageCdrError as exc:
@@ -131,7 +131,7 @@ class FrameStream:
         return self._frame(msg.stamp.nanoseconds, lambda: cdr_view(msg), receive_s)
 
     def process_compressed(self, format_text: str, data, stamp_ns: int, receive_s: float):
-        """A sensor_msgs/CompressedImage's format, data and header stamp [ns]."""
+        """Return a sensor_msgs/CompressedImage's format, data and header stamp [ns]."""
         return self._frame(stamp_ns, lambda: compressed_view(format_text, data), receive_s)
 
     def _frame(self, stamp_ns: int, read: Optional[Callable[[], ColourView]], receive_s: float,
@@ -168,7 +168,7 @@ class FrameStream:
 
     # ---- what the node reports ---------------------------------------------------------------
     def loss_warning(self) -> Optional[str]:
-        """A warning the first time frames are lost (None otherwise, and ever after)."""
+        """Return a warning the first time frames are lost (None otherwise, and ever after)."""
         if self._loss_warned or self._period.lost == 0:
             return None
         self._loss_warned = True

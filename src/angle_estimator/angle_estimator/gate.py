@@ -178,7 +178,7 @@ class GeometryGate:
         return ''
 
     def reference_area_px(self, marker: int) -> int:
-        """Expected area [px] of the root (0) or tip (1): calibrated, else the last accepted.
+        """Return the expected area [px] of the root (0) or tip (1): calibrated, else the last one.
 
         A fixed reference when calibrated: following the last frame would let
         a blob that merges with the marker little by little drift through.
@@ -207,7 +207,7 @@ class GeometryGate:
                 f'(max_area_ratio {ratio:g}): {what}?')
 
     def select_root(self, blobs: List[Blob]) -> Blob:
-        """The root marker among the blue `blobs`; raises EstimationError when none fits."""
+        """Pick the root marker among the blue `blobs`; raise EstimationError when none fits."""
         if not blobs:
             where = ' near the calibrated root' if self._calibrated else ''
             raise EstimationError(f'blue root marker not found{where}', 'root_not_found')

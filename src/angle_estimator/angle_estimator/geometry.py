@@ -42,7 +42,7 @@ class ChordComponents(NamedTuple):
 
 
 def axis_vectors(base_axis_rad: float):
-    """Unit vectors (a, b) of the base axis and the lateral direction (image frame)."""
+    """Return unit vectors (a, b) of the base axis and the lateral direction (image frame)."""
     a = np.array([math.cos(base_axis_rad), math.sin(base_axis_rad)])
     b = np.array([-math.sin(base_axis_rad), math.cos(base_axis_rad)])
     return a, b

@@ -202,7 +202,7 @@ def hsv_blobs_coarse(image: np.ndarray, order: str, ranges, step: int, min_area_
 
 def paper_mask(image: np.ndarray, order: str, name: str, threshold: int,
                grey: np.ndarray, channels=None) -> np.ndarray:
-    """Steps 2-3 of §3.1: mask of the pixels whose `name` channel exceeds grey by > threshold.
+    """Mask the pixels whose `name` channel exceeds grey by > threshold (steps 2-3 of §3.1).
 
     `channels` may hold `cv2.split(image)` already (step 2, done once for both colours).
     """

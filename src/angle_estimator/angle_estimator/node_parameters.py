@@ -178,5 +178,5 @@ def build_parameters(values: Mapping, base: Optional[EstimatorParameters] = None
 
 def estimator_parameters(values: Mapping,
                          base: Optional[EstimatorParameters] = None) -> EstimatorParameters:
-    """The EstimatorParameters part of `build_parameters` (node parameters checked, dropped)."""
+    """Return the EstimatorParameters part of `build_parameters` (node parameters checked)."""
     return build_parameters(values, base)[0]

@@ -282,7 +282,7 @@ class CameraRenderer:
         return np.clip(lit, 0, 255, out=lit).astype(np.uint8)
 
     def render(self, angle_rad: float) -> Frame:
-        """A frame of the actuator bent to angle_rad [rad] (must be finite), in a new array."""
+        """Render the actuator bent to angle_rad [rad] (must be finite) into a new array."""
         cp = self._params
         return self._draw(angle_rad, np.empty((cp.height_px, cp.width_px, 3), np.uint8), None)
 
@@ -305,7 +305,7 @@ class CameraRenderer:
         return self._draw(angle_rad, out, self._last if out is self._last_out else None)
 
     def forget_buffer(self) -> None:
-        """The next render_into writes its whole buffer (it was changed by someone else)."""
+        """Make the next render_into write its whole buffer (it was changed by someone else)."""
         self._last_out = self._last = None
 
     def _draw(self, angle_rad, out, last_box):

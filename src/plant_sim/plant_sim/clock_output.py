@@ -48,7 +48,7 @@ class ClockOutput:
         return self.pacer.tick(time.monotonic())
 
     def now_ns(self) -> int:
-        """Simulation time now [ns], between ticks too (SimulationPacer.now_ns)."""
+        """Return the simulation time now [ns], between ticks too (SimulationPacer.now_ns)."""
         return self.pacer.now_ns(time.monotonic())
 
     def publish(self, now_ns: int) -> None:

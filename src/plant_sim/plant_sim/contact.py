@@ -62,8 +62,10 @@ class StaticLaw(NamedTuple):
 
 
 class ZohStep(NamedTuple):
-    """theta+ = a11 theta + a12 omega + b1 T, omega+ = a21 theta + a22 omega + b2 T (exact
-    for a constant target T over dt); wn [rad/s], zeta, dt [s] for the implicit contact step.
+    """Return the coefficients of the implicit contact step, exact for a constant target T.
+
+    theta+ = a11 theta + a12 omega + b1 T, omega+ = a21 theta + a22 omega + b2 T over dt;
+    wn [rad/s], zeta, dt [s].
     """
 
     a11: float
@@ -149,7 +151,7 @@ class ContactDynamics:
         return max(-geometry.gap_m, 0.0), geometry.lever_arm_m
 
     def _target_slope(self, p_eff, theta):
-        """Static target theta_s(p_eff - F h / G) at theta, its slope d/dtheta (h' neglected)."""
+        """Return the static target theta_s(p_eff - F h / G) at theta, its slope (h' neglected)."""
         k, g = self.obj.stiffness_n_per_m, self._g
         depth, lever = self._penetration_lever(theta)
         p_net = p_eff - k * depth * lever / g
@@ -191,7 +193,7 @@ class ContactDynamics:
 
 
 def static_slope_bellows(n: float, c1: float, c2: float, c3: float, p_limit_pa: float):
-    """The slope d theta / d p_eff [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p).
+    """Return the slope d theta / d p_eff [rad/Pa] of eq. (10): n C3 / sqrt(C2^2 - 4 C1 C3 p).
 
     0 at and above the limit; n C3 / C2 at and below p = 0 (the linear continuation).
     """

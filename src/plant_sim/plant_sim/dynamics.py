@@ -213,7 +213,7 @@ class PlantParameters:
         return int(round(self.tube_delay_s / self.internal_step_s))
 
     def replace(self, **changes) -> 'PlantParameters':
-        """A copy with some fields changed (validated)."""
+        """Return a copy with some fields changed (validated)."""
         return replace(self, **changes)
 
 
@@ -300,7 +300,7 @@ class PlantSimulator:
             self._contact.carry_over(previous)
 
     def _static_law(self) -> StaticLaw:
-        """The static law in force as callables of the effective pressure (for contact)."""
+        """Return the static law in force as callables of the effective pressure (for contact)."""
         limit_pa, limit_rad = self._limit_pa, self._limit_rad
 
         def angle(p_eff):

@@ -82,9 +82,10 @@ class FrameOutput:
         self._raw.publish(self._writer.to_bytes())
 
     def publish_compressed(self):
-        """The same frame on /compressed if asked for and subscribed: (size [B], encoding
-        time [s]), else None. Call after publish() (and after anything more urgent: a
-        JPEG takes milliseconds, see docs/plant_sim.md).
+        """Publish the same frame on /compressed if asked for and subscribed.
+
+        Return (size [B], encoding time [s]), else None. Call after publish() (and after
+        anything more urgent: a JPEG takes milliseconds, see docs/plant_sim.md).
         """
         if self._codec is None or self._compressed is None \
                 or self._compressed.get_subscription_count() == 0:

@@ -317,7 +317,7 @@ def build_parameters(values: Mapping, file_actuator: Optional[ActuatorParameters
 
 
 def grip_object(values: Mapping) -> Optional[DiscObject]:
-    """The object of the object_* parameters, or None when object_enabled is false."""
+    """Return the object of the object_* parameters, or None when object_enabled is false."""
     v = {spec.name: _value(values, spec.name) for spec in SPECS if spec.name.startswith('object_')}
     if not v['object_enabled']:
         return None

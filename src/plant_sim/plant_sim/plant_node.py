@@ -220,8 +220,10 @@ class PlantNode(Node):
                                     throttle_duration_sec=THROTTLE_S)
 
     def _advance_sim(self, t_ns: int):
-        """Physics to t_ns; a frame due on the way is rendered at its time (published by the
-        next tick, after the /clock message that reaches its time).
+        """Advance the physics to t_ns, rendering a frame due on the way at its time.
+
+        The frame is published by the next tick, after the /clock message that reaches its
+        time.
         """
         frame_ns = self._sim_clock.pacer.due_frame(t_ns)
         if frame_ns is not None:

@@ -59,7 +59,7 @@ class PlantStatus:
         self._latencies_s = []
 
     def frame(self, t_s: float, dropped: bool) -> None:
-        """A frame tick at t_s [s]: published, or dropped (drop_probability)."""
+        """Count a frame tick at t_s [s]: published, or dropped (drop_probability)."""
         if self._window_start_s is None:
             self._window_start_s = t_s
         if dropped:
@@ -73,13 +73,13 @@ class PlantStatus:
         self._last_frame_s = t_s
 
     def compressed(self, size_b: int, encode_s: float) -> None:
-        """A compressed frame went out: its size [B] and encoding time [s]."""
+        """Count a compressed frame that went out: its size [B] and encoding time [s]."""
         self.compressed_frames += 1
         self._compressed_bytes += size_b
         self._compressed_s += encode_s
 
     def command(self, clamped: bool, ignored: bool, t_s: Optional[float] = None) -> None:
-        """A pressure command at t_s [s]: applied (clamped or not) or ignored (not finite).
+        """Count a pressure command at t_s [s]: applied (clamped or not) or ignored (not finite).
 
         The first command after a frame gives the frame -> command latency:
         the whole loop (frame transport, estimate, control, command transport).

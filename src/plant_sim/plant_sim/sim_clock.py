@@ -80,7 +80,7 @@ class SimulationPacer:
         return self.step_s / self.real_time_factor
 
     def set_camera_rate(self, camera_rate_hz: float) -> None:
-        """New frame rate from now on: frames continue at last frame + k new periods."""
+        """Set a new frame rate from now on: frames continue at last frame + k new periods."""
         period = _period_ns(camera_rate_hz, 'camera_rate_hz')
         last = self._next_frame_ns - self._frame_ns
         self._frame_ns = period
@@ -88,8 +88,10 @@ class SimulationPacer:
         self._next_frame_ns = last + period * max((self._now_ns - last) // period + 1, 1)
 
     def now_ns(self, wall_s: float) -> int:
-        """Simulated time at wall-clock time wall_s [s] (monotonic): the last tick plus the
-        wall time since, times real_time_factor, at most one step beyond it.
+        """Return the simulated time at wall-clock time wall_s [s] (monotonic).
+
+        That is the last tick plus the wall time since, times real_time_factor, at most one
+        step beyond it.
         """
         if self._tick_wall_s is None:
             return self._now_ns
@@ -103,7 +105,7 @@ class SimulationPacer:
         return self._now_ns
 
     def due_frame(self, upto_ns: int) -> Optional[int]:
-        """The frame time [ns] due at or before upto_ns, once (then the next is due), or None.
+        """Take the frame time [ns] due at or before upto_ns, once (then the next is due), or None.
 
         The node asks before advancing the physics to upto_ns, so the frame
         shows the plant exactly at its time. If several are due (frames

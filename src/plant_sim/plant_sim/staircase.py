@@ -79,7 +79,7 @@ class Schedule:
             raise ValueError(f'end_s ({self.end_s!r}) must be after the last step time')
 
     def reference_rad(self, time_s):
-        """The reference at time_s [s] (float or array): initial_rad before the first step."""
+        """Return the reference at time_s [s] (float or array); initial_rad before the 1st step."""
         t = np.asarray(time_s, dtype=float)
         idx = np.searchsorted(np.asarray(self.step_times_s, dtype=float), t, side='right') - 1
         table = np.asarray((self.initial_rad, *self.levels_rad), dtype=float)
@@ -93,7 +93,7 @@ class Schedule:
         return self.end_s
 
     def steps(self):
-        """[(start_s, end_s, from_rad, to_rad)] of every step, in order."""
+        """Return [(start_s, end_s, from_rad, to_rad)] of every step, in order."""
         ends = (*self.step_times_s[1:], self.end_s)
         froms = (self.initial_rad, *self.levels_rad[:-1])
         return list(zip(self.step_times_s, ends, froms, self.levels_rad))
@@ -171,13 +171,14 @@ def step_table(time_s, angle_rad, schedule: Schedule, pressure_pa=None,
 
 
 def counted_steps(results: Sequence[StepResult]) -> list:
-    """The steps acceptance counts: reachable, and a real step (the level changed)."""
+    """Return the steps acceptance counts: reachable, and a real step (the level changed)."""
     return [r for r in results if r.reachable and r.to_rad != r.from_rad]
 
 
 def worst_step(results: Sequence[StepResult]):
-    """(worst settling time [s], worst overshoot fraction, worst steady-state error [rad])
-    over counted_steps (a step without a settling time counts as never settled: inf).
+    """Return the worst settling time [s], overshoot fraction and steady-state error [rad].
+
+    Over counted_steps; a step without a settling time counts as never settled (inf).
     """
     chosen = counted_steps(results)
     if not chosen:

@@ -113,7 +113,7 @@ class PlantCase:
                 raise ValueError(f'{name} must be >= 0, got {getattr(self, name)!r}')
 
     def plant_parameters(self) -> PlantParameters:
-        """The simulator's parameters of this plant (the true actuator and dynamics)."""
+        """Return the simulator's parameters of this plant (the true actuator and dynamics)."""
         actuator = TABLE1.replace(youngs_modulus_pa=self.e_factor * TABLE1.youngs_modulus_pa,
                                   dead_zone_pa=float(self.dead_zone_pa))
         return PlantParameters(
@@ -129,7 +129,7 @@ class PlantCase:
         return int(self.late_samples) + 1
 
     def label(self) -> str:
-        """A short human-readable description."""
+        """Return a short human-readable description."""
         return (f'E x{self.e_factor:.2f}, dz {self.dead_zone_pa / 1e3:.1f} kPa, '
                 f'lag {1e3 * self.regulator_time_constant_s:.0f} ms, '
                 f'tube {1e3 * self.tube_delay_s:.0f} ms, '
@@ -143,7 +143,7 @@ class PlantCase:
 
 
 def nominal() -> PlantCase:
-    """The project's rig: nominal E, 2 kPa, plant_sim's default dynamics, no extra sample late."""
+    """Return the project's rig: nominal E, 2 kPa, plant_sim's default dynamics, none late."""
     return PlantCase()
 
 
@@ -152,7 +152,7 @@ def _log_uniform(rng, low, high):
 
 
 def draw_plant(seed: int) -> PlantCase:
-    """The plant of `seed`: every dimension drawn from its range (module doc), fixed seed."""
+    """Draw the plant of `seed`: every dimension from its range (module doc), fixed seed."""
     rng = np.random.default_rng(int(seed))
     return PlantCase(
         e_factor=_log_uniform(rng, *E_FACTOR_RANGE),
@@ -174,12 +174,12 @@ def _draw_set(seeds: range, size: int):
 
 
 def tuning_set(size: int = TUNING_SIZE):
-    """The first `size` plants of the tuning seeds (what a controller may be tuned on)."""
+    """Return the first `size` plants of the tuning seeds (what a controller may be tuned on)."""
     return _draw_set(TUNING_SEEDS, size)
 
 
 def held_out_set(size: int = HELD_OUT_SIZE):
-    """The first `size` plants of the held-out seeds (never used for tuning)."""
+    """Return the first `size` plants of the held-out seeds (never used for tuning)."""
     return _draw_set(HELD_OUT_SEEDS, size)
 
 
