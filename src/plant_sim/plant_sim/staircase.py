@@ -79,7 +79,7 @@ class Schedule:
             raise ValueError(f'end_s ({self.end_s!r}) must be after the last step time')
 
     def reference_rad(self, time_s):
-        """Return the reference at time_s [s] (float or array); initial_rad before the 1st step."""
+        """Return the reference at time_s [s] (a float or array), initial_rad before any step."""
         t = np.asarray(time_s, dtype=float)
         idx = np.searchsorted(np.asarray(self.step_times_s, dtype=float), t, side='right') - 1
         table = np.asarray((self.initial_rad, *self.levels_rad), dtype=float)
