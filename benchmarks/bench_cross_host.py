@@ -78,7 +78,7 @@ def _env(profile_path) -> dict:
 
 
 def _profile_without_receive_buffer(tmp: pathlib.Path) -> pathlib.Path:
-    """The shipped profile without its receiveBufferSize: the OS default UDP receive buffer."""
+    """Write the shipped profile without its receiveBufferSize: the OS default UDP buffer."""
     text = re.sub(r'\s*<receiveBufferSize>\d+</receiveBufferSize>', '',
                   PROFILE.read_text())
     path = tmp / 'fastdds_no_receive_buffer.xml'

@@ -122,7 +122,7 @@ def serialized(frames):
 
 
 def node_path(estimator, buffers):
-    """What the node does per raw frame; returns the number of rejected frames."""
+    """Do what the node does per raw frame; return the number of rejected frames."""
     rejected = 0
     for buffer in buffers:
         frame = decode_image(buffer)
@@ -196,7 +196,7 @@ def _speed(report, section, sum_s):
 
 
 def _rclpy_path(report, section, sum_s):
-    """The same moving frames through today's path: deserialize_message + message_view."""
+    """Run the same moving frames through today's path: deserialize_message + message_view."""
     try:
         from rclpy.serialization import deserialize_message
         from sensor_msgs.msg import Image
@@ -228,7 +228,7 @@ def _process_cpu_s(pid: int) -> float:
 
 
 def echo_main():
-    """The floor of the node path: a node that answers each raw frame with a Float64 (0.0).
+    """Measure the floor of the node path: a node answering each raw frame with a Float64 0.0.
 
     Same executor, QoS, malloc tuning and topics as the estimator, no decode and
     no estimate: `python bench_estimator.py --echo`.

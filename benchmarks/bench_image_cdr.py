@@ -59,7 +59,7 @@ def _frame(noise_std=0.0):
 
 
 def _message(image, stamp):
-    """An Image as plant_node builds it today (tobytes of the frame)."""
+    """Build an Image as plant_node builds it today (tobytes of the frame)."""
     msg = Image()
     msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
     msg.header.frame_id = FRAME_ID

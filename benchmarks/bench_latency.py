@@ -184,8 +184,10 @@ def match_commands(stamps_ns, commands_ns):
 
 
 class LoopResult(NamedTuple):
-    """One run of the graph: latencies [ms] of the commands, frames measured, commands seen,
-    and frames that got no command (match_commands).
+    """Run the graph once; return latencies [ms] of the commands and the counts.
+
+    The counts: frames measured, commands seen, and frames that got no command
+    (match_commands).
     """
 
     latencies_ms: np.ndarray
@@ -440,7 +442,7 @@ GRAPHS = {
 
 
 def add_rows(report, rate_hz, reps, key='loop'):
-    """The rows of one graph (GRAPHS[key]) at a rate, from the median repetition."""
+    """Return the rows of one graph (GRAPHS[key]) at a rate, from the median repetition."""
     label, float_hops, what = GRAPHS[key]
     name = f'{rate_hz:g} Hz{label}'
     reps = sorted(reps, key=lambda r: r[key][0])
@@ -491,11 +493,12 @@ PACING_GAPS_S = (0.0, 0.01, 0.1)
 
 
 def paced_costs(gaps_s=PACING_GAPS_S, count=40):
-    """{gap [s]: (render ms, estimate ms)}: the same per-frame work, back to back or after a
-    pause of `gap` (time.sleep), medians of `count` frames in one process.
+    """Time the same per-frame work back to back and after pauses: {gap [s]: (render, estimate)}.
 
-    The loop's nodes sleep between frames (100 ms at 10 Hz); this shows what the pause
-    alone costs the work that follows it on this machine (caches, the vCPU), without DDS.
+    Times in ms, after a pause of `gap` (time.sleep), medians of `count` frames in one
+    process. The loop's nodes sleep between frames (100 ms at 10 Hz); this shows what the
+    pause alone costs the work that follows it on this machine (caches, the vCPU), without
+    DDS.
     """
     import cv2
     cv2.setNumThreads(1)   # as in the node processes (run_node)

@@ -84,7 +84,7 @@ def _wrap(owner, name, kind, with_args=None):
 
 
 def _cpu(_args):
-    """This process's CPU time so far [ns] (all threads), recorded with a callback."""
+    """Return this process's CPU time so far [ns] (all threads), recorded with a callback."""
     return (time.process_time_ns(),)
 
 

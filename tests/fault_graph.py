@@ -168,7 +168,9 @@ class Probe:
 
 
 def stop_all(processes, timeout_s: float = 10.0) -> None:
-    """SIGINT to every process still running (at once, as Ctrl-C in a launch would), then
-    SIGTERM and SIGKILL to any that is still there after timeout_s (testkit.stop_all).
+    """Stop every process still running: SIGINT to all at once, then SIGTERM and SIGKILL.
+
+    SIGINT goes at once, as Ctrl-C in a launch would; SIGTERM and SIGKILL to any that is
+    still there after timeout_s (testkit.stop_all).
     """
     testkit.stop_all([proc.process for proc in processes if proc.alive], timeout_s)

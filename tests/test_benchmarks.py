@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The tree beside the packages (benchmarks/, its library benchlib and the figure
-generators): it imports nothing from tests/, has no import circle, and its tools run.
+"""Check the tree beside the packages: benchmarks/, its library benchlib, the figures.
+
+It imports nothing from tests/, has no import circle, and its tools run.
 """
 
 import ast

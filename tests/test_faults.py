@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The fault suite: faults injected one at a time into real processes, the safe outcome
-asserted and the time to reach it measured (docs/safety.md has the index and the figures).
+"""Inject faults one at a time into real processes; assert the safe outcome, time it.
+
+docs/safety.md has the index and the figures.
 
 - Start-up errors (case 6) of every node executable but the controller (its own are in
   test_ctrl_process.py) and of the bag recorder and player: one line on stderr, a non-zero
@@ -131,10 +132,10 @@ def _startup_run(exe, case, tmp):
 
 @pytest.fixture(scope='module')
 def startup_runs(request, tmp_path_factory):
-    """The selected (executable, case) runs, four at a time: key -> future of its result.
+    """Start the selected (executable, case) runs, four at a time: key -> future of its result.
 
-    Each run is an interpreter importing rclpy (0.3-0.9 s): side by side they take a
-    quarter of the time.
+    Each run is an interpreter importing rclpy: side by side they take a quarter of the
+    time.
     """
     base = tmp_path_factory.mktemp('startup')
     keys = [(item.callspec.params['exe'], item.callspec.params['case'])
@@ -170,8 +171,10 @@ DISTRACTOR_TOPIC = '/distractors/image_raw'
 
 
 def _distractors():
-    """Case name -> draw(rgb image): the cases (a 70x40 box in a corner, a thin cable, a
-    disc of the marker's size on the locus of tips) and more, of both marker colours.
+    """Map case name -> draw(rgb image), for both marker colours.
+
+    The cases: a 70x40 box in a corner, a thin cable, a disc of the marker's size on the
+    locus of tips, and more.
     """
     camera = CameraParameters()
     red, blue = camera.tip_rgb, camera.root_rgb
@@ -209,9 +212,11 @@ def _image_msg(image, encoding='rgb8', data=None, bytes_per_channel=1):
 
 
 def _distractor_frames():
-    """[(what, true angle [rad] or None for a frame that must be rejected, Image)]: renders of
-    plant_sim's default camera (the estimator's default calibration is that camera) with a
-    distractor each, and two unreadable frames among them, each followed by a good one.
+    """Return [(what, true angle [rad] or None for a frame that must be rejected, Image)].
+
+    Renders of plant_sim's default camera (the estimator's default calibration is that
+    camera) with a distractor each, and two unreadable frames among them, each followed by
+    a good one.
     """
     renderer = CameraRenderer(CameraParameters(noise_std=4.0, blur_sigma_px=1.0),
                               TABLE1.length_m)
@@ -230,10 +235,11 @@ def _distractor_frames():
 
 
 class LockStep:
-    """Frames to estimator processes one at a time: the next frame once every estimator has
-    answered this one, with an angle (on /<ns>/actuator/angle) or a rejection (its running
-    count on /<ns>/angle_estimator/rejected_frames). Stamps 1 s apart: the geometry gate's
-    rate limit allows any move, each frame is judged on its own.
+    """Send frames to estimator processes one at a time, the next once all answered this one.
+
+    An answer is an angle (on /<ns>/actuator/angle) or a rejection (its running count on
+    /<ns>/angle_estimator/rejected_frames). Stamps 1 s apart: the geometry gate's rate
+    limit allows any move, each frame is judged on its own.
     """
 
     def __init__(self, probe, namespaces, topic):
@@ -253,9 +259,11 @@ class LockStep:
         self.publisher.publish(msg)
 
     def warm_up(self, msg, timeout_s=30.0) -> None:
-        """Send `msg` each second until every estimator answered (the first frames may reach a
-        reader that has not matched the writer yet), then until no answer came for 0.5 s, so
-        that no late answer to a copy is taken for the answer to the next frame.
+        """Send `msg` each second until every estimator answered, then until answers stop.
+
+        The first frames may reach a reader that has not matched the writer yet; sending
+        goes on until no answer came for 0.5 s, so that no late answer to a copy is taken
+        for the answer to the next frame.
         """
         def answered():
             return all(self._answers(ns) for ns in self.namespaces)
@@ -298,7 +306,7 @@ def _stopped(processes):
 
 @pytest.fixture(scope='module')
 def probe():
-    """The test process's one node (and DDS participant) for every test of the module."""
+    """Give every test of the module the test process's one node (and DDS participant)."""
     probe = Probe('fault_probe')
     try:
         yield probe
@@ -307,8 +315,10 @@ def probe():
 
 
 def test_distractors_and_bad_frames_never_give_a_wrong_angle(probe, tmp_path):
-    """Every published angle within 0.05 rad of the truth for both methods; the bad frames
-    rejected and counted, and the frame after each measured (the estimator recovers).
+    """Every published angle is within 0.05 rad of the truth for both methods.
+
+    The bad frames are rejected and counted, and the frame after each is measured (the
+    estimator recovers).
     """
     frames = _distractor_frames()
     warm_up = _image_msg(CameraRenderer(CameraParameters(), TABLE1.length_m).render(0.0).image)
@@ -356,10 +366,12 @@ GRACE_S = 5.0
 
 def test_a_controller_that_never_gets_an_angle_sends_0_pa_once_after_its_grace(probe,
                                                                               tmp_path):
-    """No estimator: nothing for startup_grace_s, then one 0 Pa and a warning. Timed from
-    the start of the controller's process (its start-up included). If the probe matched only
-    after the grace (a loaded machine: start-up and discovery), the 0 Pa may have gone out
-    unseen: then again, in a namespace of its own, with twice the grace (up to 4 times).
+    """No estimator: nothing for startup_grace_s, then one 0 Pa and a warning.
+
+    Timed from the start of the controller's process (its start-up included). If the probe
+    matched only after the grace (a loaded machine: start-up and discovery), the 0 Pa may
+    have gone out unseen: then again, in a namespace of its own, with twice the grace (up
+    to 4 times).
     """
     for attempt, grace_s in enumerate((GRACE_S, 2 * GRACE_S, 4 * GRACE_S)):
         topic = f'/grace{attempt}/{topics.PRESSURE_CMD}'
@@ -389,8 +401,10 @@ def test_a_controller_that_never_gets_an_angle_sends_0_pa_once_after_its_grace(p
 
 
 def test_an_error_that_escapes_a_callback_stops_the_node_with_0_pa(probe, tmp_path):
-    """run_node's error path over a process (a test node; the project's nodes catch their own
-    callback errors): on_shutdown publishes 0 Pa, one line on stderr, exit code 1.
+    """run_node's error path over a process: on_shutdown publishes 0 Pa, one line, exit 1.
+
+    A test node (the project's nodes catch their own callback errors); the line goes to
+    stderr.
     """
     from std_msgs.msg import Empty
     node = NodeProcess('raising', [sys.executable, str(HERE / 'fault_raising_node.py'),
@@ -435,8 +449,9 @@ def _statuses(msg):
 
 
 class Loop:
-    """plant, estimator and controller as processes with their defaults, closed over DDS;
-    the probe publishes the 3.0 rad reference as the experiment runner does (latched, and
+    """Run plant, estimator and controller as processes with their defaults, closed over DDS.
+
+    The probe publishes the 3.0 rad reference as the experiment runner does (latched, and
     again every 0.5 s) and records what the nodes publish.
     """
 
@@ -462,8 +477,10 @@ class Loop:
                       for name, exe in self.NODES.items()}
 
     def tracking(self) -> bool:
-        """Closed and at the reference: the last samples of the true angle, all arrived after
-        the last (re)start, within the band, and a command in the last 0.5 s.
+        """Tell whether the loop is closed and at the reference.
+
+        The last samples of the true angle all arrived after the last (re)start, within the
+        band, and a command came in the last 0.5 s.
         """
         started_s = max(n.started_s for n in self.nodes.values())
         recent = self.truth[-TRACK_SAMPLES:]
@@ -489,7 +506,7 @@ class Loop:
         return int(max(after)) - int(before[-1] if before else 0) if after else 0
 
     def plant_status_after(self, since_s: float) -> dict:
-        """The first plant /diagnostics report that arrived after since_s (they come at 1 Hz)."""
+        """Return the first plant /diagnostics report that arrived after since_s (1 Hz)."""
         def report():
             return next((s for t, v in self.diagnostics if t > since_s
                          for name, s in v.items() if name.endswith('plant: simulated plant')),
@@ -499,7 +516,7 @@ class Loop:
 
     @contextlib.contextmanager
     def long_plant_timeout(self):
-        """The plant's command timeout at LONG_TIMEOUT_S meanwhile, then back to its default."""
+        """Hold the plant's command timeout at LONG_TIMEOUT_S meanwhile, then reset its default."""
         self.probe.set_parameters('/plant', command_timeout_s=LONG_TIMEOUT_S)
         try:
             yield
@@ -508,15 +525,18 @@ class Loop:
                                       command_timeout_s=PLANT_DEFAULTS['command_timeout_s'])
 
     def chamber_times(self, since_s: float, held_pa: float):
-        """Arrival times of the first chamber pressures after since_s below 99 % (falling) and
-        below 1 % (empty) of held_pa.
+        """Return the arrival times of the first chamber pressures after since_s below thresholds.
+
+        The thresholds: 99 % (falling) and 1 % (empty) of held_pa.
         """
         return (self.chamber.first_time(lambda p: p < 0.99 * held_pa, since_s),
                 self.chamber.first_time(lambda p: p < 0.01 * held_pa, since_s))
 
     def stalls(self, since_s: float) -> str:
-        """For a timing failure: the longest frame interval the plant reported since since_s
-        (a stalled process) and the machine's load.
+        """Describe a timing failure: the longest frame interval the plant reported, the load.
+
+        The interval is the longest since since_s (a stalled process); the load is the
+        machine's.
         """
         gaps = [float(s['frame_interval_max_s']) for t, v in self.diagnostics if t > since_s
                 for name, s in v.items() if name.endswith('plant: simulated plant')]
@@ -545,8 +565,10 @@ def loop(probe, tmp_path_factory):
 
 
 def _change_size_and_resume(loop, widths, width, height, scale):
-    """Set the plant's image size; at most 2 of the new frames rejected, none after the third,
-    and right angles from then on. What happened, in words.
+    """Set the plant's image size and check the estimates after it; say what happened.
+
+    At most 2 of the new frames rejected, none after the third, and right angles from then
+    on.
     """
     changed_s = time.monotonic()
     loop.probe.set_parameters('/plant', width_px=width, height_px=height,
@@ -566,8 +588,9 @@ def _change_size_and_resume(loop, widths, width, height, scale):
 
 
 def test_a_new_image_size_at_run_time_angles_resume_within_3_frames_and_the_loop_tracks(loop):
-    """Case 2 with the loop closed (test_est_process.py does it with the plant alone, raw and
-    compressed): the plant's camera goes to 320x240 (half the scale) and back.
+    """Case 2 with the loop closed: the plant's camera goes to 320x240 (half) and back.
+
+    test_est_process.py does it with the plant alone, raw and compressed.
     """
     loop.ensure_tracking()
     window_s = time.monotonic()
@@ -662,9 +685,10 @@ def test_the_controller_stopped_by_sigint_sends_0_pa_at_once_and_the_plant_follo
 
 
 def test_a_rogue_publisher_is_clamped_to_the_cap_and_nan_is_no_command(loop):
-    """No controller; the test publishes 90 kPa at 20 Hz: the chamber stays at the plant's
-    cap min(safety_cap_pa, regulator_max_pa). Then NaN at 20 Hz: ignored (no command), so the
-    plant falls to 0 Pa one command timeout after the last finite command.
+    """No controller; 90 kPa at 20 Hz: the chamber stays at the plant's cap; NaN: ignored.
+
+    The cap is min(safety_cap_pa, regulator_max_pa). NaN at 20 Hz is ignored (no command),
+    so the plant falls to 0 Pa one command timeout after the last finite command.
     """
     for name in ('plant', 'estimator'):
         if not loop.nodes[name].alive:

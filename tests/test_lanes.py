@@ -12,9 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The fast lane is enforced: in a test without the `process` marker, starting a workspace
-executable or a Python child, or initialising rclpy, fails loudly (conftest.py's guard);
-other tools still run, and `node` tests count as `process` tests.
+"""Check that the fast lane is enforced by conftest.py's guard.
+
+In a test without the `process` marker, starting a workspace executable or a Python child,
+or initialising rclpy, fails loudly; other tools still run, and `node` tests count as
+`process` tests.
 """
 
 import subprocess
@@ -28,7 +30,7 @@ import testkit
 
 @pytest.fixture
 def guarded(request):
-    """The guard as an unmarked test sees it (this test's own marker notwithstanding)."""
+    """Return the guard as an unmarked test sees it (this test's own marker notwithstanding)."""
     saved = conftest._GUARD['item']
     conftest._GUARD['item'] = request.node
     try:

@@ -12,9 +12,11 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The QoS table of README.md, pair by pair, over real rclpy: whatever QoS a user's node
-brings (rclpy's default, reliable/volatile/depth 10, as rviz2 and most code; or best effort,
-as sensor-data code), it matches the project's nodes, both ways.
+"""Check the QoS table of README.md pair by pair, over real rclpy.
+
+Whatever QoS a user's node brings (rclpy's default, reliable/volatile/depth 10, as rviz2
+and most code; or best effort, as sensor-data code), it matches the project's nodes, both
+ways.
 
 One graph (plant, estimator and controller nodes in this process, on a private Context)
 serves every pairing: each user peer gets its own node, so a pairing that does not match
@@ -84,7 +86,7 @@ def graph():
 
 
 def _frames_from_plant(peer):
-    """An Image a user can publish to the estimator: a real render of 1.0 rad."""
+    """Return an Image a user can publish to the estimator: a real render of 1.0 rad."""
     from sensor_msgs.msg import Image
 
     from actuator_model import TABLE1

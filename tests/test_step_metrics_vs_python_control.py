@@ -88,7 +88,7 @@ SYSTEMS = {
 
 
 def sampled_step(system, dead_time_s, gain, period_s):
-    """Samples t_k = k * period of gain * (step response of system delayed by dead_time_s)."""
+    """Sample t_k = k * period of gain * (step response of system delayed by dead_time_s)."""
     fine_t = np.arange(0.0, DURATION_S + FINE_STEP_S / 2, FINE_STEP_S)
     fine_y = control.step_response(system, T=fine_t).outputs
     t = np.arange(0.0, DURATION_S + period_s / 2, period_s)

@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Workspace-level checks: every package is a real ament_python package and
-every executable resolves and runs the way `ros2 run` would start it.
+"""Check the workspace: every package is a real ament_python package.
+
+Every executable resolves and runs the way `ros2 run` would start it.
 """
 
 import ast
@@ -129,8 +130,9 @@ def _imported_top_levels(paths):
 
 @pytest.mark.parametrize('pkg_dir', PACKAGE_DIRS, ids=PACKAGE_NAMES)
 def test_declared_dependencies_cover_imports(pkg_dir):
-    """What the code imports from the workspace, ROS or pip is declared in package.xml with
-    its rosdep key, so `rosdep install --from-paths src` leaves nothing missing.
+    """What the code imports from the workspace, ROS or pip is declared in package.xml.
+
+    With its rosdep key, so `rosdep install --from-paths src` leaves nothing missing.
     """
     package = parse_package(str(pkg_dir / 'package.xml'))
     run_deps = {d.name for d in package.exec_depends + package.build_export_depends}
@@ -203,9 +205,10 @@ def test_share_files_installed(pkg_dir):
 
 @pytest.fixture(scope='module')
 def help_runs():
-    """`<executable> --help` of every console script, four at a time (each is an interpreter
-    importing its package: side by side they take a fraction of the time):
-    (package, executable) -> (path, future of its CompletedProcess).
+    """Run `<executable> --help` of every console script, four at a time.
+
+    Each is an interpreter importing its package: side by side they take a fraction of the
+    time. (package, executable) -> (path, future of its CompletedProcess).
     """
     import concurrent.futures
 
@@ -254,8 +257,9 @@ def test_ros2_run_script_execs_like_ros2_run():
 
 
 def test_code_passes_the_ament_lint_rules():
-    """pyflakes, pycodestyle at 99 columns and pep257 docstrings as ament_flake8 and
-    ament_pep257 check them, configured once in ruff.toml (ruff is pinned).
+    """Pass pyflakes, pycodestyle at 99 columns and pep257 as ament_flake8/ament_pep257 do.
+
+    Configured once in ruff.toml (ruff is pinned).
     """
     result = subprocess.run(['ruff', 'check', '--no-cache', 'src', 'tests', 'benchmarks',
                              'conftest.py'], cwd=WORKSPACE, capture_output=True, text=True,
@@ -417,8 +421,10 @@ def test_the_import_circle_check_finds_a_circle():
 
 
 def test_nothing_outside_the_test_trees_imports_test_code():
-    """Package code, launch files, setup.py and benchmarks import no module of tests/ or of
-    a package test folder (testkit, the fault graphs, conftest, ...).
+    """Package code, launch files, setup.py and benchmarks import no test code.
+
+    Test code: the modules of tests/ and of the package test folders (testkit, the fault
+    graphs, conftest, ...).
     """
     graph, test_code, files = _import_graph()
     assert test_code and any('testkit' == name for _root, name in test_code)

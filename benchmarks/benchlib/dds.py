@@ -42,8 +42,9 @@ def dds_env(profile=True, domain=None) -> dict:
 
 
 def json_out(proc: subprocess.Popen, timeout_s: float) -> dict:
-    """The last JSON line a child printed on stdout (killed after timeout_s); RuntimeError if
-    it printed none, with the end of its stderr.
+    """Return the last JSON line a child printed on stdout (killed after timeout_s).
+
+    RuntimeError if it printed none, with the end of its stderr.
     """
     try:
         out, err = proc.communicate(timeout=timeout_s)

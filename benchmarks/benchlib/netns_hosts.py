@@ -167,7 +167,7 @@ def _all_gone(pids, timeout_s: float) -> bool:
 
 
 def _gone(pid: int) -> bool:
-    """True if pid has exited (a zombie waiting for its parent counts as gone)."""
+    """Tell whether pid has exited (a zombie waiting for its parent counts as gone)."""
     try:
         with open(f'/proc/{pid}/stat', encoding='ascii', errors='replace') as stream:
             return stream.read().rsplit(')', 1)[1].split()[0] == 'Z'
@@ -217,7 +217,7 @@ class SimulatedHosts:
         return f'{self.run_id}-{host}'
 
     def command(self, host: str, argv) -> list:
-        """The argv run on `host` (in its network namespace)."""
+        """Return the argv run on `host` (in its network namespace)."""
         return ['ip', 'netns', 'exec', self.namespace(host), *map(str, argv)]
 
     # -- set-up and tear-down ---------------------------------------------------------
@@ -287,7 +287,7 @@ class SimulatedHosts:
         self.made = []
 
     def leftovers(self) -> dict:
-        """What of this run still exists: namespace names, and processes in its namespaces."""
+        """List what of this run still exists: namespace names, and processes in its namespaces."""
         names = [name for name in list_namespaces() if name.startswith(self.run_id + '-')]
         inodes = [inode for inode in self.inodes if inode is not None]
         return {'namespaces': names, 'processes': processes_in_netns_inodes(inodes)}
@@ -300,7 +300,7 @@ class SimulatedHosts:
 
     # -- counters ---------------------------------------------------------------------
     def snmp(self, host: str) -> dict:
-        """The host's /proc/net/snmp counters, e.g. 'Udp:RcvbufErrors' (dropped datagrams)."""
+        """Read the host's /proc/net/snmp counters, e.g. 'Udp:RcvbufErrors' (dropped datagrams)."""
         out = subprocess.run(self.command(host, ['cat', '/proc/net/snmp']),
                              capture_output=True, text=True, check=True).stdout
         lines = out.splitlines()
