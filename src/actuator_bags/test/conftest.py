@@ -46,7 +46,7 @@ def _metadata_counts(bag_dir):
 
 @pytest.fixture(scope='session')
 def float_msg():
-    """Serialized std_msgs/Float64 of `value`."""
+    """Serialize a std_msgs/Float64 of `value`."""
     return _float_msg
 
 
@@ -58,7 +58,7 @@ def metadata_counts():
 
 @pytest.fixture(scope='session')
 def shared_bags(tmp_path_factory):
-    """A session-wide copy of the rosbag2 bags (tests that change a bag copy it again)."""
+    """Copy the rosbag2 bags once per session (tests that change a bag copy it again)."""
     root = tmp_path_factory.mktemp('rosbag2_bags')
     shutil.copytree(DATA, root, dirs_exist_ok=True)
     return root
@@ -76,10 +76,12 @@ def bag_copy(shared_bags, tmp_path):
 
 @pytest.fixture
 def float_bag():
-    """write(path, spacing_s, topics=('/a',), storage='mcap', qos=RELIABLE, types=None)
-    -> offsets_s: Float64 messages value i at T0 + cumsum(spacing) on every topic (the
-    k-th topic 1 ns after the (k-1)-th); `types` maps a topic to another type name, whose
-    payload is then a Float64 all the same (for types that are not installed).
+    """Give a writer of Float64 bags: write(path, spacing_s, ...) -> offsets_s.
+
+    write(path, spacing_s, topics=('/a',), storage='mcap', qos=RELIABLE, types=None)
+    writes message value i at T0 + cumsum(spacing) on every topic (the k-th topic 1 ns
+    after the (k-1)-th); `types` maps a topic to another type name, whose payload is then
+    a Float64 all the same (for types that are not installed).
     """
     def write(path, spacing_s, topics=('/a',), storage='mcap', qos=RELIABLE, types=None,
               **writer_args):

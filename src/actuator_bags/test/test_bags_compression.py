@@ -78,8 +78,9 @@ def target_counts(name):
 
 @pytest.fixture
 def rosbag2_bag(tmp_path):
-    """copy(name, with_metadata=True) -> a private copy of one of rosbag2's compressed
-    bags (its files as rosbag2 ships them, plus the target metadata.yaml if asked).
+    """Give copy(name, with_metadata=True) -> a private copy of one of rosbag2's compressed bags.
+
+    Its files as rosbag2 ships them, plus the target metadata.yaml if asked.
     """
     def copy(name, with_metadata=True):
         target = tmp_path / name
@@ -109,8 +110,9 @@ def float_msg(value):
 
 def write_compressed(path, storage, mode, n=40, flush_every=0, payload=float_msg,
                      **writer_args):
-    """A bag of n messages on /a 0.1 s apart (split every 1 s unless told), compressed `mode`
-    ('none': not); returns the payloads.
+    """Write a bag of n messages on /a 0.1 s apart, compressed `mode`; return the payloads.
+
+    Split every 1 s unless told; mode 'none': not compressed.
     """
     writer = SplitBagWriter(path, storage, compression=Compression(mode, 'zstd'),
                             **{'max_duration_s': 1.0, **writer_args})
@@ -271,8 +273,10 @@ def test_info_on_rosbag2s_compressed_bags(rosbag2_bag, name, capsys):
 @pytest.mark.parametrize('name', ROSBAG2_BAGS)
 def test_repair_of_rosbag2s_compressed_bags_keeps_files_and_compression(
         rosbag2_bag, name, with_metadata, capsys):
-    """Without metadata.yaml (as rosbag2's own reindex test ships them) the compression is
-    found in the files: `.zstd` names, or payloads that are all zstd frames.
+    """Without metadata.yaml the compression is found in the files.
+
+    That is how rosbag2's own reindex test ships them: `.zstd` names, or payloads that are
+    all zstd frames.
     """
     bag_dir = rosbag2_bag(name, with_metadata)
     before = storage_digest(bag_dir)
@@ -453,8 +457,10 @@ def test_an_unknown_compression_format_is_one_line_everywhere(tmp_path, float_ba
 
 
 def test_a_recording_killed_in_file_mode_is_repaired_compressed(tmp_path):
-    """SIGKILL: the finished files are .zstd next to metadata.yaml, the open one plain in
-    its folder up to the last flush; repair adds it compressed like the others.
+    """SIGKILL: the finished files are .zstd next to metadata.yaml, the open one plain.
+
+    The open one stays in its folder up to the last flush; repair adds it compressed like
+    the others.
     """
     bag_dir = tmp_path / 'bag'
     writer = SplitBagWriter(bag_dir, 'sqlite3', max_duration_s=1.0,

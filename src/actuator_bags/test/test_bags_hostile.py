@@ -45,7 +45,7 @@ FLOAT64 = 'std_msgs/msg/Float64'
 
 @pytest.fixture
 def outside(tmp_path):
-    """A folder beside the bag, standing for the user's files (e.g. ~/.bashrc)."""
+    """Make a folder beside the bag, standing for the user's files (e.g. ~/.bashrc)."""
     folder = tmp_path / 'outside'
     folder.mkdir()
     return folder
@@ -204,8 +204,9 @@ def run_exe(name, *args, timeout_s=20):
 @pytest.mark.process
 @pytest.mark.parametrize('tool', ['info', 'export', 'repair', 'play'])
 def test_an_alias_bomb_is_refused_at_once(tmp_path, float_bag, tool):
-    """It was: info and export ran on (about 20 MB/s) past 15 s; play and repair gave a
-    traceback. 10^9 file names in 1 kB of YAML.
+    """Every tool refuses an alias bomb at once, in one line, without a traceback.
+
+    The bomb: 10^9 file names in 1 kB of YAML.
     """
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(5, 0.01))
@@ -262,8 +263,9 @@ def _zstd_bomb(path, size):
 @pytest.mark.parametrize('tool', [info_main, export_main, repair_main],
                          ids=['info', 'export', 'repair'])
 def test_a_file_compression_bomb_is_refused(tmp_path, float_bag, tool, capsys):
-    """It was: a 33,707-byte .mcap.zstd drove each tool to 1.1 GB. Here 128 MiB of zeros in
-    a few kB: refused at the limit (64 MiB floor, 1024:1).
+    """Every tool refuses a file compression bomb at the limit (64 MiB floor, 1024:1).
+
+    Here 128 MiB of zeros in a few kB.
     """
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(5, 0.01))
@@ -283,15 +285,16 @@ def test_a_file_compression_bomb_is_refused(tmp_path, float_bag, tool, capsys):
 
 
 def _forged_frame(content_size):
-    """A zstd frame header claiming `content_size` bytes, then one empty raw block."""
+    """Return a zstd frame header claiming `content_size` bytes, then one empty raw block."""
     return (b'\x28\xb5\x2f\xfd' + bytes([0xE0]) + content_size.to_bytes(8, 'little')
             + b'\x01\x00\x00')
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_a_forged_frame_header_is_refused_not_a_memory_error(tmp_path, storage, capsys):
-    """It was: a MemoryError traceback (the header claimed 2^40 bytes for a 16-byte
-    message).
+    """A frame header that claims 2^40 bytes for a 16-byte message is refused in one line.
+
+    No MemoryError, no traceback.
     """
     bag = tmp_path / 'bag'
     writer = SplitBagWriter(bag, storage)
@@ -342,8 +345,10 @@ def _many_chunks(bag, storage='mcap', n=40):
 
 
 def test_one_corrupt_chunk_loses_only_its_messages(tmp_path, capsys):
-    """It was: one flipped byte in a chunk made repair keep nothing after it (or drop the
-    file); now the chunk fails its CRC, is skipped, and every other chunk is read.
+    """One flipped byte in a chunk loses only that chunk's messages.
+
+    The chunk fails its CRC and is skipped; every other chunk is read, and repair keeps the
+    file.
     """
     from mcap.reader import make_reader
     bag = tmp_path / 'bag'
@@ -389,8 +394,10 @@ def test_counts_that_lie_are_warnings_and_play_reads_what_is_there(tmp_path, flo
 
 # -- repair never changes meaning ----------------------------------------------------------------
 def test_a_healthy_bag_is_left_byte_for_byte(tmp_path, float_bag, capsys):
-    """It was: a healthy sqlite3 bag whose topics use `wrong_format` got `cdr` (and play then
-    published the bytes as CDR).
+    """A healthy bag is left byte for byte by repair.
+
+    Also a sqlite3 bag whose topics use `wrong_format`: it keeps that format (play would
+    otherwise publish the bytes as CDR).
     """
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(5, 0.01), storage='sqlite3')
@@ -404,8 +411,10 @@ def test_a_healthy_bag_is_left_byte_for_byte(tmp_path, float_bag, capsys):
 
 
 def test_rebuilt_metadata_keeps_every_fact(tmp_path, float_bag, capsys):
-    """A bag that must be rebuilt (a file not listed): formats, type names as written
-    (`pkg/Type`), QoS, hashes, custom data, distro and compression are kept.
+    """A bag that must be rebuilt (a file not listed) keeps what its metadata recorded.
+
+    Formats, type names as written (`pkg/Type`), QoS, hashes, custom data, distro and
+    compression are kept.
     """
     bag = tmp_path / 'bag'
     float_bag(bag, np.full(30, 0.01), storage='sqlite3', max_size_bytes=600,
@@ -510,8 +519,9 @@ def test_types_named_without_msg_play(tmp_path, float_bag, play_here):
 @pytest.mark.node
 @pytest.mark.parametrize('lie', ['starting_time_0', 'stamp_years_later'])
 def test_play_does_not_wait_silently_on_lying_times(tmp_path, float_bag, play_here, lie):
-    """It was: `starting_time: 0` (or one stamp years later) made play wait (for decades)
-    without a word.
+    """Play says in one line that it ignores a `starting_time` far from the first message.
+
+    Such as `starting_time: 0` or one stamp years later: playback does not wait for it.
     """
     from actuator_bags.player import PlayOptions
     bag = tmp_path / 'bag'
@@ -538,8 +548,9 @@ def test_play_does_not_wait_silently_on_lying_times(tmp_path, float_bag, play_he
                                   'sqlite3/wbag', 'sqlite3/convert_a', 'mcap/cdr_test'])
 def test_rosbag2_bags_play_every_message_after_repair_without_metadata(
         bag_copy, metadata_counts, play_here, name):
-    """metadata.yaml removed, rebuilt by repair: every message plays, counts as rosbag2's
-    metadata.yaml said.
+    """A metadata.yaml removed and rebuilt by repair plays every message.
+
+    The counts are those rosbag2's metadata.yaml said.
     """
     from actuator_bags.message_types import is_installed
     from actuator_bags.player import PlayOptions
@@ -562,8 +573,10 @@ def test_rosbag2_bags_play_every_message_after_repair_without_metadata(
 
 # -- a write that fails ----------------------------------------------------------------------
 def _failing_sqlite3_writer(bag, journal_bytes):
-    """A sqlite3 bag whose second write fails with a full disk, leaving a journal of these
-    bytes beside the open file (what SQLite leaves when the disk fills).
+    """Write a sqlite3 bag whose second write fails with a full disk, leaving a journal.
+
+    The journal holds these bytes and lies beside the open file (what SQLite leaves when
+    the disk fills).
     """
     import errno
     writer = SplitBagWriter(bag, 'sqlite3')
@@ -581,9 +594,10 @@ def _failing_sqlite3_writer(bag, journal_bytes):
 
 
 def test_a_full_disk_leaves_no_journal_outside_the_file_list(tmp_path):
-    """It was: with the empty journal SQLite leaves, the db3 was moved up but not listed
-    ("0 messages"), its journal left behind in the folder; now the empty journal is
-    removed and the file joins the bag with its committed rows.
+    """A full disk leaves no journal outside the file list.
+
+    The empty journal SQLite leaves is removed, and the db3 joins the bag (listed) with its
+    committed rows.
     """
     from actuator_bags.bag_format import BagError
     bag = tmp_path / 'bag'

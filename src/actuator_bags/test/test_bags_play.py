@@ -12,16 +12,17 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""`play`: order, timing, selection, loop and /clock measured on a subscriber; the
-executable's errors; pure timing and QoS rules.
+"""Check `play`: order, timing, selection, loop and /clock, measured on a subscriber.
+
+Also the executable's errors, and the pure timing and QoS rules.
 
 Playback tests run the player in this process (`play_here`): it starts only
 once publisher and subscriber have matched on both sides, so no result
 depends on discovery speed. Timing is measured as each reception's lateness
 behind its deadline (the player's start + recorded offset / rate): never
-negative, whatever the load; a loaded 2-core machine can wake single
-messages late by tens of ms, so only the median and the last message (no
-accumulation) get bounds, generous ones (the figures are printed).
+negative, whatever the load; a loaded machine can wake single messages late,
+so only the median and the last message (no accumulation) get bounds,
+generous ones (the figures are printed).
 """
 
 import subprocess
@@ -49,8 +50,9 @@ def values(received, topic):
 @pytest.mark.node
 @pytest.mark.parametrize('rate', [1.0, 2.0])
 def test_replay_keeps_order_and_timing(tmp_path, float_bag, play_here, rate):
-    """Each message is received at or after its deadline (never early: a property load
-    cannot break), the typical one within a few ms of it, and delays do not add up.
+    """Each message is received at or after its deadline, the typical one within a few ms.
+
+    Never early is a property load cannot break; and delays do not add up.
     """
     spacing = np.random.default_rng(3).uniform(0.02, 0.08, size=39)   # 40 messages, ~2 s
     offsets = float_bag(tmp_path / 'bag', spacing)
@@ -137,8 +139,9 @@ def run_play(*args, timeout_s=60):
 @pytest.mark.process
 def test_executable_plays_to_a_late_subscriber_and_names_what_it_skips(tmp_path, float_bag,
                                                                        ros_context):
-    """A transient-local recording: the player's publisher keeps the messages, so the
-    subscriber gets all of them however late its side of discovery completes.
+    """A transient-local recording: the player's publisher keeps the messages.
+
+    So the subscriber gets all of them however late its side of discovery completes.
     """
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy

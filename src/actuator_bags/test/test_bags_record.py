@@ -74,7 +74,7 @@ def finish(proc, timeout_s=30.0):
 
 
 def read_back(bag):
-    """Recorded topic -> [(timestamp, value)], value: Float64 data, String text, Image frame_id."""
+    """Map recorded topic -> [(timestamp, value)]: Float64 data, String text, Image frame_id."""
     from rclpy.serialization import deserialize_message
     classes = {'std_msgs/msg/Float64': (Float64, lambda m: m.data),
                'std_msgs/msg/String': (String, lambda m: m.data),
@@ -119,8 +119,9 @@ def recorder_subscription(node, topic):
     ('mcap', signal.SIGINT, 'message'), ('sqlite3', signal.SIGINT, 'file')])
 def test_stopped_recording_has_every_message_with_qos_adapted(tmp_path, publisher_node,
                                                               storage, sig, compression):
-    """Compressed too: zstd on every 640x480 frame in the recorder's callback loses none;
-    in file mode the last file is compressed after the signal.
+    """Compressed too: zstd on every 640x480 frame in the recorder's callback loses none.
+
+    In file mode the last file is compressed after the signal.
     """
     node, spin_until = publisher_node
     latched = node.create_publisher(String, 'test_rec/latched', LATCHED)
@@ -282,8 +283,10 @@ def test_use_sim_time_stamps_messages_with_clock_time(tmp_path, publisher_node):
 
 
 def test_a_full_disk_stops_the_sqlite3_recorder_with_one_line(tmp_path, publisher_node):
-    """The recorder's files may not grow beyond 20 MB (RLIMIT_FSIZE; above the 16 MB
-    shared-memory segment of the Fast DDS profile): what it wrote must match metadata.
+    """The recorder's files may not grow beyond 20 MB: what it wrote must match metadata.
+
+    The limit is RLIMIT_FSIZE, above the 16 MB shared-memory segment of the Fast DDS
+    profile.
     """
     limit = 20 * 2**20
 

@@ -49,8 +49,9 @@ def digests(bag):
 
 
 def unfinished_bag(path, storage, n, flush_at):
-    """Writes n messages split every 1 s (10 per file), flushes after message flush_at,
-    and abandons the writer as a SIGKILL would (no close).
+    """Write n messages split every 1 s (10 per file), flush after message flush_at.
+
+    Then abandon the writer as a SIGKILL would (no close).
     """
     writer = SplitBagWriter(path, storage, max_duration_s=1.0)
     writer.open()

@@ -285,7 +285,7 @@ CASES = [('mcap', None, False), ('sqlite3', None, False), ('mcap', None, True),
 
 
 def _storage_files(bag, scratch):
-    """The storage files of a bag, those compressed whole decompressed into scratch."""
+    """Return the storage files of a bag, those compressed whole decompressed into scratch."""
     from actuator_bags.compression import decompress_file, split_compressed_name
     files = []
     meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -331,8 +331,9 @@ def test_recorded_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage, compres
                                             ('mcap', True)],
                          ids=['mcap', 'sqlite3', 'mcap-file-compressed'])
 def test_repaired_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage, packed):
-    """A file `repair` rewrites (a cut-off last split; compressed again in file mode)
-    embeds the bare map too.
+    """A file `repair` rewrites embeds the bare map too.
+
+    Such as a cut-off last split, compressed again in file mode.
     """
     from actuator_bags.compression import compress_file, decompress_file
     bag = _record(tmp_path / 'bag', storage, Compression('file', 'zstd') if packed else None,
@@ -367,8 +368,10 @@ def test_repaired_bag_embeds_metadata_rosbag2_decodes(tmp_path, storage, packed)
 
 
 def test_the_checker_refuses_the_old_embedded_form(tmp_path):
-    """What the recorder embedded before: the whole metadata.yaml document. yaml-cpp reads
-    `node["version"]` of the root, which has only `rosbag2_bagfile_information`.
+    """The whole metadata.yaml document embedded (the earlier form) is read too.
+
+    yaml-cpp reads `node["version"]` of the root, which has only
+    `rosbag2_bagfile_information`.
     """
     bag = _record(tmp_path / 'bag', 'mcap')
     text = embedded_texts(next(bag.glob('*.mcap')))[0][0]
@@ -414,10 +417,12 @@ def test_the_checker_reads_integers_as_yaml_cpp():
 
 
 def test_the_checker_accepts_what_rosbag2_and_rosbags_write(shared_bags, tmp_path):
-    """rosbag2's own metadata.yaml (versions 4, 5, 7: MetadataIo::read_metadata decodes the
-    map under its key with the same decode), and the embedded text of rosbags' writer (an
-    independent implementation). The rosbag2 bags in the test data embed none (written
-    before rosbag2 embedded metadata: no `rosbag2` mcap record, no sqlite3 metadata table).
+    """rosbag2's own metadata.yaml and rosbags' embedded text decode the same way.
+
+    rosbag2's versions 4, 5, 7: MetadataIo::read_metadata decodes the map under its key
+    with the same decode; rosbags' writer is an independent implementation. The rosbag2
+    bags in the test data embed none (written before rosbag2 embedded metadata: no
+    `rosbag2` mcap record, no sqlite3 metadata table).
     """
     seen = set()
     for path in sorted(shared_bags.rglob('metadata.yaml')):

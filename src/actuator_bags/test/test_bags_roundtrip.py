@@ -79,7 +79,7 @@ def write_bag(path, storage, n=45, period_ns=100_000_000, max_duration_s=1.0):
 
 
 def expected_split_counts(written, max_duration_ns):
-    """Counts per file of the rule: a new file when a stamp is >= max after the file's first."""
+    """Count messages per file by the rule: a new file when a stamp is >= max after the first."""
     counts, start = [], None
     for _topic, stamp, _value in written:
         if start is None or stamp - start >= max_duration_ns:
@@ -390,8 +390,9 @@ def test_size_split(tmp_path):
 
 
 def test_a_type_only_installed_as_a_msg_file_is_described(tmp_path):
-    """test_msgs is not among rosbags' Jazzy types: its definition comes from the
-    installed .msg files (with the types it uses).
+    """test_msgs is not among rosbags' Jazzy types: its definition comes from installed files.
+
+    The installed .msg files, with the types it uses.
     """
     from actuator_bags.message_types import is_installed
     if not is_installed('test_msgs/msg/Arrays'):

@@ -62,8 +62,10 @@ def recorded_types(bag):
 
 
 def same_scalars(ros_msg, rosbags_msg) -> bool:
-    """The top-level numbers, booleans and strings of a message decoded by rclpy equal those
-    decoded by rosbags from the bag's own definition (an independent decoder).
+    """Compare a message decoded by rclpy with the one rosbags decodes from the bag.
+
+    Their top-level numbers, booleans and strings are equal (rosbags reads the bag's own
+    definition: an independent decoder).
     """
     for field in ros_msg.get_fields_and_field_types():
         ours, theirs = getattr(ros_msg, field), getattr(rosbags_msg, field)
@@ -110,8 +112,9 @@ def test_info_shows_counts_and_types_as_recorded(shared_bags, metadata_counts, n
 
 @pytest.mark.parametrize('name', BAGS)
 def test_every_message_is_read_and_decodes(shared_bags, metadata_counts, name):
-    """All messages, also those before `starting_time` (wbag), in time order; each one
-    decodes with the installed class and serializes back to the recorded bytes.
+    """All messages, also those before `starting_time` (wbag), come in time order.
+
+    Each one decodes with the installed class and serializes back to the recorded bytes.
     """
     bag_dir = shared_bags / name
     counts, stamps, undecoded = {}, [], set()

@@ -42,8 +42,10 @@ def test_installed_types_resolve_to_their_classes():
 
 
 def test_the_index_of_the_python_environment_is_searched():
-    """The pip wheels register in <sys.prefix>/share/ament_index, which AMENT_PREFIX_PATH from
-    colcon's setup scripts does not list; a real install lists /opt/ros/<distro>.
+    """The pip wheels register in <sys.prefix>/share/ament_index, which is found too.
+
+    AMENT_PREFIX_PATH from colcon's setup scripts does not list it; a real install lists
+    /opt/ros/<distro>.
     """
     prefixes = index_prefixes()
     resource = Path('share/ament_index/resource_index/rosidl_interfaces/std_msgs')
@@ -72,8 +74,9 @@ def test_what_the_index_does_not_list_is_never_imported(msgtype, reason):
 
 
 def test_a_type_without_its_middle_part_is_a_message_as_rosbag2_reads_it():
-    """rosbag2_cpp's typesupport lookup reads `pkg/Type` as `pkg/msg/Type` (its own test
-    bags name `test_msgs/BasicTypes`).
+    """`pkg/Type` reads as `pkg/msg/Type`, as rosbag2_cpp's typesupport lookup reads it.
+
+    Its own test bags name `test_msgs/BasicTypes`.
     """
     from std_msgs.msg import Float64
     assert message_class('std_msgs/Float64') is Float64 and is_installed('std_msgs/Float64')

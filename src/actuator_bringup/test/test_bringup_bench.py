@@ -78,8 +78,9 @@ def test_launch_file_builds_its_nodes_from_bench_nodes(tree):
 
 
 def test_launch_file_passes_every_bench_option_to_bench_nodes_and_the_namespace(tree):
-    """One description: the launch file hands its arguments to bench_nodes (as the
-    experiment runner does) and puts every node and the recorder in `namespace`.
+    """One description: the launch file hands its arguments to bench_nodes.
+
+    As the experiment runner does; every node and the recorder are in `namespace`.
     """
     import inspect
     call = next(n for n in ast.walk(tree) if isinstance(n, ast.Call)
@@ -123,9 +124,10 @@ NODE_SPECS = {'camera': ('actuator_drivers.camera_node', 'SPECS'),
 @pytest.mark.node
 @pytest.mark.parametrize('dry_run', [False, True], ids=['bench', 'dry_run'])
 def test_command_lines_give_each_node_the_intended_values(dry_run, tmp_path):
-    """Check: rcl parses each command line's --ros-args (files, then -p) as the node would
-    see them: every value is accepted by the node's own ParamSpecs, and a camera
-    index stays the string parameter `device` ('-p device:=0' is an integer).
+    """Each command line's --ros-args (files, then -p) reach the node as rcl parses them.
+
+    Every value is accepted by the node's own ParamSpecs, and a camera index stays the
+    string parameter `device` ('-p device:=0' is an integer).
     """
     import importlib
 
@@ -169,23 +171,25 @@ def test_rehearsal_png_folder_and_truth_csv(tmp_path):
 
 
 def plateaus(values):
-    """Runs of equal values -> one value each: [0, 0, 1, 1, 0] -> [0, 1, 0]."""
+    """Collapse runs of equal values to one value each: [0, 0, 1, 1, 0] -> [0, 1, 0]."""
     return [v for i, v in enumerate(values) if i == 0 or v != values[i - 1]]
 
 
 def in_cyclic_order(seen, cycle):
-    """True if `seen` is a contiguous stretch of `cycle` repeated (a looping video)."""
+    """Tell whether `seen` is a contiguous stretch of `cycle` repeated (a looping video)."""
     return any(all(seen[i] == cycle[(k + i) % len(cycle)] for i in range(len(seen)))
                for k in range(len(cycle)))
 
 
 @pytest.mark.process
 def test_experiment_dry_run_rehearses_the_bench_graph(tmp_path):
-    """`experiment --dry-run`: camera (the runner's rehearsal video, 10 Hz), estimator,
-    controller and the dry-run regulator in a namespace and a domain of their own,
-    recorded, with metrics on the estimate and a plot; every estimated angle is one of
-    the video's known angles, in the video's order; what the regulator sent stays in
-    [0, 60 kPa] and its last message, after the run stopped, is 0 Pa.
+    """`experiment --dry-run` runs the bench graph on a video and records it.
+
+    Camera (the runner's rehearsal video, 10 Hz), estimator, controller and the dry-run
+    regulator in a namespace and a domain of their own, recorded, with metrics on the
+    estimate and a plot; every estimated angle is one of the video's known angles, in the
+    video's order; what the regulator sent stays in [0, 60 kPa] and its last message,
+    after the run stopped, is 0 Pa.
     """
     from actuator_bags.bag_reader import bag_summary, decoded_messages
     result = subprocess.run(

@@ -44,7 +44,7 @@ def test_fast_dds_files_are_grouped_by_what_they_belong_to():
 
 @pytest.fixture
 def shm_dir():
-    """A private directory on /dev/shm (tmpfs, like Fast DDS's files); removed afterwards."""
+    """Make a private directory on /dev/shm (tmpfs, like Fast DDS's files); remove it after."""
     import shutil
     import tempfile
     path = tempfile.mkdtemp(prefix='actuator_cleanup_test_', dir='/dev/shm')

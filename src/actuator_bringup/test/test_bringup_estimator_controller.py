@@ -55,8 +55,9 @@ REFERENCE_RAD = 2.0
 
 
 def test_the_two_nodes_declare_no_parameter_name_in_common():
-    """A `/**` file reaches both nodes of the process: a name both declared would get one
-    value meant for the other node.
+    """A `/**` file reaches both nodes of the process.
+
+    A name both declared would get one value meant for the other node.
     """
     estimator = {spec.name for spec in ESTIMATOR_SPECS}
     controller = {spec.name for spec in CONTROLLER_SPECS}
@@ -80,8 +81,10 @@ def _frame(renderer, angle_rad, stamp_ns):
 
 @pytest.fixture
 def composed(wait):
-    """make_nodes in a private context with both shipped files, a helper node publishing
-    frames and recording angles and commands, and an executor spinning all three.
+    """Build make_nodes in a private context with both shipped files, a helper and an executor.
+
+    The helper node publishes frames and records angles and commands; the executor spins
+    all three.
     """
     from rclpy.executors import SingleThreadedExecutor
     context = _context('--params-file', ESTIMATOR_YAML, '--params-file', OPERATOR_YAML,
@@ -144,8 +147,9 @@ def _names(helper):
 
 @pytest.mark.process
 def test_a_name_no_node_declares_is_refused_and_the_nodes_are_released(wait):
-    """The refusal names the key; the controller built before it is destroyed (a node
-    left behind would still be in its context's graph, as built nodes are).
+    """The refusal names the key; the controller built before it is destroyed.
+
+    A node left behind would still be in its context's graph, as built nodes are.
     """
     context = _context('--params-file', ESTIMATOR_YAML, '--params-file', OPERATOR_YAML,
                        '-p', 'kp_gain:=1.0')
@@ -223,8 +227,9 @@ NAMESPACE = '/arm7'
 @pytest.mark.process
 def test_the_composed_process_in_a_namespace_closes_the_loop_and_fails_safe(ros_context,
                                                                             tmp_path):
-    """The plant + estimator_controller in a namespace: the true angle reaches the reference;
-    outsiders see /arm7/estimator and /arm7/controller, the angle with rclpy's default QoS
+    """The plant + estimator_controller in a namespace: the true angle reaches the reference.
+
+    Outsiders see /arm7/estimator and /arm7/controller, the angle with rclpy's default QoS
     and one command per angle. SIGINT: 0 Pa last and exit code 0. Started again and
     killed with SIGKILL: the plant's command timeout empties the chamber.
     """

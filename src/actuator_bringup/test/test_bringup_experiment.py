@@ -12,11 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The main job, process level: plant, estimator, controller and recorder as four
-processes over DDS (the shipped Fast DDS profile), a 3.0 rad step, then the
-analysis files next to the bag. The complete record of one run (domain, topics, files,
-table) is checked on the staircase run of test_bringup_staircase.py; here: the composed
-run, two runs at once, and stopping or killing the runner.
+"""Check the main job at process level: four processes over DDS, a step, the analysis.
+
+Plant, estimator, controller and recorder are four processes over DDS (the shipped Fast
+DDS profile), a 3.0 rad step, then the analysis files next to the bag. The complete
+record of one run (domain, topics, files, table) is checked on the staircase run of
+test_bringup_staircase.py; here: the composed run, two runs at once, and stopping or
+killing the runner.
 
 Bounds: the default loop settles the 3 rad step in 2.52 s headless with no
 overshoot; over DDS the step can land anywhere in a 0.1 s camera period and
@@ -130,7 +132,7 @@ def test_sigterm_to_the_runner_stops_every_process_and_closes_the_bag(tmp_path):
 
 
 def scenario_file(tmp_path, name, reference_rad):
-    """The paper scenario under another name and reference."""
+    """Write the paper scenario under another name and reference."""
     data = yaml.safe_load(scenario_path('paper').read_text())
     data['scenario'].update(name=name, reference_rad=reference_rad, compare_with='')
     path = tmp_path / f'scenario_{name}.yaml'
@@ -140,8 +142,9 @@ def scenario_file(tmp_path, name, reference_rad):
 
 @pytest.mark.process
 def test_two_runs_at_once_never_drive_each_others_plants(tmp_path):
-    """Issue 9: two clones on one host, ROS_DOMAIN_ID unset, started together (both
-    used domain 0 before: 195 % overshoot, exit code 0).
+    """Two clones on one host, ROS_DOMAIN_ID unset, started together, never share a domain.
+
+    In one domain each drives the other's plant.
     """
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
     references = {'run_a': 2.0, 'run_b': 3.0}
@@ -182,7 +185,7 @@ def _gone(pid):
 
 
 def _alive(pids):
-    """What the children still running are and where their threads wait (for a failure)."""
+    """Describe the children still running and where their threads wait (for a failure)."""
     out = []
     for pid in pids:
         if _gone(pid):
@@ -198,7 +201,7 @@ def _alive(pids):
 
 
 def _in_use(path):
-    """True if a living process maps `path` or has it open (read from /proc)."""
+    """Tell whether a living process maps `path` or has it open (read from /proc)."""
     for entry in Path('/proc').iterdir():
         if not entry.name.isdigit() or _gone(int(entry.name)):
             continue
@@ -221,9 +224,11 @@ def _locked_segments(pid):
 
 @pytest.mark.process
 def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
-    """Issue 14.8: SIGKILL leaves the run directory and the runner's own shared-memory
-    segments; the children stop (they get SIGTERM when the runner dies) and close the
-    bag; the next start removes the leftovers and nothing of a living participant.
+    """A SIGKILLed runner's leftovers are removed by the next start.
+
+    SIGKILL leaves the run directory and the runner's own shared-memory segments; the
+    children stop (they get SIGTERM when the runner dies) and close the bag; the next start
+    removes the leftovers and nothing of a living participant.
     """
     import rclpy
     from actuator_bringup.experiment import clean_leftovers
@@ -270,8 +275,10 @@ def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
 
 @pytest.mark.process
 def test_composed_run_tracks_3_rad_with_estimator_and_controller_in_one_process(tmp_path):
-    """--composed: the same run with actuator_bringup estimator_controller; the runner's
-    checks (one publisher per topic, by node name) pass and the bag has the same topics.
+    """--composed: the same run with actuator_bringup estimator_controller.
+
+    The runner's checks (one publisher per topic, by node name) pass and the bag has the
+    same topics.
     """
     result = run_experiment('--scenario', 'paper', '--no-compare', '--duration', 4,
                             '--no-images', '--composed', '--out', tmp_path)

@@ -241,9 +241,10 @@ class FakeDriver:
 
 
 def test_the_plant_must_have_received_commands_before_the_step(tmp_path):
-    """The runner receiving the controller's commands is not enough: the plant's own
-    subscription can match seconds later (seen at 30 Hz: the first step then started
-    from 0 Pa, 36 % overshoot). The plant's /diagnostics count decides.
+    """The plant's /diagnostics count decides readiness, not the runner's own reception.
+
+    The runner receiving the controller's commands is not enough: the plant's own
+    subscription can match seconds later, and the first step would then start from 0 Pa.
     """
     from actuator_bringup.graphs import not_ready
     graph = sim_graph(load_scenario('paper'), tmp_path, tmp_path / 'bag')
@@ -262,8 +263,9 @@ def _ros_args(argv):
 
 
 def test_composed_simulation_runs_estimator_and_controller_as_one_process(tmp_path):
-    """--composed: one estimator_controller argv with the estimator's files, then the
-    controller's, the namespace once; stopped together with the plant.
+    """--composed: one estimator_controller argv, the estimator's files then the controller's.
+
+    The namespace appears once; it is stopped together with the plant.
     """
     scenario = load_scenario('paper')
     (tmp_path / 'a').mkdir()
@@ -285,8 +287,9 @@ def test_composed_simulation_runs_estimator_and_controller_as_one_process(tmp_pa
 
 
 def test_composed_bench_graph_drops_the_node_name_remaps(tmp_path):
-    """On the bench each node argv has `-r __node:=NAME`; in one process that would rename
-    both nodes, so the composed argv has none, and the regulator still stops last.
+    """On the bench the composed argv has no `-r __node:=NAME`; the regulator stops last.
+
+    Each node argv has `-r __node:=NAME`; in one process that would rename both nodes.
     """
     options = BenchOptions(dry_run=False, device='0', port='/dev/ttyUSB1', frame_rate_hz=20.0)
     graph = bench_graph(load_scenario('baseline_pi'), tmp_path, tmp_path / 'bag', options,

@@ -105,8 +105,10 @@ def test_every_node_runs_in_the_namespace_argument(tree):
 
 
 def test_composed_argument_starts_one_unnamed_process_for_estimator_and_controller(tree):
-    """composed:=true starts estimator_controller without name=: a launch name would rename
-    both nodes of the process to one name (their parameters and services would collide).
+    """composed:=true starts estimator_controller without name=.
+
+    A launch name would rename both nodes of the process to one name (their parameters and
+    services would collide).
     """
     declared = {ast.literal_eval(c.args[0]) for c in calls(tree, 'DeclareLaunchArgument')}
     assert 'composed' in declared

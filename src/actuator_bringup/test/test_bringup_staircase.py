@@ -62,9 +62,10 @@ PERIOD_S = 0.1
 
 
 def arrival_jitter_s(signals, frame_stamps_s) -> float:
-    """How much later than its median a true-angle sample reached the recorder, the longest
-    such delay [s]: each frame's stamp against the first true angle recorded after it (the
-    plant publishes both in the same tick).
+    """Return how much later than its median a true-angle sample reached the recorder [s].
+
+    The longest such delay: each frame's stamp against the first true angle recorded after
+    it (the plant publishes both in the same tick).
     """
     import numpy as np
     t_true = signals.get(analysis.ANGLE_TRUE)[0]
@@ -77,8 +78,10 @@ def arrival_jitter_s(signals, frame_stamps_s) -> float:
 
 
 def timer_jitter_s(frame_stamps_s) -> float:
-    """How late the plant's frame timer ticked in this run, the spread of the frame stamps
-    about their 0.1 s grid [s]: the scheduling delay any process of this run could see.
+    """Return how late the plant's frame timer ticked in this run [s].
+
+    The spread of the frame stamps about their 0.1 s grid: the scheduling delay any process
+    of this run could see.
     """
     import numpy as np
     stamps = np.sort(np.asarray(frame_stamps_s, dtype=float))
@@ -118,7 +121,9 @@ def staircase_run(tmp_path_factory):
 
 @pytest.mark.process
 def test_the_run_leaves_a_complete_record_from_a_domain_of_its_own(staircase_run):
-    """The runner's own domain (not the session's), nothing left in the temp directory, the
+    """The run leaves a complete record from a domain of its own.
+
+    The runner's own domain (not the session's), nothing left in the temp directory, the
     six topics recorded (frames decimated), the files next to the bag, the table printed.
     """
     import os

@@ -41,7 +41,7 @@ ESTIMATE_DELAY_S = 0.005
 
 
 def recorded(scenario, lead_s=1.063, dwell_s=2.0, noise_std_rad=0.0):
-    """A headless run of the scenario written out as a bag would hold it.
+    """Write a headless run of the scenario out as a bag would hold it.
 
     Frames at k PERIOD_S - lead_s on the record's time axis (t = 0: the first
     reference), so their phase is (-lead_s) mod PERIOD_S.

@@ -82,7 +82,7 @@ class FakeFirmware:
                     os.write(self.master, (reply + '\n').encode('ascii'))
 
     def received(self):
-        """The lines received so far (without times)."""
+        """Return the lines received so far (without times)."""
         with self._lock:
             return [line for _, line in self.lines]
 
@@ -91,7 +91,7 @@ class FakeFirmware:
             return list(self.lines)
 
     def set_counts(self):
-        """The counts of every SET received so far."""
+        """Return the counts of every SET received so far."""
         return [int(line.split()[1]) for line in self.received() if line.startswith('SET ')]
 
     def close(self):

@@ -55,7 +55,7 @@ def expected_counts(pressure_pa):
 
 @contextlib.contextmanager
 def regulator_process(port, tmp_path):
-    """The regulator on `port`; yields (process, output) where output[0] is its log at the end."""
+    """Start the regulator on `port`; yield (process, output), output[0] its log at the end."""
     output = ['']
     with open(tmp_path / 'regulator.log', 'w+') as log:
         process = subprocess.Popen(

@@ -46,7 +46,7 @@ PLUGIN_FORMATS = {
 
 
 def scene(height=120, width=160, encoding='rgb8'):
-    """A camera-like frame: grey background, a light body and red/blue discs, anti-aliased."""
+    """Draw a camera-like frame: grey background, a light body, red/blue discs, anti-aliased."""
     rgb = np.empty((height, width, 3), np.uint8)
     rgb[:] = (80, 85, 90)
     cv2.line(rgb, (width // 2, height - 20), (width // 2 + 25, 20), (205, 195, 170), 8,

@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""executor_choice: the executor of a node process (run_node's processes are in
-test_utils_node_main.py).
+"""Check executor_choice: the executor of a node process.
+
+run_node's processes are in test_utils_node_main.py.
 """
 
 import pytest

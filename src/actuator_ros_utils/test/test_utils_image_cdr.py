@@ -50,7 +50,7 @@ def row_bytes(pixels, is_bigendian):
 
 def image_message(pixels, encoding, frame_id='camera_optical_frame', pad=0, stamp=(12, 345),
                   is_bigendian=0):
-    """An rclpy Image of `pixels` (H, W, C), rows padded by `pad` bytes of 0xEE."""
+    """Build an rclpy Image of `pixels` (H, W, C), rows padded by `pad` bytes of 0xEE."""
     height, width = pixels.shape[:2]
     msg = Image()
     msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
@@ -400,8 +400,9 @@ class Reader:
 
 
 def decode_careful(view: memoryview) -> CdrImage:
-    """decode_image read field by field with a cursor, each check naming the field it failed
-    on: the reference the package's decoder is checked against.
+    """Read decode_image field by field with a cursor, naming the field a check failed on.
+
+    The reference the package's decoder is checked against.
     """
     if len(view) < HEADER_SIZE:
         raise ImageCdrError(f'truncated buffer: {len(view)} B, not even the 4 B '
@@ -459,8 +460,10 @@ def test_decode_image_reads_every_frame_rclpy_writes_as_the_careful_reader_does(
 
 
 def test_decode_image_answers_every_corrupted_frame_as_the_careful_reader_does():
-    """Seeded corruption of a small frame: the same fields where the careful reader decodes,
-    the same error text where it refuses.
+    """Seeded corruption of a small frame: the same fields, or the same error, as the reference.
+
+    The same fields where the careful reader decodes, the same error text where it
+    refuses.
     """
     rng = np.random.default_rng(11)
     original = np.frombuffer(small_message(LONG_FRAME_ID[:37]), np.uint8)

@@ -12,9 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""run_node as a process: one-line start-up errors, and on_shutdown() runs on SIGINT/SIGTERM
-and after an error while the node can still publish (the controller's 0 Pa on stop relies on
-this), with either executor.
+"""Check run_node as a process: one-line start-up errors, on_shutdown() on every way out.
+
+on_shutdown() runs on SIGINT/SIGTERM and after an error while the node can still publish
+(the controller's 0 Pa on stop relies on this), with either executor.
 """
 
 import os
@@ -52,8 +53,9 @@ STARTUP_ERRORS = [
 
 @pytest.fixture(scope='module')
 def startup_errors(tmp_path_factory):
-    """Every start-up error case started at once (each is an interpreter importing rclpy:
-    side by side they overlap): index -> the Popen, its output read by the test.
+    """Start every start-up error case at once: index -> the Popen, its output read by the test.
+
+    Each is an interpreter importing rclpy: side by side they overlap.
     """
     tmp = tmp_path_factory.mktemp('startup')
     (tmp / 'broken.yaml').write_text('a: [1\n')
@@ -96,9 +98,11 @@ ERROR_CASES = ['events', 'single']
 
 @pytest.fixture(scope='module')
 def nodes():
-    """Every running node these tests stop, started at once (each in a namespace of its own,
-    so their start-up and discovery overlap instead of adding up), and the test's peer
-    recording each one's `value`: key -> SimpleNamespace(proc, got, fail).
+    """Start every running node these tests stop at once, with the test's peer recording each.
+
+    Each is in a namespace of its own, so their start-up and discovery overlap instead of
+    adding up; the peer records each one's `value`: key -> SimpleNamespace(proc, got,
+    fail).
     """
     from types import SimpleNamespace
 

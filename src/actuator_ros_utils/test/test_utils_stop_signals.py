@@ -12,8 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""stop_signals' pure parts: on_shutdown runs once and only while rclpy is up; install off
-the main thread changes nothing (the signals themselves: test_utils_node_main.py).
+"""Check stop_signals' pure parts: on_shutdown runs once and only while rclpy is up.
+
+Install off the main thread changes nothing (the signals themselves:
+test_utils_node_main.py).
 """
 
 import signal

@@ -96,7 +96,7 @@ def renderer():
 
 @pytest.fixture(scope='module')
 def rendered(renderer):
-    """True angle -> frame, rendered once for every test of this module."""
+    """Render true angle -> frame once for every test of this module."""
     return {float(a): renderer.render(float(a)).image for a in np.concatenate([ANGLES, SWEEP])}
 
 

@@ -35,7 +35,7 @@ def renderer():
 
 @pytest.fixture
 def cdr(renderer):
-    """The serialized Image of `angle` at `stamp_ns`, as a raw subscription gets it."""
+    """Serialize the Image of `angle` at `stamp_ns`, as a raw subscription gets it."""
     writers = {}
 
     def make(angle, stamp_ns, encoding='rgb8'):

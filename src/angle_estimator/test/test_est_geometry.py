@@ -40,7 +40,7 @@ def radius_of_curvature_px(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_
 
 def paper_xy_px(root_px, tip_px, straight_length_px: float,
                 base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
-    """The paper's (x, y) of Figure 11 [px]: x = chord.b, y = L0 - chord.a."""
+    """Return the paper's (x, y) of Figure 11 [px]: x = chord.b, y = L0 - chord.a."""
     along, lateral = chord_components(root_px, tip_px, base_axis_rad)
     return lateral, straight_length_px - along
 
@@ -137,8 +137,10 @@ def test_calibration_refuses_coincident_markers():
 
 @pytest.mark.parametrize('beta', AXES)
 def test_the_scalar_functions_equal_their_vectorised_twins(beta):
-    """scalar_* (math, one candidate) against the numpy functions, on ideal tips, noisy
-    candidates anywhere in and around the image, the root itself and exact zeros.
+    """scalar_* (math, one candidate) agree with the numpy functions.
+
+    On ideal tips, noisy candidates anywhere in and around the image, the root itself and
+    exact zeros.
     """
     rng = np.random.default_rng(3)
     root = (300.0, 400.0)
@@ -166,8 +168,9 @@ def test_the_scalar_functions_equal_their_vectorised_twins(beta):
 
 @pytest.mark.parametrize('beta', AXES)
 def test_scalar_arc_tip_equals_arc_tip_px(beta):
-    """Within 1e-7 px: arc_tip_px writes 1 - cos(theta), which loses digits for small
-    theta; the scalar one writes 2 sin^2(theta / 2).
+    """Within 1e-7 px: arc_tip_px writes 1 - cos(theta), the scalar one 2 sin^2(theta / 2).
+
+    1 - cos(theta) loses digits for small theta.
     """
     root = (300.0, 400.0)
     angles = np.concatenate((ANGLES, [-1e-10, 1e-10, 1e-6, -1e-4]))

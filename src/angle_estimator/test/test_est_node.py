@@ -106,7 +106,7 @@ class Rig:
         assert self.send(msg, lambda: stream.received > count), 'frame not received'
 
     def status(self, condition, timeout_s=5.0):
-        """The first /diagnostics status of the node (from now on) with condition(values)."""
+        """Return the node's first /diagnostics status from now on with condition(values)."""
         start = len(self.statuses)
 
         def found():

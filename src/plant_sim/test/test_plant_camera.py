@@ -195,8 +195,10 @@ def test_plant_camera_render_into_refuses_a_wrong_buffer_and_forget_rewrites_all
 
 
 def test_plant_camera_scalar_arc_equals_the_closed_form_near_and_far_from_straight():
-    """arc_points_px (math, sample by sample) against p(s) = base + a s sinc(x) + b s (x/2)
-    sinc(x/2)^2, x = theta s / L (numpy's sinc is finite at 0), also for |theta| < 1e-6.
+    """arc_points_px (math, sample by sample) agrees with the closed form of p(s).
+
+    p(s) = base + a s sinc(x) + b s (x/2) sinc(x/2)^2, x = theta s / L (numpy's sinc is
+    finite at 0), also for |theta| < 1e-6.
     """
     base, length = (320.0, 370.0), 250.0
     s = np.linspace(0.0, length, 48)

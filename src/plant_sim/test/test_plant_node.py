@@ -414,9 +414,10 @@ def test_plant_node_follows_someone_elses_clock_with_use_sim_time(ros_context, c
 
 
 def test_plant_node_camera_latency_shows_the_state_d_frames_back(ros_context):
-    """camera_latency_frames = 2: the image of tick k is the render of the true angle of
-    tick k - 2 and carries that tick's capture stamp; ground truth stays current; no image
-    before the pipeline holds a capture that old.
+    """camera_latency_frames = 2: the image of tick k renders the true angle of tick k - 2.
+
+    It carries that tick's capture stamp; ground truth stays current; no image before the
+    pipeline holds a capture that old.
     """
     import numpy as np
 

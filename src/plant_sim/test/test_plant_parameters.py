@@ -35,7 +35,7 @@ NUMERIC_EDGES = [(spec, side) for spec in SPECS
 
 
 def maps(values) -> bool:
-    """True if the dataclasses accept the values (both mappings), False on ValueError."""
+    """Tell whether the dataclasses accept the values (both mappings), False on ValueError."""
     try:
         build_parameters(values)
         node_settings(values)
