@@ -431,7 +431,7 @@ def test_an_error_that_escapes_a_callback_stops_the_node_with_0_pa(probe, tmp_pa
 
 # ---- one closed loop, faults one at a time ---------------------------------------------------
 
-REFERENCE_RAD = 3.0           # the issue's: 13.3 kPa held with the default plant
+REFERENCE_RAD = 3.0           # the main job's: 13.3 kPa held with the default plant
 REFERENCE_REPEAT_S = 0.5      # the experiment runner's
 TRACK_BAND_RAD = 0.05         # "tracking": the true angle this close to the reference ...
 TRACK_SAMPLES = 10            # ... for this many samples in a row (1 s at the 10 Hz camera)

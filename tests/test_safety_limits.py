@@ -56,7 +56,7 @@ REFERENCE_RAD = 3.0
 REFERENCE_REPEAT_S = 0.5
 TRACK_BAND_RAD = 0.05
 TRACK_SAMPLES = 10
-#: the issue's acceptance: the peak angle after a restart within 5 % of the reference
+#: the acceptance: the peak angle after a restart within 5 % of the reference
 PEAK_FRACTION = 1.05
 
 
@@ -137,7 +137,7 @@ SIM_NODES = {'plant': ('plant_sim', 'plant', ()),
              'controller': ('operator_controller', 'controller', ())}
 #: The plant takes its commands through the probe's relay (actuator/pressure_relayed), which
 #: the test can hold shut: a restarted plant whose frames flow before its command subscription
-#: matches (0.65 s seen on the machine of the issue), made deterministic.
+#: matches (a loaded machine can take most of a second), made deterministic.
 RELAYED = 'actuator/pressure_relayed'
 RELAY_NODES = {'plant': ('plant_sim', 'plant', ('-r', f'{topics.PRESSURE_CMD}:={RELAYED}')),
                'estimator': ('angle_estimator', 'estimator', ()),

@@ -166,7 +166,7 @@ def test_play_publishes_every_message_of_every_installed_type(shared_bags, metad
 @pytest.mark.process
 def test_a_type_that_is_not_installed_is_skipped_with_one_line_and_never_imported(
         bag_copy, play_here):
-    """The issue's `this/msg/Foo`: metadata.yaml of a copy names it for /test_topic."""
+    """A `this/msg/Foo` that metadata.yaml of a copy names for /test_topic is skipped."""
     import sys
     bag = bag_copy('mcap/cdr_test')
     path = bag / 'metadata.yaml'

@@ -14,7 +14,7 @@
 
 """Headless closed loop of the three controllers on plant_sim (deterministic: fixed seeds).
 
-The staircase acceptance of issue 12 measured headless with the DDS latency
+The main job's staircase acceptance measured headless with the DDS latency
 (the benchmark reports the figures; these bounds are the specification
 itself, which a deterministic simulation either meets or not), the paper
 loop's known failures, and the predictor against plant_sim.
@@ -143,6 +143,6 @@ def test_paper_loop_linearisation_agrees_with_the_simulation():
 
 
 def test_paper_loop_fails_the_staircase():
-    """Issue 12: in the paper's structure the staircase overshoots (4 -> max at E x0.8)."""
+    """In the paper's structure the staircase overshoots (4 -> max at E x0.8)."""
     settle, over, _ = worst_step(study.run_case(PAPER, 0.8).steps)
     assert over > 0.2 or not math.isfinite(settle)

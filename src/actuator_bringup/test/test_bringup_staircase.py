@@ -21,7 +21,7 @@ published), max, 1, 0.5 rad, 4 s each (the default needs up to 2.47 s here).
 Bounds: what the default loop measurably does on this staircase headless
 (1 s at rest first, latency 9-25 ms, noise seeds 0 and 3: worst step 2.47 s,
 overshoot 0.3 %, sse 0.009 rad; docs/controller.md section 0: the robust design is slower on
-the rig than the 1.0 s the issue asks) plus three camera periods of settling,
+the rig than the 1.0 s the main job asks) plus three camera periods of settling,
 5 % overshoot and 0.02 rad, which a loaded machine does not break. DDS against
 headless: the twin runs with the latency, estimator noise and camera phase
 measured in the run, so the settling times agree within a few camera periods

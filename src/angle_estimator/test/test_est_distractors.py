@@ -121,7 +121,7 @@ def _frames(rendered, angles, draw):
 
 
 @pytest.mark.parametrize('method', ['hsv', 'paper'])
-def test_the_issue_14_frame_gives_the_right_angle_or_none(renderer, method):
+def test_the_reported_distractor_frames_give_the_right_angle_or_none(renderer, method):
     # The reported case: 3.0 rad, a 70x40 px red box in a corner, or a thin red cable.
     for name in ('red box 70x40 top left', 'red cable across the bottom'):
         frame = {3.0: renderer.render(3.0).image}
