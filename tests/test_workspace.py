@@ -433,3 +433,24 @@ def test_nothing_outside_the_test_trees_imports_test_code():
              for key, edges in sorted(graph.items()) if key not in test_code
              for target in sorted(edges) if target in test_code]
     assert not wrong, '; '.join(wrong)
+
+
+#: Files whose docstrings are reworded in other branches; ruff.toml switches D205 and D401
+#: on for everything once they are merged (then this test and the list go).
+DOCSTRINGS_REWORDED_ELSEWHERE = (
+    'src/operator_controller', 'tests/test_grip.py', 'tests/test_grasp_dds.py',
+    'benchmarks/bench_controller.py', 'benchmarks/bench_robustness.py',
+    'benchmarks/bench_robustness_dds.py', 'benchmarks/tune_robust.py',
+    *(f'src/actuator_bringup/actuator_bringup/{name}.py' for name in (
+        'controller_study', 'robust_stability', 'controller_report', 'plant_set',
+        'robustness_map', 'grasp_headless', 'grasp_experiment')))
+
+
+def test_docstrings_open_with_an_imperative_summary_line():
+    """D205 and D401 (ament_pep257 checks both) hold on every tree already reworded."""
+    excluded = [p for p in DOCSTRINGS_REWORDED_ELSEWHERE if (WORKSPACE / p).exists()]
+    result = subprocess.run(['ruff', 'check', '--no-cache', '--select', 'D205,D401',
+                             '--extend-exclude', ','.join(excluded),
+                             'src', 'tests', 'benchmarks', 'conftest.py'],
+                            cwd=WORKSPACE, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout[-4000:]

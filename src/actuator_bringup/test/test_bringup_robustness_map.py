@@ -56,8 +56,9 @@ def test_map_runs_every_mode_and_draws(tmp_path):
 
 
 def test_report_map_is_small_and_marks_failures(tmp_path):
-    """The main job's map: the REPORT_GRID for the default and the baseline, PNG + JSON + a
-    text table whose cells carry * exactly where a plant fails the acceptance.
+    """The main job's map: the REPORT_GRID for the default and the baseline, PNG + JSON + text.
+
+    The text table's cells carry * exactly where a plant fails the acceptance.
     """
     text, path = robustness_map.report_map(tmp_path)
     grid = robustness_map.REPORT_GRID
@@ -77,8 +78,9 @@ def test_report_map_is_small_and_marks_failures(tmp_path):
 
 
 def test_report_single_names_the_mode_of_the_loop_that_ran(tmp_path):
-    """The Fig. 14 line of a single run reads the mode from the scenario's loop parameters
-    (LoopParameters.controller) and gives the A = 0 reading for the default loop.
+    """The Fig. 14 line of a single run reads the mode from the scenario's loop parameters.
+
+    That is LoopParameters.controller; it gives the A = 0 reading for the default loop.
     """
     from types import SimpleNamespace
 
