@@ -37,9 +37,8 @@ Readiness is judged on what this node can observe, not on timing:
   nothing or hold 0 Pa); an ERROR during the run stops it;
 - in simulation, the plant reports on /diagnostics that commands reached
   it (its `commands` count): the runner receiving the controller's commands
-  does not mean the plant does (its subscription was seen to match 2.6 s
-  after the runner's at a 30 Hz camera, and the first step then started
-  from 0 Pa instead of the controller's 2 kPa: 36 % overshoot).
+  does not mean the plant does: its subscription can match seconds later,
+  and the first step would then start from 0 Pa (docs/experiments.md).
 """
 
 from __future__ import annotations

@@ -21,8 +21,8 @@ cov = s^2 (J^T J)^-1 with s^2 = sum(residual^2) / (N - k).
 
 The Jacobian is analytic (from d theta / d p_eff of eq. 10), not a finite
 difference: a relative difference step vanishes with the parameter, so at the
-bound p_dead = 0 (a true dead zone of 0 puts about half of all noisy fits
-there) the dead-zone column came out exactly zero and the fit was refused as
+bound p_dead = 0 (where about half of all noisy fits of a true dead zone of 0
+end) the dead-zone column would be exactly zero and the fit refused as
 "singular".
 
 The model used while fitting is the saturating eq. (10): a measured pressure

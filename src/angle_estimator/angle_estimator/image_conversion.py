@@ -99,7 +99,7 @@ def cdr_view(image) -> ColourView:
 
     decode_image has checked the lengths and the step and made the strided
     view already; building a second one from `data` would cost as much again
-    (on a machine whose caches are cold at every frame: 0.1 ms). The checks
+    (docs/latency.md, "Per-frame work written for cold caches"). The checks
     that are the estimator's own (accepted encodings, the flag, an empty
     image) are the same as `image_view`'s, with the same errors.
     """

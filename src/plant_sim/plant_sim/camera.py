@@ -153,9 +153,8 @@ def arc_xy_px(angle_rad: float, length_px: float, base_px, base_axis_rad: float,
     """`arc_points_px` as two lists (xs, ys) [px], in scalar arithmetic.
 
     The renderer calls this once per frame: on a machine whose caches are
-    cold at every frame (docs/latency.md, "What a pause costs") a dozen small
-    numpy calls cost more than 48 rounds of `math` (0.30 against 0.03 ms
-    after a 100 ms pause, measured with benchmarks/bench_latency.py's pacing).
+    cold at every frame a dozen small numpy calls cost more than 48 rounds of
+    `math` (the figures: docs/latency.md, "Per-frame work written for cold caches").
     """
     ca, sa = math.cos(base_axis_rad), math.sin(base_axis_rad)
     bx, by = float(base_px[0]), float(base_px[1])
