@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Workspace-level checks: every package is a real ament_python package and
-every executable resolves and runs the way `ros2 run` would start it.
+"""Check the workspace: every package is a real ament_python package.
+
+Every executable resolves and runs the way `ros2 run` would start it.
 """
 
 import ast
@@ -129,8 +130,9 @@ def _imported_top_levels(paths):
 
 @pytest.mark.parametrize('pkg_dir', PACKAGE_DIRS, ids=PACKAGE_NAMES)
 def test_declared_dependencies_cover_imports(pkg_dir):
-    """What the code imports from the workspace, ROS or pip is declared in package.xml with
-    its rosdep key, so `rosdep install --from-paths src` leaves nothing missing.
+    """What the code imports from the workspace, ROS or pip is declared in package.xml.
+
+    With its rosdep key, so `rosdep install --from-paths src` leaves nothing missing.
     """
     package = parse_package(str(pkg_dir / 'package.xml'))
     run_deps = {d.name for d in package.exec_depends + package.build_export_depends}
@@ -203,9 +205,10 @@ def test_share_files_installed(pkg_dir):
 
 @pytest.fixture(scope='module')
 def help_runs():
-    """`<executable> --help` of every console script, four at a time (each is an interpreter
-    importing its package: side by side they take a fraction of the time):
-    (package, executable) -> (path, future of its CompletedProcess).
+    """Run `<executable> --help` of every console script, four at a time.
+
+    Each is an interpreter importing its package: side by side they take a fraction of the
+    time. (package, executable) -> (path, future of its CompletedProcess).
     """
     import concurrent.futures
 
@@ -254,8 +257,9 @@ def test_ros2_run_script_execs_like_ros2_run():
 
 
 def test_code_passes_the_ament_lint_rules():
-    """pyflakes, pycodestyle at 99 columns and pep257 docstrings as ament_flake8 and
-    ament_pep257 check them, configured once in ruff.toml (ruff is pinned).
+    """Pass pyflakes, pycodestyle at 99 columns and pep257 as ament_flake8/ament_pep257 do.
+
+    Configured once in ruff.toml (ruff is pinned).
     """
     result = subprocess.run(['ruff', 'check', '--no-cache', 'src', 'tests', 'benchmarks',
                              'conftest.py'], cwd=WORKSPACE, capture_output=True, text=True,
@@ -290,3 +294,163 @@ def test_every_python_file_has_the_license_header(path):
         lines.pop(0)
     assert ''.join(lines).startswith(LICENSE_HEADER), f'{path}: no Apache-2.0 header first'
 
+
+
+# -- the import graph ------------------------------------------------------------------------
+def _python_roots():
+    """Return (import root, files, is test code) for every tree of the workspace's Python."""
+    roots = [(pkg_dir, sorted((pkg_dir / pkg_dir.name).rglob('*.py')), False)
+             for pkg_dir in PACKAGE_DIRS]
+    roots += [(pkg_dir / 'launch', sorted((pkg_dir / 'launch').glob('*.py')), False)
+              for pkg_dir in PACKAGE_DIRS]
+    roots += [(pkg_dir, [pkg_dir / 'setup.py'], False) for pkg_dir in PACKAGE_DIRS]
+    roots.append((WORKSPACE / 'benchmarks', sorted((WORKSPACE / 'benchmarks').rglob('*.py')),
+                  False))
+    roots += [(pkg_dir / 'test', sorted((pkg_dir / 'test').rglob('*.py')), True)
+              for pkg_dir in PACKAGE_DIRS]
+    roots.append((WORKSPACE / 'tests', sorted((WORKSPACE / 'tests').glob('*.py')), True))
+    roots.append((WORKSPACE, [WORKSPACE / 'conftest.py'], True))
+    return roots
+
+
+def _module_name(root, path) -> str:
+    parts = list(path.relative_to(root).with_suffix('').parts)
+    return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
+
+
+def _imports(path, module: str) -> set:
+    """Return the modules `path` (module `module`) imports, anywhere in the file.
+
+    `from a import b` names a.b when b is a module, else a; relative imports are resolved
+    against `module`.
+    """
+    is_package = path.name == '__init__.py'
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names.update((alias.name, None) for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ''
+            if node.level:
+                package = module.split('.') if is_package else module.split('.')[:-1]
+                package = package[:len(package) - (node.level - 1)]
+                base = '.'.join(p for p in (*package, base) if p)
+            names.update((base, alias.name) for alias in node.names)
+    return names
+
+
+def _import_graph():
+    """Return {(root, module): set of imported (root, module)}, test code, and the file map.
+
+    Modules are keyed by their tree as well as their name: the package test folders each
+    have a `conftest`, and a name resolves to the module of the first tree that has it
+    (package code, then benchmarks, then the test trees).
+    """
+    modules, files, test_code = {}, {}, set()
+    for root, paths, is_test in _python_roots():
+        for path in paths:
+            key = (root, _module_name(root, path))
+            files[key] = path
+            if is_test:
+                test_code.add(key)
+            modules.setdefault(key[1], []).append(key)
+
+    def resolve(importer, name):
+        same_tree = (importer[0], name)
+        if same_tree in files:
+            return same_tree
+        found = modules.get(name)
+        return found[0] if found else None
+
+    graph = {}
+    for key, path in files.items():
+        edges = set()
+        for base, member in _imports(path, key[1]):
+            target = (resolve(key, f'{base}.{member}') if member and member != '*' else None) \
+                or resolve(key, base)
+            if target is not None and target != key:
+                edges.add(target)
+        graph[key] = edges
+    return graph, test_code, files
+
+
+def _cycles(graph) -> list:
+    """Return the strongly connected components with more than one module (Tarjan)."""
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+
+    def visit(node):
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for nxt in graph.get(node, ()):
+            if nxt not in index:
+                visit(nxt)
+                low[node] = min(low[node], low[nxt])
+            elif nxt in on_stack:
+                low[node] = min(low[node], index[nxt])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                top = stack.pop()
+                on_stack.discard(top)
+                component.append(top)
+                if top == node:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return found
+
+
+def test_no_import_circle_anywhere():
+    """No module reaches itself through imports, lazy (function-level) ones included."""
+    graph, _test_code, _files = _import_graph()
+    assert sum(len(edges) for edges in graph.values()) > 100      # the graph was read
+    circles = [' -> '.join(name for _root, name in component)
+               for component in _cycles(graph)]
+    assert not circles, 'import circles: ' + '; '.join(circles)
+
+
+def test_the_import_circle_check_finds_a_circle():
+    a, b, c = (WORKSPACE, 'a'), (WORKSPACE, 'b'), (WORKSPACE, 'c')
+    assert _cycles({a: {b}, b: {c}, c: {a}}) == [[a, b, c]]
+    assert _cycles({a: {b}, b: {c}, c: set()}) == []
+
+
+def test_nothing_outside_the_test_trees_imports_test_code():
+    """Package code, launch files, setup.py and benchmarks import no test code.
+
+    Test code: the modules of tests/ and of the package test folders (testkit, the fault
+    graphs, conftest, ...).
+    """
+    graph, test_code, files = _import_graph()
+    assert test_code and any('testkit' == name for _root, name in test_code)
+    wrong = [f'{files[key].relative_to(WORKSPACE)} imports '
+             f'{files[target].relative_to(WORKSPACE)}'
+             for key, edges in sorted(graph.items()) if key not in test_code
+             for target in sorted(edges) if target in test_code]
+    assert not wrong, '; '.join(wrong)
+
+
+#: Files whose docstrings are reworded in other branches; ruff.toml switches D205 and D401
+#: on for everything once they are merged (then this test and the list go).
+DOCSTRINGS_REWORDED_ELSEWHERE = (
+    'src/operator_controller', 'tests/test_grip.py', 'tests/test_grasp_dds.py',
+    'benchmarks/bench_controller.py', 'benchmarks/bench_robustness.py',
+    'benchmarks/bench_robustness_dds.py', 'benchmarks/tune_robust.py',
+    *(f'src/actuator_bringup/actuator_bringup/{name}.py' for name in (
+        'controller_study', 'robust_stability', 'controller_report', 'plant_set',
+        'robustness_map', 'grasp_headless', 'grasp_experiment')))
+
+
+def test_docstrings_open_with_an_imperative_summary_line():
+    """D205 and D401 (ament_pep257 checks both) hold on every tree already reworded."""
+    excluded = [p for p in DOCSTRINGS_REWORDED_ELSEWHERE if (WORKSPACE / p).exists()]
+    result = subprocess.run(['ruff', 'check', '--no-cache', '--select', 'D205,D401',
+                             '--extend-exclude', ','.join(excluded),
+                             'src', 'tests', 'benchmarks', 'conftest.py'],
+                            cwd=WORKSPACE, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout[-4000:]

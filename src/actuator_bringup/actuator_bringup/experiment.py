@@ -60,10 +60,10 @@ from actuator_bringup.graphs import (BENCH, DRY_RUN, SIM, BenchOptionError, Benc
 # (tests/test_cross_host.py): re-exported under their earlier names.
 from actuator_bringup.graphs import node_commands  # noqa: F401
 from actuator_bringup.graphs import sim_record_command as record_command  # noqa: F401
-from actuator_bringup.isolation import (IsolationError, check_domain_id, choose_domain,
-                                        normalize_namespace)
-from actuator_bringup.scenario import (ScenarioError, available_scenarios, config_dir,
-                                       load_scenario)
+from actuator_bringup.isolation import (IsolationError, check_domain_id,
+                                        experiment_environment, normalize_namespace,
+                                        select_domain)
+from actuator_bringup.scenario import ScenarioError, available_scenarios, load_scenario
 from actuator_ros_utils.topics import ANGLE_REF
 
 READY_TIMEOUT_S = 30.0
@@ -160,19 +160,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def experiment_environment(domain_id: int) -> dict:
-    """The environment of every process: its domain, localhost discovery, the transport profile."""
-    env = dict(os.environ)
-    if 'ROS_AUTOMATIC_DISCOVERY_RANGE' not in env and 'ROS_LOCALHOST_ONLY' not in env:
-        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['ROS_DOMAIN_ID'] = str(check_domain_id(domain_id))
-    profile = config_dir() / 'fastdds_shm.xml'
-    if 'FASTRTPS_DEFAULT_PROFILES_FILE' not in env and profile.is_file():
-        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(profile)
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
-
-
 def unique_dir(parent: Path, name: str) -> Path:
     """parent/name, or parent/name_<timestamp> if that exists (never overwrites)."""
     path = parent / name
@@ -225,7 +212,7 @@ def _check_hardware(driver) -> None:
 
 
 def with_rehearsal_video(bench: BenchOptions, run_dir: Path, log=print) -> BenchOptions:
-    """A dry run without --video: write one of plant_sim renders into run_dir and use it."""
+    """Give a dry run without --video a video: one of plant_sim renders written into run_dir."""
     if not bench.dry_run or bench.video:
         return bench
     from dataclasses import replace
@@ -240,9 +227,11 @@ def with_rehearsal_video(bench: BenchOptions, run_dir: Path, log=print) -> Bench
 
 
 def publish_plan(driver, plan, check=lambda: None, clock=time.monotonic) -> None:
-    """Publish plan.value(t) from t = 0 (now) to plan.duration_s: at every change of the
-    value (a staircase's step times, a ramp's RAMP_PUBLISH_S ticks) and at least every
-    REFERENCE_REPEAT_S; `check()` between publications (it raises to stop the run).
+    """Publish plan.value(t) from t = 0 (now) to plan.duration_s.
+
+    It is published at every change of the value (a staircase's step times, a ramp's
+    RAMP_PUBLISH_S ticks) and at least every REFERENCE_REPEAT_S; `check()` runs between
+    publications (it raises to stop the run).
     """
     start = clock()
     while True:
@@ -332,17 +321,6 @@ def clean_leftovers(when: str) -> str:
     if dirs:
         done.append(f'{len(dirs)} run directories of killed runners')
     return f'experiment: {when}: removed ' + ' and '.join(done) if done else ''
-
-
-def select_domain(domain_id):
-    """(domain id, reservation or None, how it was chosen) for --domain-id or a free domain."""
-    if domain_id is not None:
-        return check_domain_id(domain_id), None, 'joined with --domain-id'
-    start = time.perf_counter()
-    chosen, reservation = choose_domain()
-    took_ms = (time.perf_counter() - start) * 1e3
-    return chosen, reservation, (f'free on this host, found in {took_ms:.1f} ms; '
-                                 '--domain-id N joins another')
 
 
 def _interrupt(_signum, _frame):
@@ -452,9 +430,7 @@ def _mode(bench) -> str:
 
 
 def _truth_csv(bench, bag_dir: Path):
-    """The known angles of a dry run's video: the one it wrote, or <video>.csv beside a
-    given one.
-    """
+    """Return the known angles of a dry run's video: the one it wrote, or <video>.csv beside it."""
     if bench is None or not bench.dry_run:
         return None
     return (Path(f'{bench.video}.csv') if bench.video
@@ -469,8 +445,10 @@ def _plan(scenario, bench):
 
 
 def _apply_options(scenario, opts, bench=None, follow=False):
-    """The scenario with the command line's changes; follow: a run after the comparison
-    (its own duration and reference: only the recording options apply).
+    """Return the scenario with the command line's changes.
+
+    follow: a run after the comparison (its own duration and reference: only the
+    recording options apply).
     """
     changes = {}
     if not follow:
@@ -487,8 +465,9 @@ def _apply_options(scenario, opts, bench=None, follow=False):
 
 
 def _reference_options(scenario, opts) -> dict:
-    """--duration, --reference, --dwell as changes of the scenario; ScenarioError if they
-    do not fit its kind.
+    """Return --duration, --reference, --dwell as changes of the scenario.
+
+    ScenarioError if they do not fit its kind.
     """
     changes = {}
     staircase = scenario.kind == 'staircase'

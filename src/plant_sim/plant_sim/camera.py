@@ -153,9 +153,8 @@ def arc_xy_px(angle_rad: float, length_px: float, base_px, base_axis_rad: float,
     """`arc_points_px` as two lists (xs, ys) [px], in scalar arithmetic.
 
     The renderer calls this once per frame: on a machine whose caches are
-    cold at every frame (docs/latency.md, "What a pause costs") a dozen small
-    numpy calls cost more than 48 rounds of `math` (0.30 against 0.03 ms
-    after a 100 ms pause, measured with benchmarks/bench_latency.py's pacing).
+    cold at every frame a dozen small numpy calls cost more than 48 rounds of
+    `math` (the figures: docs/latency.md, "Per-frame work written for cold caches").
     """
     ca, sa = math.cos(base_axis_rad), math.sin(base_axis_rad)
     bx, by = float(base_px[0]), float(base_px[1])
@@ -282,7 +281,7 @@ class CameraRenderer:
         return np.clip(lit, 0, 255, out=lit).astype(np.uint8)
 
     def render(self, angle_rad: float) -> Frame:
-        """A frame of the actuator bent to angle_rad [rad] (must be finite), in a new array."""
+        """Render the actuator bent to angle_rad [rad] (must be finite) into a new array."""
         cp = self._params
         return self._draw(angle_rad, np.empty((cp.height_px, cp.width_px, 3), np.uint8), None)
 
@@ -305,7 +304,7 @@ class CameraRenderer:
         return self._draw(angle_rad, out, self._last if out is self._last_out else None)
 
     def forget_buffer(self) -> None:
-        """The next render_into writes its whole buffer (it was changed by someone else)."""
+        """Make the next render_into write its whole buffer (it was changed by someone else)."""
         self._last_out = self._last = None
 
     def _draw(self, angle_rad, out, last_box):
