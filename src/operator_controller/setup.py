@@ -34,9 +34,9 @@ setup(
     maintainer='Actuator control team',
     maintainer_email='actuator-team@example.org',
     description=('Operator-based nonlinear controller (robust right coprime factorization, '
-                 'Bezout identity, model-inverse loop with the known lag and a stiffness '
-                 'estimate; the paper\'s loop and a baseline PI for comparison) and its '
-                 'ROS 2 node.'),
+                 'Bezout identity: the paper\'s loop with A = 0, B = D^-1 and a 2-DOF '
+                 'tracking controller; the paper\'s Fig. 6 sampled literally and two '
+                 'baseline PIs for comparison) and its ROS 2 node.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -4,8 +4,8 @@
 # u = p_dead + F(r) + kp e + ki int e, e = M(Z(r)) - Z(y), F calibrated at rest levels.
 # Its gains are ControllerParameters' defaults, tuned by one rule on the tuning plants of
 # the declared uncertainty set (benchmarks/tune_robust.py); `controller --help` lists them.
-# The plant dynamics below (regulator lag, tube delay, bending, assumed latency) and the
-# estimator settings are read only by mode inverse_adaptive (the former default).
+# The plant dynamics below (regulator lag, tube delay, bending) set the settling time the
+# node's applied-pressure monitor allows a command.
 # sample_period_s is only the period assumed until the node has measured it.
 /**:  # any node name and namespace: the file is for whichever node it is given to
   ros__parameters:
@@ -15,7 +15,6 @@
     tube_delay_s: 0.02
     natural_frequency_rad_s: 30.0
     damping_ratio: 0.7
-    assumed_latency_s: 0.015
     reference: 0.0
     sample_period_s: 0.1
     p_min_pa: 0.0

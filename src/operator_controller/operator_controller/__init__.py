@@ -12,32 +12,29 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Operator-based nonlinear controller (robust right coprime factorization) and a baseline PI.
+"""Operator-based nonlinear controller (robust right coprime factorization) and baselines.
 
 Pure modules (no rclpy): models (design models: eq. 10, Hooke stand-in),
 operators (eqs. 17-20), operator_loop (OperatorLoopController, the default:
 the paper's loop with A = 0, B = D^-1 and a 2-DOF C; LinearisedPI, a
-baseline), predictor (the known lag), stiffness (online E estimate),
-controller (InverseAdaptiveController, the former default, and the factory),
-sampled_loops (PaperLoopController: Fig. 6 sampled literally; BaselinePI),
-tracking (eq. 21 PI), stability (linearised sampled loops), robust (eqs. 15-16),
+baseline), sampled_loops (PaperLoopController: Fig. 6 sampled literally;
+BaselinePI), controller (the factory), parameters (ControllerParameters,
+LagModel), tracking (eq. 21 PI), stability (linearised sampled loops),
+robust (eqs. 15-16), rest_levels (the node's running eq. 15 estimate),
 scheduling (sample-period range watch).
 """
 
-from .controller import InverseAdaptiveController, make_controller
+from .controller import make_controller
 from .operator_loop import LinearisedPI, OperatorLoopController
 from .models import BellowsModel, HookeModel, fit_hooke_model
 from .operators import Operators, deadbeat_k_m2_per_pa, stable_angle_range_rad
 from .parameters import (MODES, SAFETY_CAP_PA, VALID_PERIOD_RANGE_S, ControllerParameters,
-                         check_reference)
-from .predictor import LagModel, PlantPredictor
+                         LagModel, check_reference)
 from .sampled_loops import BaselinePI, PaperLoopController
-from .stiffness import StiffnessEstimator
 from .tracking import PITracker
 
 __all__ = ['MODES', 'SAFETY_CAP_PA', 'VALID_PERIOD_RANGE_S', 'BaselinePI', 'BellowsModel',
-           'ControllerParameters', 'HookeModel', 'InverseAdaptiveController', 'LagModel',
-           'LinearisedPI', 'OperatorLoopController', 'Operators',
-           'PITracker', 'PaperLoopController', 'PlantPredictor', 'StiffnessEstimator',
+           'ControllerParameters', 'HookeModel', 'LagModel', 'LinearisedPI',
+           'OperatorLoopController', 'Operators', 'PITracker', 'PaperLoopController',
            'check_reference', 'deadbeat_k_m2_per_pa', 'fit_hooke_model', 'make_controller',
            'stable_angle_range_rad']

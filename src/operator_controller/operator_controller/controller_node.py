@@ -225,7 +225,7 @@ class ControllerNode(Node):
             return
         if verdict == IGNORED:
             return
-        # Arrival times on the node's clock (use_sim_time is followed); dt_s drives the predictor.
+        # Arrival times on the node's clock (use_sim_time is followed).
         t_s = self.get_clock().now().nanoseconds * 1e-9
         dt_s, message = self.timing.arrive(t_s)
         self._log_period(message)
@@ -342,7 +342,7 @@ class ControllerNode(Node):
             level, message = 'WARN', 'measured sample period outside the range of this controller'
         if level == 'OK' and self.applied.state != 'applied':
             level, message = 'WARN', f'control frozen: {self.applied.reason}'
-        values = dict(state_values(self._controller, reference), reference_rad=reference,
+        values = dict(state_values(self._controller), reference_rad=reference,
                       last_command_pa=self._last_command,
                       rejected_references=self.rejected_references, **sup.values(),
                       **timing.values(self._values['sample_period_s']),

@@ -24,7 +24,7 @@ for the true plant of the same family with a different Young's modulus,
 Z(y_true) = (p - p_dead) / alpha exactly, alpha = E_true / E_nominal
 (eq. 10 depends on p only through p_eff / p_crit and p_crit is
 proportional to E), so the unknown E is one gain in the Z domain
-(docs/controller.md, section 6).
+(docs/controller.md, "The design model").
 
 * BellowsModel: eq. (10) of the paper (neo-Hookean bellows), Y(p) =
   n (C2 - sqrt(C2^2 - 4 C1 C3 p)) / (2 C1), Z(y) = y (n C2 - C1 y) / (n^2 C3),
@@ -36,8 +36,8 @@ proportional to E), so the unknown E is one gain in the Z domain
   the previous model [12], whose equations the paper does not print; the
   paper says that model left out the bellows' neo-Hookean elasticity.
 
-Scalar methods are plain float arithmetic (the predictor calls them every
-few milliseconds of model time); `tests` check them against actuator_model.
+Scalar methods are plain float arithmetic (the controller calls them every
+sample); the tests check them against actuator_model.
 """
 
 import math
@@ -76,16 +76,6 @@ class BellowsModel(StaticModel):
         self.theta_crit_rad = n * c2 / (2.0 * c1)
         self._c1, self._c2, self._c3, self._n = c1, c2, c3, n
 
-    @property
-    def max_effective_pressure_pa(self) -> float:
-        """Largest p_eff where the model is defined [Pa] (p_crit)."""
-        return self.p_crit_pa
-
-    @property
-    def max_angle_rad(self) -> float:
-        """Largest angle of the model [rad] (theta_crit)."""
-        return self.theta_crit_rad
-
     def effective_pressure_pa(self, angle_rad: float) -> float:
         """Z(y) = y (n C2 - C1 y) / (n^2 C3) [Pa], y clipped to [0, theta_crit]."""
         y = min(max(float(angle_rad), 0.0), self.theta_crit_rad)
@@ -97,11 +87,6 @@ class BellowsModel(StaticModel):
         c1, c2, c3 = self._c1, self._c2, self._c3
         root = math.sqrt(max(c2 * c2 - 4.0 * c1 * c3 * p, 0.0))
         return 2.0 * self._n * c3 * p / (c2 + root)
-
-    def slope_pa_per_rad(self, angle_rad: float) -> float:
-        """dZ/dy = (n C2 - 2 C1 y) / (n^2 C3) [Pa/rad], y clipped to [0, theta_crit]."""
-        y = min(max(float(angle_rad), 0.0), self.theta_crit_rad)
-        return (self._n * self._c2 - 2.0 * self._c1 * y) / (self._n * self._n * self._c3)
 
 
 class HookeModel(StaticModel):
@@ -117,32 +102,20 @@ class HookeModel(StaticModel):
             raise ValueError(f'slope must be finite and > 0, got {slope_rad_per_pa!r} rad/Pa')
         self.slope_rad_per_pa_value = s
 
-    @property
-    def max_effective_pressure_pa(self) -> float:
-        return math.inf  # a linear law has no critical pressure
-
-    @property
-    def max_angle_rad(self) -> float:
-        return math.inf
-
     def effective_pressure_pa(self, angle_rad: float) -> float:
         return max(float(angle_rad), 0.0) / self.slope_rad_per_pa_value
 
     def angle_rad(self, effective_pressure_pa: float) -> float:
         return max(float(effective_pressure_pa), 0.0) * self.slope_rad_per_pa_value
 
-    def slope_pa_per_rad(self, angle_rad: float) -> float:
-        return 1.0 / self.slope_rad_per_pa_value
-
 
 def fit_hooke_model(actuator: ActuatorParameters, max_pressure_pa: float,
                     points: int = 1001) -> HookeModel:
-    """The Hooke stand-in with its slope fitted to eq. (10) of `actuator` over
-    0 ... max_pressure_pa.
+    """Return the Hooke stand-in with its slope fitted to eq. (10) of `actuator`.
 
-    Least squares in angle on a uniform pressure grid, s = sum(theta p) / sum(p^2)
+    The fit runs over 0 ... max_pressure_pa. Least squares in angle on a uniform pressure grid, s = sum(theta p) / sum(p^2)
     (p effective): the previous model as its authors would have identified
-    it on this actuator over the operating range (docs/controller.md, section 12).
+    it on this actuator over the operating range (docs/controller.md, "The previous-model stand-in").
     """
     top = float(max_pressure_pa) - actuator.dead_zone_pa
     if not top > 0.0:
@@ -156,7 +129,9 @@ DESIGN_MODELS = ('bellows', 'hooke', 'hooke_fit')
 
 
 def make_design_model(name: str, actuator: ActuatorParameters, max_pressure_pa: float):
-    """'bellows' (eq. 10), 'hooke' (Table 1 slope) or 'hooke_fit' (fitted up to
+    """Return the design model `name` for `actuator`.
+
+    'bellows' (eq. 10), 'hooke' (Table 1 slope) or 'hooke_fit' (fitted up to
     max_pressure_pa).
     """
     if name == 'bellows':

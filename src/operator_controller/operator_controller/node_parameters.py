@@ -12,12 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The controller node's parameters: ParamSpecs and the one mapping to ControllerParameters.
+"""The controller node's parameters: ParamSpecs and their one translation to ControllerParameters.
 
 ControllerParameters (parameters.py) is the single source of defaults and
-validity rules: every default below is read from `ControllerParameters()`
-(the actuator's from actuator_model.overrides, shared with the plant), and
-`build_parameters` is the only function that turns parameter values into a
+validity rules, and its fields carry the node parameters' names: every
+default below is read from `ControllerParameters()` (the actuator's from
+actuator_model.overrides, shared with the plant), and `build_parameters`
+is the only function that turns parameter values into a
 ControllerParameters, for the node, the analysis of a recorded run and the
 launch path alike. A ParamSpec range is what a parameter UI shows: at an
 edge where the dataclass has a bound it is that bound (k_ratio > 0.5 is the
@@ -27,11 +28,14 @@ The node's own policies: K <= 0 (a positive K diverges; the dataclass
 accepts one for the paper's gain study), and the reference's reachable
 maximum, which `check_reference` gives for the parameters in force.
 
-The fail-safe parameters (watchdog_timeout_s, startup_grace_s,
-angle_margin_rad) feed the node's Supervisor, not the controller.
+Not fields: the fail-safe parameters (watchdog_timeout_s, startup_grace_s,
+angle_margin_rad) feed the node's Supervisor; reference is the node's
+state; actuator_yaml, youngs_modulus_pa and dead_zone_pa make the nominal
+actuator (ControllerParameters.actuator).
 """
 
 import math
+from dataclasses import fields
 from typing import Mapping, Optional
 
 from actuator_model import ActuatorParameters, critical_angle_rad
@@ -44,50 +48,17 @@ from actuator_ros_utils.param_spec import ParamSpec
 from .models import DESIGN_MODELS
 from .parameters import (MIN_K_RATIO, MODES, SAFETY_CAP_PA, ControllerParameters,
                          check_reference)
-from .predictor import LagModel
-from .stiffness import StiffnessEstimator
 
 DEFAULTS = ControllerParameters()
 
-#: Node parameter -> ControllerParameters field, where the value passes unchanged.
-FIELDS = {
-    'mode': 'mode', 'design_model': 'design_model', 'k_ratio': 'k_ratio', 'kp': 'kp',
-    'ki': 'ki_per_s', 'pi_kp': 'pi_kp_pa_per_rad', 'pi_ki': 'pi_ki_pa_per_rad_s',
-    'sample_period_s': 'period_s', 'p_min_pa': 'p_min_pa', 'pressure_margin': 'pressure_margin',
-    'assumed_latency_s': 'assumed_latency_s', 'initial_stiffness_ratio': 'initial_stiffness_ratio',
-    'stiffness_prior_std': 'stiffness_prior_std', 'angle_noise_std_rad': 'angle_noise_std_rad',
-    'timing_uncertainty_s': 'timing_uncertainty_s',
-    'stiffness_drift_per_s': 'stiffness_drift_per_s',
-    'offset_prior_std_pa': 'offset_prior_std_pa',
-    'offset_drift_pa2_per_s': 'offset_drift_pa2_per_s',
-    'tracking_kp': 'tracking_kp', 'tracking_ki': 'tracking_ki_per_s',
-    'feedforward_gain': 'feedforward_gain', 'feedforward_max_gain': 'feedforward_max_gain',
-    'feedforward_offset_pa': 'feedforward_offset_pa', 'rest_samples': 'rest_samples',
-    'rest_band_pa': 'rest_band_pa',
-    'reference_model_delay_samples': 'reference_model_delay_samples',
-    'reference_model_time_constant_s': 'reference_model_time_constant_s',
-    'feedforward_time_constant_s': 'feedforward_time_constant_s',
-    'linearised_kp': 'linearised_kp', 'linearised_ki': 'linearised_ki_per_s',
-    'linearised_feedforward_gain': 'linearised_feedforward_gain',
-}
-#: Node parameters that are fields of ControllerParameters.lag (LagModel), same names.
-LAG_FIELDS = ('regulator_time_constant_s', 'tube_delay_s', 'natural_frequency_rad_s',
-              'damping_ratio')
-
-
 def _spec(name, description, unit='', low=None, high=None, **kwargs):
-    field = FIELDS.get(name)
-    default = getattr(DEFAULTS.lag, name) if name in LAG_FIELDS else getattr(DEFAULTS, field)
-    return ParamSpec(name, default, description, unit, low, high, **kwargs)
+    """Return the ParamSpec of the ControllerParameters field `name`, its default the field's."""
+    return ParamSpec(name, getattr(DEFAULTS, name), description, unit, low, high, **kwargs)
 
-
-_STIFFNESS_LOW, _STIFFNESS_HIGH = StiffnessEstimator.STIFFNESS_RANGE
 
 SPECS = (
     _spec('mode', 'Control law: operator (the paper\'s loop, Figs. 6-7: A = 0, B = D^-1, 2-DOF '
-          'C), inverse_adaptive (model-inverse feed-forward with lag predictor and online '
-          'adaptation), paper_loop (Fig. 6 sampled literally), pi, linearised_pi',
-          choices=MODES),
+          'C), paper_loop (Fig. 6 sampled literally), pi, linearised_pi', choices=MODES),
     # --- operator: C of eq. (21) on e~_1 = M(Z(r)) - Z(y) [Pa] ---------------------------
     _spec('tracking_kp', 'operator: proportional gain of C (eq. 21) on the effective-pressure '
           'error', '1', 0.0, 10.0),
@@ -110,37 +81,18 @@ SPECS = (
     _spec('linearised_kp', 'linearised_pi: proportional gain on Z(r) - Z(y)', '1', 0.0, 10.0),
     _spec('linearised_ki', 'linearised_pi: integral gain', '1/s', 0.0, 100.0),
     _spec('linearised_feedforward_gain', 'linearised_pi: feed-forward f Z(r)', '1', 0.0, 10.0),
-    _spec('design_model', 'inverse_adaptive: static model the controller inverts: bellows '
-          '(eq. 10), hooke / hooke_fit (previous-model stand-in)', choices=DESIGN_MODELS),
-    # --- inverse_adaptive: the predictor's plant dynamics and the stiffness/offset estimate
-    _spec('regulator_time_constant_s', 'inverse_adaptive: nominal regulator lag (predictor)', 's',
-          1e-4, 5.0),
-    _spec('tube_delay_s', 'inverse_adaptive: nominal tube delay (predictor)', 's', 0.0, 1.0),
-    _spec('natural_frequency_rad_s',
-          'inverse_adaptive: nominal bending natural frequency (predictor)', 'rad/s', 0.1, 1e4),
-    _spec('damping_ratio', 'inverse_adaptive: nominal bending damping ratio (predictor)', '1',
-          0.01, 10.0),
-    _spec('assumed_latency_s',
-          'inverse_adaptive: frame -> command latency the predictor assumes', 's', 0.0, 1.0),
-    _spec('initial_stiffness_ratio',
-          'inverse_adaptive: prior E_true / E_nominal of the estimate', '1',
-          _STIFFNESS_LOW, _STIFFNESS_HIGH),
-    _spec('stiffness_prior_std', 'inverse_adaptive: 1-sigma of the prior compliance ratio g', '1',
-          0.0, 10.0),
-    _spec('angle_noise_std_rad',
-          'inverse_adaptive: camera angle noise the estimate assumes', 'rad', 0.0, 1.0),
-    _spec('timing_uncertainty_s',
-          'inverse_adaptive: timing uncertainty between plant and predictor', 's', 0.0, 1.0),
-    _spec('stiffness_drift_per_s', 'inverse_adaptive: random-walk drift of g', '1/s', 0.0, 1.0),
-    _spec('offset_prior_std_pa',
-          'inverse_adaptive: 1-sigma of the prior offset b (the dead zone\'s uncertainty)',
-          'Pa', 0.0, 30e3),
-    _spec('offset_drift_pa2_per_s', 'inverse_adaptive: random-walk drift of b', 'Pa^2/s',
-          0.0, 1e8),
+    _spec('design_model', 'operator, linearised_pi: static model whose effective pressure Z the '
+          'loop works in: bellows (eq. 10), hooke / hooke_fit (previous-model stand-in)',
+          choices=DESIGN_MODELS),
+    # --- the plant's nominal dynamics: the applied-pressure monitor's settling time -------
+    _spec('regulator_time_constant_s', 'Nominal regulator lag', 's', 1e-4, 5.0),
+    _spec('tube_delay_s', 'Nominal tube delay', 's', 0.0, 1.0),
+    _spec('natural_frequency_rad_s', 'Nominal bending natural frequency', 'rad/s', 0.1, 1e4),
+    _spec('damping_ratio', 'Nominal bending damping ratio', '1', 0.01, 10.0),
     # --- paper_loop (eqs. 19-21) and pi ---------------------------------------------------
-    ParamSpec('K', 0.0, 'paper_loop: K of B(u) = K u (eq. 19); 0 = scheduled on the '
-              'reference, K = k_ratio / D\'(N^-1(r)); K > 0 diverges (per-sample gain '
-              '1 - 1/(K D\') > 1 since D\' < 0)', 'm^2/Pa', -1.0, 0.0),
+    _spec('K', 'paper_loop: K of B(u) = K u (eq. 19); 0 = scheduled on the reference, '
+          'K = k_ratio / D\'(N^-1(r)); K > 0 diverges (per-sample gain 1 - 1/(K D\') > 1 '
+          'since D\' < 0)', 'm^2/Pa', -1.0, 0.0),
     _spec('k_ratio', f'paper_loop: K D\'(N^-1(r)) when K is scheduled; must be > {MIN_K_RATIO:g} '
           'for the sampled inner loop to contract', '1', MIN_K_RATIO, 100.0),
     _spec('kp', 'paper_loop: proportional gain of C (eq. 21), angle error -> virtual angle', '1',
@@ -184,37 +136,39 @@ SPECS = (
               'Nominal dead zone p_dead (compensated)', 'Pa', 0.0, 30e3),
 )
 DEFAULT_VALUES = {spec.name: spec.default for spec in SPECS}
+#: The node parameters that are ControllerParameters fields (the same name, the value unchanged).
+FIELD_NAMES = tuple(name for name in DEFAULT_VALUES
+                    if name in {f.name for f in fields(ControllerParameters)})
 
 
 def load_actuator_file(values: Mapping) -> Optional[ActuatorParameters]:
-    """The actuator of values['actuator_yaml'] (read once: the parameter is read-only) or None."""
+    """Return the actuator of values['actuator_yaml'] (read once: it is read-only), or None."""
     path = values.get(ACTUATOR_YAML, '')
     return ActuatorParameters.from_yaml(path) if path else None
 
 
 def build_parameters(values: Mapping,
                      file_actuator: Optional[ActuatorParameters] = None) -> ControllerParameters:
-    """ControllerParameters from node parameter values; ValueError with the reason if invalid.
+    """Return the ControllerParameters of node parameter values; ValueError with the reason.
 
     Missing names take their defaults, so a partial set (a recorded run's
     parameter file) works. The actuator follows actuator_model.overrides'
     rule (actuator_yaml, then youngs_modulus_pa / dead_zone_pa when not at
     their defaults); `file_actuator` is the loaded actuator_yaml, if any.
-    K = 0 means scheduled; p_max_pa is the node's limit (read-only). The reference
-    must pass check_reference for the result.
+    Every other value whose name is a field passes unchanged (K = 0 means
+    scheduled; p_max_pa is the node's limit, read-only). The reference must
+    pass check_reference for the result.
     """
     values = {**DEFAULT_VALUES, **values}
     params = ControllerParameters(
         actuator=resolve_actuator(values, file_actuator),
-        lag=LagModel(**{name: values[name] for name in LAG_FIELDS}),
-        k_m2_per_pa=values['K'] or None, p_max_pa=values['p_max_pa'],
-        **{field: values[name] for name, field in FIELDS.items()})
+        **{name: values[name] for name in FIELD_NAMES})
     check_reference(params, values['reference'])
     return params
 
 
 def plausible_angle_limit_rad(params: ControllerParameters, values: Mapping) -> float:
-    """theta_crit of the nominal model + angle_margin_rad [rad]: larger |angles| are implausible.
+    """Return theta_crit of the nominal model + angle_margin_rad [rad]: larger |angles| are implausible.
 
     theta_crit = n C2 / (2 C1) is the angle of eq. (10) at the critical
     pressure, the most the actuator bends; it depends on the geometry only.

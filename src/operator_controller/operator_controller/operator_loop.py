@@ -82,7 +82,7 @@ class OperatorLoopController:
         # Z of another static design model (the previous-model stand-in, models.py): the
         # same loop with N^-1 and D of that model; 'bellows' keeps the operators of eq. 17-18.
         self._stand_in = params.design() if params.design_model != 'bellows' else None
-        self.tracker = PITracker(kp, ki, params.period_s)
+        self.tracker = PITracker(kp, ki, params.sample_period_s)
         self._rest_samples = rest
         self._prior = np.array(prior)
         self._gain_bounds = (params.feedforward_gain, params.feedforward_max_gain)
@@ -91,7 +91,7 @@ class OperatorLoopController:
     @staticmethod
     def _design(params):
         """(kp, ki [1/s], (g0, b0 [Pa]), rest samples) of this law."""
-        return (params.tracking_kp, params.tracking_ki_per_s,
+        return (params.tracking_kp, params.tracking_ki,
                 (params.feedforward_gain, params.feedforward_offset_pa), params.rest_samples,
                 (int(params.reference_model_delay_samples),
                  params.reference_model_time_constant_s))
@@ -308,5 +308,5 @@ class LinearisedPI(OperatorLoopController):
 
     @staticmethod
     def _design(params):
-        return (params.linearised_kp, params.linearised_ki_per_s,
+        return (params.linearised_kp, params.linearised_ki,
                 (params.linearised_feedforward_gain, 0.0), 0, (0, 0.0))

@@ -14,25 +14,26 @@
 
 """Parameters of every controller of the package and the reference check (no rclpy).
 
-ControllerParameters holds what the three control laws need (SI units);
-each law reads its own fields:
+ControllerParameters holds what the four control laws need (SI units);
+each law reads its own fields, named as the node parameters they come
+from (node_parameters.py):
 
 * 'operator' (OperatorLoopController, the default: the paper's loop of
   Figs. 6-7 with A = 0, B = D^-1 and a 2-DOF C, operator_loop.py):
-  tracking_kp, tracking_ki_per_s, the feed-forward's prior and calibration.
-* 'inverse_adaptive' (InverseAdaptiveController: model-inverse feed-forward
-  with lag predictor and online adaptation, the former default): actuator,
-  design_model, lag, assumed_latency_s, the stiffness estimator's fields.
+  tracking_kp, tracking_ki, the feed-forward's prior and calibration, the
+  reference model, design_model.
 * 'paper_loop' (PaperLoopController, Fig. 6 sampled literally): K or
-  k_ratio, kp, ki_per_s.
-* 'pi' (BaselinePI): pi_kp_pa_per_rad, pi_ki_pa_per_rad_s.
+  k_ratio, kp, ki.
+* 'pi' (BaselinePI): pi_kp, pi_ki.
 * 'linearised_pi' (LinearisedPI: PI on the linearised angle Z(y) with a
-  fixed model feed-forward and anti-windup): linearised_kp,
-  linearised_ki_per_s, linearised_feedforward_gain.
+  fixed model feed-forward and anti-windup): linearised_kp, linearised_ki,
+  linearised_feedforward_gain.
 
-All share period_s (the camera period, replaced at run time through
-set_sample_period) and the command clamp [p_min_pa, max_pressure_pa].
-docs/controller.md derives the defaults.
+All share sample_period_s (the camera period, replaced at run time through
+set_sample_period), the command clamp [p_min_pa, max_pressure_pa] and the
+nominal plant dynamics (regulator_time_constant_s, tube_delay_s,
+natural_frequency_rad_s, damping_ratio: `lag`), which the node's
+applied-pressure monitor uses. docs/controller.md derives the defaults.
 """
 
 import math
@@ -42,23 +43,19 @@ from functools import cached_property
 from actuator_model import ActuatorParameters, critical_angle_rad, critical_pressure_pa
 from actuator_model.limits import rated_pressure_pa
 from actuator_model.overrides import resolve_actuator
-from actuator_model.rig import SAFETY_CAP_PA
+from actuator_model.rig import NOMINAL_LAG, SAFETY_CAP_PA
 from actuator_ros_utils.param_spec import is_finite_real
 
 from .models import DESIGN_MODELS, make_design_model
-from .predictor import LagModel
-from .stiffness import StiffnessEstimator
 
 
-MODES = ('operator', 'inverse_adaptive', 'paper_loop', 'pi', 'linearised_pi')
+MODES = ('operator', 'paper_loop', 'pi', 'linearised_pi')
 
 #: Sample periods [s] over which each law was verified headless on the
-#: staircase (docs/controller.md, section 9): the operator controller meets
-#: its acceptance from 4 to 250 Hz; the paper loop and the PI, tuned at 10 Hz,
-#: behave as at 10 Hz from 8 to 100 Hz and degrade or diverge below 8 Hz.
-VALID_PERIOD_RANGE_S = {'operator': (0.01, 0.125), 'inverse_adaptive': (0.004, 0.25),
-                        'paper_loop': (0.01, 0.125), 'pi': (0.01, 0.125),
-                        'linearised_pi': (0.01, 0.125)}
+#: staircase (docs/controller.md): tuned at 10 Hz, each behaves as at 10 Hz
+#: from 8 to 100 Hz and degrades or diverges below 8 Hz.
+VALID_PERIOD_RANGE_S = {'operator': (0.01, 0.125), 'paper_loop': (0.01, 0.125),
+                        'pi': (0.01, 0.125), 'linearised_pi': (0.01, 0.125)}
 
 #: The paper loop's inner loop contracts per sample iff K D'(N^-1(r)) > 1/2
 #: (docs/controller.md, section 4): k_ratio must be above this (exclusive).
@@ -68,22 +65,44 @@ MIN_K_RATIO = 0.5
 #: zone (actuator_model.overrides, the rule the nodes share).
 NOMINAL_ACTUATOR = resolve_actuator({})
 
-_NUMBERS = ('k_ratio', 'kp', 'ki_per_s', 'pi_kp_pa_per_rad', 'pi_ki_pa_per_rad_s', 'period_s',
-            'p_min_pa', 'pressure_margin', 'assumed_latency_s', 'initial_stiffness_ratio',
-            'stiffness_prior_std', 'angle_noise_std_rad', 'timing_uncertainty_s',
-            'stiffness_drift_per_s', 'offset_prior_std_pa', 'offset_drift_pa2_per_s',
-            'tracking_kp', 'tracking_ki_per_s', 'feedforward_gain', 'feedforward_offset_pa',
-            'feedforward_max_gain', 'rest_samples', 'rest_band_pa',
+
+@dataclass(frozen=True)
+class LagModel:
+    """Linear pressure-to-angle dynamics of the plant (defaults: actuator_model.rig, SI units).
+
+    internal_step_s is the resolution of the linearised analysis
+    (stability.lifted_plant).
+    """
+
+    regulator_time_constant_s: float = NOMINAL_LAG.regulator_time_constant_s
+    tube_delay_s: float = NOMINAL_LAG.tube_delay_s
+    natural_frequency_rad_s: float = NOMINAL_LAG.natural_frequency_rad_s
+    damping_ratio: float = NOMINAL_LAG.damping_ratio
+    internal_step_s: float = 1e-3
+
+    def __post_init__(self):
+        for name in ('regulator_time_constant_s', 'natural_frequency_rad_s', 'damping_ratio',
+                     'internal_step_s'):
+            value = getattr(self, name)
+            if not (is_finite_real(value) and value > 0):
+                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        if not (is_finite_real(self.tube_delay_s) and self.tube_delay_s >= 0):
+            raise ValueError(f'tube_delay_s must be finite and >= 0, got {self.tube_delay_s!r}')
+
+
+_NUMBERS = ('K', 'k_ratio', 'kp', 'ki', 'pi_kp', 'pi_ki', 'sample_period_s', 'p_min_pa',
+            'pressure_margin', 'tracking_kp', 'tracking_ki', 'feedforward_gain',
+            'feedforward_offset_pa', 'feedforward_max_gain', 'rest_samples', 'rest_band_pa',
             'reference_model_delay_samples', 'feedforward_time_constant_s',
-            'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki_per_s',
+            'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki',
             'linearised_feedforward_gain')
 
 
 @dataclass(frozen=True)
 class ControllerParameters:
-    """Everything the controllers need, SI units.
+    """Everything the controllers need, SI units; fields are named as the node parameters.
 
-    tracking_kp [1], tracking_ki_per_s [1/s]: the operator loop's C (eq. 21)
+    tracking_kp [1], tracking_ki [1/s]: the operator loop's C (eq. 21)
         on e~_1 = Z(r) - Z(y) [Pa] (operator_loop.py).
     feedforward_gain, feedforward_max_gain [1], feedforward_offset_pa: C's
         feed-forward F(r) = g0 Z(r) + b0 [Pa] before any rest pair (both tuned
@@ -96,26 +115,21 @@ class ControllerParameters:
     reference_model_delay_samples, reference_model_time_constant_s: the
         nominal response model M through which C compares the reference
         with the angle (e~_1 = M(Z(r)) - Z(y)).
-    linearised_kp, linearised_ki_per_s, linearised_feedforward_gain: the
+    linearised_kp, linearised_ki [1/s], linearised_feedforward_gain: the
         linearised-PI baseline (the same error, F = gain Z(r), no calibration).
     actuator: the NOMINAL model (its dead_zone_pa is compensated); default
         Table 1 with the nominal 2 kPa dead zone (NOMINAL_ACTUATOR).
-    design_model: static model the operator controller inverts: 'bellows'
-        (eq. 10, default), 'hooke' / 'hooke_fit' (the previous-model stand-in,
-        Table 1 slope / slope fitted to eq. 10 up to the pressure limit).
-    lag: the plant's known dynamics (regulator lag, tube delay, bending).
-    assumed_latency_s: frame -> command latency the predictor assumes [s].
-    initial_stiffness_ratio, stiffness_prior_std, angle_noise_std_rad,
-        timing_uncertainty_s, stiffness_drift_per_s, offset_prior_std_pa,
-        offset_drift_pa2_per_s: the estimator (stiffness.StiffnessEstimator;
-        prior E_true/E_nom and its 1-sigma in g, camera noise [rad], timing
-        uncertainty [s], drift of g [1/s], 1-sigma of the offset b [Pa] (the
-        dead zone's uncertainty), drift of b [Pa^2/s]).
-    k_m2_per_pa, k_ratio, kp [1], ki_per_s [1/s]: the paper loop (Fig. 6, eqs.
-        19-21): K of B(u) = K u [m^2/Pa], fixed (< 0) or None = scheduled
+    design_model: static model whose Z the operator loop works in: 'bellows'
+        (eq. 10, default: the operators of eqs. 17-18), 'hooke' / 'hooke_fit'
+        (the previous-model stand-in, Table 1 slope / slope fitted to eq. 10
+        up to the pressure limit).
+    regulator_time_constant_s, tube_delay_s [s], natural_frequency_rad_s
+        [rad/s], damping_ratio [1]: the plant's nominal dynamics (`lag`).
+    K [m^2/Pa], k_ratio, kp [1], ki [1/s]: the paper loop (Fig. 6, eqs.
+        19-21): K of B(u) = K u, fixed (nonzero) or 0 = scheduled
         K = k_ratio / D'(N^-1(r)).
-    pi_kp_pa_per_rad, pi_ki_pa_per_rad_s: the baseline PI's gains.
-    period_s: sample period T (the camera period).
+    pi_kp [Pa/rad], pi_ki [Pa/(rad s)]: the baseline PI's gains.
+    sample_period_s: sample period T (the camera period).
     p_min_pa, p_max_pa: command clamp [p_min_pa, max_pressure_pa]:
         min(p_max_pa, p_dead + (1 - pressure_margin) p_crit of the nominal
         bellows model), for every mode and design model; p_max_pa=None
@@ -124,7 +138,7 @@ class ControllerParameters:
 
     mode: str = 'operator'
     tracking_kp: float = 0.16
-    tracking_ki_per_s: float = 1.72
+    tracking_ki: float = 1.72
     feedforward_gain: float = 0.7021
     feedforward_max_gain: float = 1.4
     feedforward_offset_pa: float = 1000.0
@@ -134,26 +148,21 @@ class ControllerParameters:
     rest_band_pa: float = 200.0
     feedforward_time_constant_s: float = 0.1
     linearised_kp: float = 0.0422
-    linearised_ki_per_s: float = 1.37
+    linearised_ki: float = 1.37
     linearised_feedforward_gain: float = 0.0813
     actuator: ActuatorParameters = field(default_factory=lambda: NOMINAL_ACTUATOR)
     design_model: str = 'bellows'
-    lag: LagModel = field(default_factory=LagModel)
-    assumed_latency_s: float = 0.015
-    initial_stiffness_ratio: float = 0.8
-    stiffness_prior_std: float = 0.2
-    angle_noise_std_rad: float = 0.005
-    timing_uncertainty_s: float = 0.01
-    stiffness_drift_per_s: float = 1e-4
-    offset_prior_std_pa: float = 1000.0
-    offset_drift_pa2_per_s: float = 100.0
-    k_m2_per_pa: float = None
+    regulator_time_constant_s: float = NOMINAL_LAG.regulator_time_constant_s
+    tube_delay_s: float = NOMINAL_LAG.tube_delay_s
+    natural_frequency_rad_s: float = NOMINAL_LAG.natural_frequency_rad_s
+    damping_ratio: float = NOMINAL_LAG.damping_ratio
+    K: float = 0.0
     k_ratio: float = 0.6
     kp: float = 0.05
-    ki_per_s: float = 2.8
-    pi_kp_pa_per_rad: float = 250.0
-    pi_ki_pa_per_rad_s: float = 6000.0
-    period_s: float = 0.1
+    ki: float = 2.8
+    pi_kp: float = 250.0
+    pi_ki: float = 6000.0
+    sample_period_s: float = 0.1
     p_min_pa: float = 0.0
     p_max_pa: float = None
     pressure_margin: float = 0.05
@@ -166,27 +175,17 @@ class ControllerParameters:
         if self.design_model not in DESIGN_MODELS:
             raise ValueError(f'design_model must be one of {", ".join(DESIGN_MODELS)}, '
                              f'got {self.design_model!r}')
-        if not isinstance(self.lag, LagModel):
-            raise ValueError(f'lag must be a LagModel, got {self.lag!r}')
         for name in _NUMBERS:
             value = getattr(self, name)
             if not is_finite_real(value):
                 raise ValueError(f'{name} must be a finite number, got {value!r}')
-        if self.k_m2_per_pa is not None:
-            k = self.k_m2_per_pa
-            if not is_finite_real(k) or k == 0.0:
-                raise ValueError('k_m2_per_pa must be a finite nonzero number (B(u) = K u must be '
-                                 f'invertible) or None, got {k!r}')
+        self.lag   # LagModel checks the plant dynamics
         if not self.k_ratio > MIN_K_RATIO:
             raise ValueError(f'k_ratio must be > {MIN_K_RATIO:g} for the sampled inner loop to '
                              f'contract (K D\' > 1/2), got {self.k_ratio!r}')
-        for name in ('kp', 'ki_per_s', 'pi_kp_pa_per_rad', 'pi_ki_pa_per_rad_s',
-                     'assumed_latency_s', 'stiffness_prior_std', 'angle_noise_std_rad',
-                     'timing_uncertainty_s', 'stiffness_drift_per_s', 'offset_prior_std_pa',
-                     'offset_drift_pa2_per_s', 'tracking_kp', 'tracking_ki_per_s',
+        for name in ('kp', 'ki', 'pi_kp', 'pi_ki', 'tracking_kp', 'tracking_ki',
                      'feedforward_gain', 'rest_band_pa', 'reference_model_time_constant_s',
-                     'linearised_kp', 'linearised_ki_per_s',
-                     'linearised_feedforward_gain'):
+                     'linearised_kp', 'linearised_ki', 'linearised_feedforward_gain'):
             if getattr(self, name) < 0.0:
                 raise ValueError(f'{name} must be >= 0, got {getattr(self, name)!r}')
         if not 0.0 < self.feedforward_gain <= 1.0 <= self.feedforward_max_gain:
@@ -203,15 +202,8 @@ class ControllerParameters:
         if int(self.rest_samples) != self.rest_samples or self.rest_samples < 0:
             raise ValueError(f'rest_samples must be an integer >= 0 (0: no feed-forward '
                              f'calibration), got {self.rest_samples!r}')
-        low, high = StiffnessEstimator.STIFFNESS_RANGE
-        if not low <= self.initial_stiffness_ratio <= high:
-            raise ValueError(f'initial_stiffness_ratio must be in [{low:g}, {high:g}] (the '
-                             f'estimator\'s range), got {self.initial_stiffness_ratio!r}')
-        if self.angle_noise_std_rad == 0.0 and self.timing_uncertainty_s == 0.0:
-            raise ValueError('angle_noise_std_rad and timing_uncertainty_s cannot both be 0 '
-                             '(the estimator would trust every sample completely)')
-        if self.period_s <= 0.0:
-            raise ValueError(f'period_s must be > 0, got {self.period_s!r} s')
+        if self.sample_period_s <= 0.0:
+            raise ValueError(f'sample_period_s must be > 0, got {self.sample_period_s!r} s')
         if not 0.0 <= self.pressure_margin < 1.0:
             raise ValueError(f'pressure_margin must be in [0, 1), got {self.pressure_margin!r}')
         if self.p_min_pa < 0.0:
@@ -224,6 +216,12 @@ class ControllerParameters:
         if self.max_pressure_pa <= self.p_min_pa:
             raise ValueError(f'p_max ({self.max_pressure_pa:g} Pa) must be > p_min '
                              f'({self.p_min_pa:g} Pa)')
+
+    @property
+    def lag(self) -> LagModel:
+        """The nominal plant dynamics of these parameters as a LagModel."""
+        return LagModel(self.regulator_time_constant_s, self.tube_delay_s,
+                        self.natural_frequency_rad_s, self.damping_ratio)
 
     @property
     def model_limit_pa(self) -> float:
@@ -243,7 +241,7 @@ class ControllerParameters:
         return model if self.p_max_pa is None else min(float(self.p_max_pa), model)
 
     def design(self):
-        """The static design model (models.py) of these parameters (built once)."""
+        """Return the static design model (models.py) of these parameters (built once)."""
         return self._design
 
     @cached_property
@@ -268,6 +266,7 @@ class ControllerParameters:
         return VALID_PERIOD_RANGE_S[self.mode]
 
     def replace(self, **changes) -> 'ControllerParameters':
+        """Return a copy with `changes` (dataclasses.replace, checked again)."""
         return replace(self, **changes)
 
 

@@ -14,8 +14,8 @@
 
 """Running robustness estimates from what the node sees: its commands and the angles (no rclpy).
 
-Issue 9 asks the node for "the running Lipschitz estimate" of eq. (15). The
-node knows only the commands it sent and the angles it received; the
+The node reports a running estimate of eq. (15)'s Lipschitz norm. It
+knows only the commands it sent and the angles it received; the
 regulator lag, the tube delay and the bending dynamics separate the two
 during a transient, so a pair (command, angle) is a point of the plant's
 static map only at rest. `RestLevels` finds those points: once the
@@ -25,30 +25,29 @@ angle over the rest of the hold (if the angle stayed within
 regulator's chamber pressure equals the command, so u is the pressure that
 holds y on the TRUE plant.
 
-From the rest levels met so far:
+From the rest levels met so far, with the operators that run:
 
-* 'operator' (A = 0): eq. 15's operator is identically 0 (lipschitz_eq15 = 0).
-* 'inverse_adaptive' (A = 0: eq. 15 holds trivially, docs/controller.md section 7a):
-  the loop's own condition, section 7c, max S / min S - 1 < 1 with S the
-  slopes h' of h(u_eff) = Z(y) between neighbouring levels (secants: the
-  mean of h' between them) and the prior g0 = 1 / initial_stiffness_ratio;
-  `slope_spread_learnt` leaves the prior out. Model-based counterpart:
-  robust.slope_spread_for_plant.
+* 'operator' (A = 0): eq. 15's operator A(N + dN) - A N is identically 0
+  (lipschitz_eq15 = 0, whatever the levels): eq. 15 holds for every dN and
+  says nothing about this loop, whose stability rests on C
+  (docs/controller.md).
 * 'paper_loop': eq. (15) itself, the largest |Q_i - Q_j| / |w_i - w_j| over
   the levels (robust.lipschitz_from_signals on the level points) with the
   operators in force.
+* 'linearised_pi': eq. (15) with the operators it carries (K = -1 m^2/Pa,
+  the A of eq. 20 it does not use): not a property of that loop.
 * 'pi': no operator A, nothing to estimate.
 
 Secants over a few levels see less of the plant than a fine grid: these
 running values are lower bounds of the model-based ones, as Fig. 14's
-record-based estimate is.
+record-based estimate is (>= 1 shows that eq. 15 fails; < 1 cannot show
+that it holds).
 """
 
 import math
 from typing import NamedTuple
 
 from .robust import lipschitz_from_signals
-from .stiffness import StiffnessEstimator
 
 UNKNOWN = 'unknown'
 
@@ -142,28 +141,6 @@ class RestLevels:
         return levels
 
 
-def slope_spread_from_levels(levels, model, prior_g=None):
-    """max(S) / min(S) - 1 (section 7c) from rest levels, or None with fewer than two slopes.
-
-    S: the secant slopes of h(u_eff) = Z(y) [Pa/Pa] between levels adjacent in
-    u_eff = u - p_dead (levels whose u_eff is below
-    StiffnessEstimator.MIN_PREDICTED_PA say nothing about the slope and are
-    left out), and prior_g if given. inf if a slope is not positive (the
-    plant bent less for more pressure: no gain g can explain it).
-    """
-    points = sorted((level.command_pa - model.dead_zone_pa,
-                     model.effective_pressure_pa(level.angle_rad)) for level in levels)
-    points = [p for p in points if p[0] > StiffnessEstimator.MIN_PREDICTED_PA]
-    slopes = [(z2 - z1) / (u2 - u1) for (u1, z1), (u2, z2) in zip(points, points[1:])]
-    if prior_g is not None:
-        slopes.append(float(prior_g))
-    if len(slopes) < 2:
-        return None
-    if min(slopes) <= 0.0:
-        return math.inf
-    return max(slopes) / min(slopes) - 1.0
-
-
 def lipschitz_from_levels(levels, operators):
     """Eq. (15), ||A(N + dN) - A N||_Lip, from rest levels, or None with fewer than two usable."""
     if len(levels) < 2:
@@ -174,19 +151,13 @@ def lipschitz_from_levels(levels, operators):
 
 
 def robustness_values(rest: RestLevels, controller) -> dict:
-    """/diagnostics: the running estimate that fits the controller's law (module doc)."""
+    """Return the running estimate that fits the controller's law, for /diagnostics (module doc)."""
     levels = rest.current()
     values = {'rest_levels': len(levels)}
-    estimator = getattr(controller, 'estimator', None)
     if controller.params.mode == 'operator':
         # A = 0: A(N + dN) - A N is identically 0, whatever the levels (docs/controller.md).
         values['lipschitz_eq15'] = 0.0
-    elif estimator is not None:  # InverseAdaptiveController
-        spread = slope_spread_from_levels(levels, controller.model, estimator.initial_g)
-        learnt = slope_spread_from_levels(levels, controller.model)
-        values['slope_spread'] = UNKNOWN if spread is None else spread
-        values['slope_spread_learnt'] = UNKNOWN if learnt is None else learnt
-    elif hasattr(controller, 'operators'):  # PaperLoopController
+    elif hasattr(controller, 'operators'):   # PaperLoopController, LinearisedPI
         norm = lipschitz_from_levels(levels, controller.operators)
         values['lipschitz_eq15'] = UNKNOWN if norm is None else norm
     return values

@@ -33,10 +33,10 @@ the operating range of w. Q is dimensionless (m^2 per m^2). Two estimates:
   over all pairs whose w differ by more than a threshold (noise would blow
   up quotients of near-equal w).
 
-For the loop that ships (controller.OperatorController, A = 0) eq. (15)
-holds trivially; its own condition is on the slopes of the true plant in
-the design model's effective pressure, `slope_spread_for_plant`
-(docs/controller.md, section 7).
+For the default loop (operator_loop.OperatorLoopController, A = 0) Q is
+identically 0 and eq. (15) holds for every dN: it says nothing about that
+loop, whose stability rests on C (stability.pi_loop_spectral_radius,
+docs/controller.md).
 """
 
 import math
@@ -77,8 +77,10 @@ def lipschitz_norm(values, points, pairs: int = 20000, seed: int = 0) -> float:
 
 
 def true_angle_function(true_plant):
-    """A callable p [Pa] -> true static angle [rad]: true_plant itself if callable, else eq. (10)
-    of the ActuatorParameters true_plant, saturated at theta_crit above its p_dead + p_crit.
+    """Return a callable p [Pa] -> true static angle [rad].
+
+    true_plant itself if callable, else eq. (10) of the ActuatorParameters
+    true_plant, saturated at theta_crit above its p_dead + p_crit.
     """
     if callable(true_plant):
         return true_plant
@@ -177,52 +179,3 @@ def lipschitz_from_signals(pressure_pa, angle_rad, operators: Operators,
         seen.append(k)
         running[k] = best
     return SignalEstimate(best, running, w, q)
-
-
-def effective_pressure_map(model, true_plant, max_pressure_pa: float,
-                           angle_range_rad=(0.5, 4.4), points: int = 2001):
-    """(u_eff, h(u_eff)) [Pa]: the true plant seen through the design model's inverse.
-
-    h(u_eff) = Z(P~(p_dead + u_eff)), Z the design model's effective pressure
-    of an angle (models.py): at rest the shipped controller measures
-    z = h(u_eff) for the command u = p_dead + u_eff. The grid holds the
-    commands the loop applies at rest for references in angle_range_rad
-    [rad]: effective pressures up to max_pressure_pa - p_dead (the clamp)
-    where the TRUE angle lies in the range.
-    """
-    low, high = angle_range_rad
-    if not 0.0 < low < high:
-        raise ValueError(f'angle range {angle_range_rad!r} must satisfy 0 < low < high [rad]')
-    top = float(max_pressure_pa) - model.dead_zone_pa
-    u_eff = np.linspace(0.25 * model.effective_pressure_pa(low), top, points)
-    angle = np.asarray(true_angle_function(true_plant)(u_eff + model.dead_zone_pa), dtype=float)
-    keep = (angle >= low) & (angle <= high)
-    if np.count_nonzero(keep) < 3:
-        raise ValueError(f'the true plant holds no angle of {angle_range_rad!r} rad under '
-                         f'{max_pressure_pa:g} Pa')
-    u_eff, angle = u_eff[keep], angle[keep]
-    return u_eff, np.array([model.effective_pressure_pa(a) for a in angle])
-
-
-def slope_spread_for_plant(model, true_plant, max_pressure_pa: float,
-                           angle_range_rad=(0.5, 4.4), prior_g: float = 1.25,
-                           points: int = 2001) -> float:
-    """max(S) / min(S) - 1, S = {h'(u_eff) over the range} and the prior g (dimensionless).
-
-    The condition of the loop that ships (docs/controller.md, section 7):
-    the estimate (g, b) fits z = g z^ + b, the command puts g u + b on the
-    target, and the true plant answers with its local slope h', so the
-    tracking error shrinks per estimate update by a factor |1 - kappa h'/g|,
-    kappa in (0, 1]. It contracts whatever the estimate holds if every ratio
-    h'(u1) / g lies in (0, 2), with g anywhere between the slopes met so far
-    and the prior: max(S) / min(S) < 2, i.e. a value < 1 here. For an E
-    error h' = 1 / alpha everywhere (only the prior spreads S); for a dead
-    zone error h' = 1 as well (the offset b absorbs it). prior_g=None leaves
-    the prior out: the condition once the first level has been learnt.
-    """
-    u_eff, h = effective_pressure_map(model, true_plant, max_pressure_pa, angle_range_rad, points)
-    slopes = np.gradient(h, u_eff)
-    if np.any(slopes <= 0.0):
-        return math.inf
-    values = slopes if prior_g is None else np.append(slopes, float(prior_g))
-    return float(np.max(values) / np.min(values) - 1.0)

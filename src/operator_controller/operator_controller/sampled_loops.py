@@ -47,7 +47,7 @@ class _ClampedController:
         self.params = params
         self.p_min_pa = float(params.p_min_pa)
         self.p_max_pa = params.max_pressure_pa
-        self.tracker = PITracker(kp, ki, params.period_s)
+        self.tracker = PITracker(kp, ki, params.sample_period_s)
         self.saturated = False
         self.last_command_pa = 0.0
 
@@ -119,15 +119,15 @@ class _ClampedController:
 class PaperLoopController(_ClampedController):
     """Figure 6 of the paper sampled every period_s (see module doc).
 
-    With params.k_m2_per_pa None, K follows the reference,
+    With params.K = 0, K follows the reference,
     K = k_ratio / D'(N^-1(r)); it is recomputed only when r changes.
     """
 
     def __init__(self, params: ControllerParameters = ControllerParameters(mode='paper_loop')):
-        super().__init__(params, params.kp, params.ki_per_s)
-        self._scheduled = params.k_m2_per_pa is None
+        super().__init__(params, params.kp, params.ki)
+        self._scheduled = params.K == 0.0
         self._k_reference = None
-        k = params.k_m2_per_pa if not self._scheduled else \
+        k = params.K if not self._scheduled else \
             self._scheduled_k(0.0, params)
         self._set_k(k)
 
@@ -189,7 +189,7 @@ class BaselinePI(_ClampedController):
     """Plain PI from angle error [rad] to pressure [Pa], clamped, with anti-windup."""
 
     def __init__(self, params: ControllerParameters = ControllerParameters(mode='pi')):
-        super().__init__(params, params.pi_kp_pa_per_rad, params.pi_ki_pa_per_rad_s)
+        super().__init__(params, params.pi_kp, params.pi_ki)
 
     def _command(self, v: float, y: float, r: float) -> float:
         return v

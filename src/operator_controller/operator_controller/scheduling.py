@@ -14,12 +14,11 @@
 
 """Sample-period scheduling for the node: the measured period in, one warning per excursion out.
 
-The controller takes its sample period from the angle samples it receives
-(issue 14): `SampleTiming.arrive(t_s)` is called with the arrival time of
+The controller takes its sample period from the angle samples it receives:
+`SampleTiming.arrive(t_s)` is called with the arrival time of
 every accepted angle. It returns dt_s, the time since the previous accepted
-angle, for `controller.update(angle, reference, dt_s)` (the operator
-controller's predictor integrates it, so a lost frame counts as the time it
-took), and feeds actuator_ros_utils.sample_period.SamplePeriodEstimator
+angle, for `controller.update(angle, reference, dt_s)` (the common
+protocol; the shipped laws use the scheduled period), and feeds actuator_ros_utils.sample_period.SamplePeriodEstimator
 (median of the last 16 intervals, the first estimate from 8: robust to a
 late or lost sample, and to the burst of queued samples that a process busy
 starting up handles back to back).

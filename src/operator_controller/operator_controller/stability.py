@@ -12,10 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Linearised, sampled closed loop of either controller with a lagging plant (no rclpy).
+"""Linearised, sampled closed loops of the controllers with a lagging plant (no rclpy).
 
-The static per-sample analysis of the inner loop (section 5 of
-docs/controller.md) assumes the plant settles within one camera period.
+The static per-sample analysis of the paper loop's inner loop
+(docs/controller.md, section 4) assumes the plant settles within one camera period.
 The plant of plant_sim does not: the command passes a tube delay T_d, a
 first-order regulator lag tau and second-order bending dynamics (omega_n,
 zeta) before it shows in the angle. This module linearises everything
@@ -26,7 +26,9 @@ around an operating angle theta0 and builds the exact sampled loop:
   of the TRUE actuator at theta0), bending state (theta, omega) advanced by
   the exact zero-order-hold discretisation; lifted to the camera period T
   with the command held constant over the period;
-* controller, linearised at theta0 with the NOMINAL model.
+* controller, linearised at theta0 with the NOMINAL model
+  (closed_loop_matrix: the paper loop and the angle PI; pi_loop_matrix: the
+  operator loop's and the linearised PI's PI on the effective-pressure error).
 
 `spectral_radius` < 1 means the loop is locally asymptotically stable at
 theta0. It uses only numpy/scipy and the parameters it is given (the same
@@ -40,10 +42,8 @@ import scipy.linalg
 
 from actuator_model import ActuatorParameters, angle_slope_rad_per_pa, pressure_from_angle
 
-from .controller import make_estimator
 from .operators import Operators
-from .parameters import ControllerParameters
-from .predictor import LagModel
+from .parameters import ControllerParameters, LagModel
 
 __all__ = ['LagModel', 'closed_loop_matrix', 'lifted_plant', 'pi_loop_matrix',
            'pi_loop_spectral_radius', 'spectral_radius']
@@ -103,34 +103,31 @@ def closed_loop_matrix(params: ControllerParameters, angle_rad: float,
     """State matrix of the linearised sampled loop at the operating angle [rad].
 
     lag: the TRUE plant's dynamics; latency_s [s]: the TRUE frame -> command
-    latency (added to the tube delay). The controller keeps its own
-    assumptions (params.lag, params.assumed_latency_s) where it has any.
+    latency (added to the tube delay).
 
-    paper_loop / pi: state [plant at t_k; integral x_{k-1}];
+    State [plant at t_k; integral x_{k-1}]:
         paper_loop  du = (p'(theta0) + 2 C1/K) dy - (2 C1/K) dv,
-        pi          du = dv;  v = kp e + x, x_k = x_{k-1} + ki T e_k, e = -dy.
-    operator: state [plant at t_k; predictor at t_k; dg_{k-1}], see
-        `_operator_loop_matrix`.
+        otherwise   du = dv (the angle PI's gains pi_kp, pi_ki);
+        v = kp e + x, x_k = x_{k-1} + ki T e_k, e = -dy.
+    The operator loop's PI on the effective-pressure error: pi_loop_matrix.
     """
-    period = params.period_s
+    period = params.sample_period_s
     pressure_true = float(pressure_from_angle(angle_rad, true_actuator))
     slope_true = float(angle_slope_rad_per_pa(pressure_true, true_actuator))
     phi, gamma, c = lifted_plant(_with_latency(lag, latency_s), slope_true, period)
-    if params.mode == 'inverse_adaptive':
-        return _operator_loop_matrix(params, angle_rad, pressure_true, (phi, gamma, c))
     if params.mode == 'paper_loop':
-        k = params.k_m2_per_pa
-        if k is None:  # scheduled on the reference, which is the operating point here
+        k = params.K
+        if k == 0.0:  # scheduled on the reference, which is the operating point here
             ops = Operators(params.actuator, -1.0)
             k = params.k_ratio / ops.d_prime(ops.n_inv(angle_rad))
         ops = Operators(params.actuator, k)
         g = 2.0 * ops.c1_m2 / k
         p_slope = 1.0 / float(angle_slope_rad_per_pa(
             pressure_from_angle(angle_rad, params.actuator), params.actuator))
-        kp, ki_t = params.kp, params.ki_per_s * period
+        kp, ki_t = params.kp, params.ki * period
         du_dy, du_dv = p_slope + g, -g
     else:
-        kp, ki_t = params.pi_kp_pa_per_rad, params.pi_ki_pa_per_rad_s * period
+        kp, ki_t = params.pi_kp, params.pi_ki * period
         du_dy, du_dv = 0.0, 1.0
     # u_k = du_dy y_k + du_dv (-(kp + ki T) y_k + x_{k-1})
     c1 = du_dy - du_dv * (kp + ki_t)
@@ -140,52 +137,6 @@ def closed_loop_matrix(params: ControllerParameters, angle_rad: float,
     m[:n, n] = gamma * du_dv
     m[n, :n] = -ki_t * c
     m[n, n] = 1.0
-    return m
-
-
-def _operator_loop_matrix(params: ControllerParameters, angle_rad: float,
-                          pressure_true_pa: float, true_plant):
-    """Linearised OperatorController around the equilibrium y = r = angle_rad.
-
-    At rest the true plant holds y = r at pressure_true_pa, so the command's
-    effective part is u_eff = p_true - p_dead and g0 = Z(r) / u_eff; the
-    predictor gets the same command and sits at y^0 = Y(u_eff). The command
-    depends on the estimate only through its prediction c = g u_eff + b
-    (u = p_dead + (Z(r) - b) / g), so with kappa = H K = u_eff K_g + K_b of
-    the filter at rest (StiffnessEstimator.steady_gain) and dg := dc / u_eff
-    (the direction u_eff dg + db = 0 is unobservable at one point and moves
-    nothing), per sample:
-        dg_k = (1 - kappa) dg_{k-1} + (kappa / u_eff)(Z'(y0) dy_k - g0 Z'(y^0) dy^_k)
-        du_k = -(u_eff / g0) dg_k
-    and both lifted plants take du_k: the true one (caller's lag, latency and
-    slope) and the predictor (params.lag, params.assumed_latency_s, the design
-    model's slope at y^0). When both lifted plants agree and the true plant is
-    of the model's family (E off), Z'(y0) dy = g0 Z'(y^0) dy^ for every input:
-    the g loop decouples and its eigenvalue is 1 - kappa.
-    """
-    model = params.design()
-    period = params.period_s
-    phi1, gamma1, c1 = true_plant
-    u_eff = pressure_true_pa - model.dead_zone_pa
-    g0 = model.effective_pressure_pa(angle_rad) / u_eff
-    y_hat = model.angle_rad(u_eff)
-    phi2, gamma2, c2 = lifted_plant(_with_latency(params.lag, params.assumed_latency_s),
-                                    1.0 / model.slope_pa_per_rad(y_hat), period)
-    estimator = make_estimator(params)
-    estimator.g = g0
-    k_g, k_b = estimator.steady_gain(u_eff, model.slope_pa_per_rad(angle_rad), period)
-    kappa = u_eff * k_g + k_b
-    du_dg = -u_eff / g0
-    row_true = (kappa / u_eff) * model.slope_pa_per_rad(angle_rad) * c1
-    row_model = -(kappa / u_eff) * g0 * model.slope_pa_per_rad(y_hat) * c2
-    g_row = np.concatenate([row_true, row_model, [1.0 - kappa]])
-    n1, n2 = phi1.shape[0], phi2.shape[0]
-    m = np.zeros((n1 + n2 + 1, n1 + n2 + 1))
-    m[:n1, :n1] = phi1
-    m[n1:n1 + n2, n1:n1 + n2] = phi2
-    m[:n1, :] += np.outer(gamma1 * du_dg, g_row)
-    m[n1:n1 + n2, :] += np.outer(gamma2 * du_dg, g_row)
-    m[-1, :] = g_row
     return m
 
 

@@ -41,15 +41,6 @@ def test_bellows_model_is_eq10_with_the_dead_zone(angle):
                               rel=1e-12, abs=1e-9)
 
 
-@pytest.mark.parametrize('angle', [0.2, 1.0, 3.0, 5.0])
-def test_slope_is_the_derivative_of_z(angle):
-    model = BellowsModel(DEAD)
-    h = 1e-6
-    numeric = (model.effective_pressure_pa(angle + h) - model.effective_pressure_pa(angle - h)) \
-        / (2 * h)
-    assert model.slope_pa_per_rad(angle) == pytest.approx(numeric, rel=1e-7)
-
-
 @pytest.mark.parametrize('factor', [0.8, 1.2])
 @pytest.mark.parametrize('pressure', [3000.0, 9000.0, 13000.0])
 def test_an_e_error_is_one_gain_in_the_z_domain(factor, pressure):
@@ -78,11 +69,11 @@ def test_hooke_stand_in_has_eq10_slope_at_zero_and_no_critical_pressure():
     slope0 = (float(angle_from_pressure(DEAD.dead_zone_pa + 1.0, DEAD)))
     assert hooke.slope_rad_per_pa_value == pytest.approx(DEAD.n_bellows * c3 / c2, rel=1e-12)
     assert hooke.slope_rad_per_pa_value == pytest.approx(slope0, rel=1e-4)
-    assert math.isinf(hooke.max_effective_pressure_pa)
+    assert hooke.reachable_angle_rad(1e9) > 100.0   # no critical pressure
     for angle in (0.5, 3.0, 8.0):
         z = hooke.effective_pressure_pa(angle)
         assert hooke.angle_rad(z) == pytest.approx(angle)
-        assert hooke.slope_pa_per_rad(angle) == pytest.approx(z / angle)
+        assert z == pytest.approx(angle / hooke.slope_rad_per_pa_value)
 
 
 def test_fitted_hooke_is_the_least_squares_line():

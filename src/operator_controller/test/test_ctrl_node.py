@@ -103,11 +103,13 @@ def test_invalid_parameter_updates_are_rejected_and_change_nothing(rig):
     ok = node.set_parameters([Parameter('mode', value='pi'), Parameter('pi_kp', value=500.0)])
     assert all(r.successful for r in ok)
     assert node.controller.params.mode == 'pi'
-    assert node.controller.params.pi_kp_pa_per_rad == 500.0
-    # Each alone is valid, both 0 is not (checked on the whole new parameter set).
-    assert node.set_parameters([Parameter('angle_noise_std_rad', value=0.0)])[0].successful
-    result = node.set_parameters([Parameter('timing_uncertainty_s', value=0.0)])[0]
-    assert not result.successful and 'cannot both be 0' in result.reason
+    assert node.controller.params.pi_kp == 500.0
+    # Each alone is valid, all three are not (checked on the whole new parameter set): a
+    # soft actuator with no dead zone has its clamp below the lowest command.
+    assert node.set_parameters([Parameter('p_min_pa', value=2000.0)])[0].successful
+    assert node.set_parameters([Parameter('youngs_modulus_pa', value=1e4)])[0].successful
+    result = node.set_parameters([Parameter('dead_zone_pa', value=0.0)])[0]
+    assert not result.successful and 'must be > p_min' in result.reason
 
 
 @pytest.mark.node

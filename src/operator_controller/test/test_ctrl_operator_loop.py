@@ -70,7 +70,7 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
     """
     params = PARAMS.replace(rest_samples=0)
     ctrl = OperatorLoopController(params)
-    ops, period = ctrl.operators, params.period_s
+    ops, period = ctrl.operators, params.sample_period_s
 
     def z(y):
         return float(ops.d_op(ops.n_inv(min(max(y, 0.0), ops.theta_crit_rad)))) - 2000.0
@@ -89,7 +89,7 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
         model += alpha * (queue.pop(0) - model)
         zf += beta * (zr - zf)
         e = model - z(y)
-        integral += params.tracking_ki_per_s * period * e
+        integral += params.tracking_ki * period * e
         ff = params.feedforward_gain * zf + params.feedforward_offset_pa
         w = ctrl.b_op(2000.0 + ff + params.tracking_kp * e + integral)   # C's output [m^2]
         expected = ctrl.b_inv(w - ctrl.a_op(y))                           # u = B^-1(C - A(y))
@@ -154,7 +154,7 @@ def test_linearised_pi_is_a_pi_on_z_with_a_fixed_feed_forward():
     z1, z0 = ctrl.z_pa(1.0), ctrl.z_pa(0.3)
     e = z1 - z0
     expected = 2000.0 + params.linearised_feedforward_gain * z1 + params.linearised_kp * e + \
-        params.linearised_ki_per_s * params.period_s * e
+        params.linearised_ki * params.sample_period_s * e
     assert ctrl.update(0.3, 1.0) == pytest.approx(expected, rel=1e-12)
     for _ in range(30):
         ctrl.update(1.0, 1.0)
@@ -164,7 +164,7 @@ def test_linearised_pi_is_a_pi_on_z_with_a_fixed_feed_forward():
 @pytest.mark.parametrize('change', [{'feedforward_gain': 0.0}, {'feedforward_gain': 1.2},
                                     {'feedforward_max_gain': 0.9}, {'rest_samples': -1},
                                     {'reference_model_delay_samples': 2.5},
-                                    {'tracking_ki_per_s': -1.0},
+                                    {'tracking_ki': -1.0},
                                     {'feedforward_time_constant_s': -0.1}])
 def test_bad_parameters_raise(change):
     with pytest.raises(ValueError):
@@ -196,10 +196,10 @@ def test_pi_loop_stability_at_the_corners_of_the_set():
     from operator_controller.stability import LagModel, pi_loop_spectral_radius
     p = ControllerParameters()
     worst = LagModel(0.15, 0.03, 15.0, 1.0)
-    rho = pi_loop_spectral_radius(p.tracking_kp, p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
+    rho = pi_loop_spectral_radius(p.tracking_kp, p.tracking_ki, 0.1, 1 / 0.6, worst,
                                   0.024, 3)
     assert rho < 1.0
-    assert pi_loop_spectral_radius(p.tracking_kp, 4 * p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
+    assert pi_loop_spectral_radius(p.tracking_kp, 4 * p.tracking_ki, 0.1, 1 / 0.6, worst,
                                    0.024, 3) > 1.0
     # A pure integrator on a static plant: y_{k+1} = k x_k, so the pole is 1 - ki T k; one
     # extra sample late: z^2 - z + ki T k = 0.

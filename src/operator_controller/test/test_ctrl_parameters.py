@@ -26,13 +26,13 @@ from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_model.overrides import OVERRIDE_DEFAULTS
 from actuator_ros_utils.param_spec import check_value
 from operator_controller import ControllerParameters, LagModel
-from operator_controller.node_parameters import (DEFAULT_VALUES, DEFAULTS, FIELDS, LAG_FIELDS,
-                                                 SPECS, build_parameters)
+from operator_controller.node_parameters import (DEFAULT_VALUES, DEFAULTS, FIELD_NAMES, SPECS,
+                                                 build_parameters)
 
 BY_NAME = {spec.name: spec for spec in SPECS}
 NUMERIC = [spec for spec in SPECS if isinstance(spec.default, float)]
-#: Parameters that are not ControllerParameters fields (the Supervisor's) or whose value
-#: the mapping changes (0 = default); reference: check_reference, below.
+#: Parameters that are not ControllerParameters fields (the Supervisor's); reference:
+#: check_reference, below.
 NOT_FIELDS = {'watchdog_timeout_s', 'startup_grace_s', 'angle_margin_rad', 'reference'}
 
 #: Edges where the parameter's range is the dataclass's own bound (ActuatorParameters' or
@@ -42,11 +42,7 @@ DATACLASS_EDGES = {
     ('k_ratio', 'min'): 'open', ('kp', 'min'): 'closed', ('ki', 'min'): 'closed',
     ('pi_kp', 'min'): 'closed', ('pi_ki', 'min'): 'closed', ('p_min_pa', 'min'): 'closed',
     ('p_max_pa', 'max'): 'closed',
-    ('pressure_margin', 'min'): 'closed', ('assumed_latency_s', 'min'): 'closed',
-    ('initial_stiffness_ratio', 'min'): 'closed', ('initial_stiffness_ratio', 'max'): 'closed',
-    ('stiffness_prior_std', 'min'): 'closed', ('angle_noise_std_rad', 'min'): 'closed',
-    ('timing_uncertainty_s', 'min'): 'closed', ('stiffness_drift_per_s', 'min'): 'closed',
-    ('offset_prior_std_pa', 'min'): 'closed', ('offset_drift_pa2_per_s', 'min'): 'closed',
+    ('pressure_margin', 'min'): 'closed',
     ('tube_delay_s', 'min'): 'closed', ('dead_zone_pa', 'min'): 'closed',
     ('tracking_kp', 'min'): 'closed', ('tracking_ki', 'min'): 'closed',
     ('feedforward_gain', 'min'): 'open', ('feedforward_gain', 'max'): 'closed',
@@ -61,23 +57,25 @@ CONTEXT = {('p_min_pa', 'max'): dict(STIFF, p_max_pa=60e3), ('p_max_pa', 'max'):
 
 
 def test_every_default_comes_from_the_dataclass():
-    for name, field in FIELDS.items():
-        assert BY_NAME[name].default == getattr(DEFAULTS, field), name
-    for name in LAG_FIELDS:
+    for name in FIELD_NAMES:
+        if name != 'p_max_pa':   # below
+            assert BY_NAME[name].default == getattr(DEFAULTS, name), name
+    for name in ('regulator_time_constant_s', 'tube_delay_s', 'natural_frequency_rad_s',
+                 'damping_ratio'):
         assert BY_NAME[name].default == getattr(LagModel(), name), name
     for name, default in OVERRIDE_DEFAULTS.items():  # the rule shared with the plant
         assert BY_NAME[name].default == default == getattr(DEFAULTS.actuator, name), name
     assert BY_NAME['pi_kp'].default == 250.0 and BY_NAME['pi_ki'].default == 6000.0
-    assert BY_NAME['K'].default == 0.0 and DEFAULTS.k_m2_per_pa is None  # 0 = scheduled
+    assert BY_NAME['K'].default == 0.0 == DEFAULTS.K  # 0 = scheduled
     # The node's limit: the nominal rated one, fixed at start-up (the dataclass's None leaves
     # the model term alone, for the analysis of a model).
     assert BY_NAME['p_max_pa'].default == NOMINAL_RATED_PRESSURE_PA and DEFAULTS.p_max_pa is None
     assert BY_NAME['p_max_pa'].read_only and BY_NAME['p_max_pa'].max_value == 60e3
     assert build_parameters({}) == DEFAULTS.replace(p_max_pa=NOMINAL_RATED_PRESSURE_PA)
     assert build_parameters({}).max_pressure_pa == DEFAULTS.max_pressure_pa
-    mapped = set(FIELDS) | set(LAG_FIELDS) | set(OVERRIDE_DEFAULTS) | {'K', 'p_max_pa',
-                                                                        'actuator_yaml'}
+    mapped = set(FIELD_NAMES) | set(OVERRIDE_DEFAULTS) | {'actuator_yaml'}
     assert set(BY_NAME) == mapped | NOT_FIELDS  # every parameter is accounted for
+    assert {'K', 'p_max_pa', 'mode', 'ki', 'sample_period_s'} <= set(FIELD_NAMES)
 
 
 def _edge(spec, side):
@@ -136,12 +134,12 @@ def test_k_ratio_has_one_rule():
 
 @pytest.mark.parametrize('kind', [np.float64, np.float32, np.int64])
 def test_numpy_numbers_are_accepted_and_bools_refused(kind):
-    params = ControllerParameters(mode='paper_loop', kp=kind(1), ki_per_s=kind(3),
-                                  k_ratio=kind(2), period_s=kind(1) / 20,
-                                  p_max_pa=kind(12000), k_m2_per_pa=-kind(1) / 1e9,
-                                  initial_stiffness_ratio=kind(1), actuator=TABLE1,
-                                  lag=LagModel(regulator_time_constant_s=kind(1) / 20,
-                                               tube_delay_s=kind(0)))
+    params = ControllerParameters(mode='paper_loop', kp=kind(1), ki=kind(3),
+                                  k_ratio=kind(2), sample_period_s=kind(1) / 20,
+                                  p_max_pa=kind(12000), K=-kind(1) / 1e9,
+                                  rest_samples=kind(1), actuator=TABLE1,
+                                  regulator_time_constant_s=kind(1) / 20,
+                                  tube_delay_s=kind(0))
     assert params.max_pressure_pa == 12000.0
     assert build_parameters(dict(DEFAULT_VALUES, kp=kind(1), dead_zone_pa=kind(1500),
                                  regulator_time_constant_s=kind(1) / 10)).kp == 1.0
@@ -149,15 +147,17 @@ def test_numpy_numbers_are_accepted_and_bools_refused(kind):
         ControllerParameters(kp=True)
     with pytest.raises(ValueError, match='tube_delay_s'):
         LagModel(tube_delay_s=False)
+    with pytest.raises(ValueError, match='tube_delay_s'):
+        ControllerParameters(tube_delay_s=False)
 
 
 def test_build_parameters_maps_every_field_and_the_special_values():
     values = dict(DEFAULT_VALUES, mode='paper_loop', K=-1e-9, p_max_pa=12e3, ki=3.0,
                   tube_delay_s=0.03, design_model='hooke_fit', youngs_modulus_pa=1.1e6)
     params = build_parameters(values)
-    assert params.k_m2_per_pa == -1e-9 and params.p_max_pa == 12e3 and params.ki_per_s == 3.0
+    assert params.K == -1e-9 and params.p_max_pa == 12e3 and params.ki == 3.0
     assert params.lag.tube_delay_s == 0.03 and params.design_model == 'hooke_fit'
     assert params.actuator == TABLE1.replace(youngs_modulus_pa=1.1e6, dead_zone_pa=2000.0)
-    assert build_parameters({'K': 0.0}).k_m2_per_pa is None
+    assert build_parameters({'K': 0.0}).K == 0.0
     with pytest.raises(ValueError, match='p_max_pa'):   # 0 no longer means "from the model"
         build_parameters({'p_max_pa': 0.0})

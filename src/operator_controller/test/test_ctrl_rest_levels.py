@@ -12,22 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Running robustness estimates from rest levels: the node's counterpart of section 7c and
-eq. (15).
-"""
-
-import math
+"""Running robustness estimates from rest levels: the node's counterpart of eq. (15)."""
 
 import numpy as np
 import pytest
 
 from actuator_model import TABLE1, angle_from_pressure_saturated, pressure_from_angle
-from actuator_model.exact_balance import angle_from_pressure_exact
 from operator_controller import ControllerParameters, make_controller
 from operator_controller.rest_levels import (RestLevel, RestLevels, lipschitz_from_levels,
-                                             robustness_values, slope_spread_from_levels)
-from operator_controller.robust import (lipschitz_for_plant, lipschitz_from_signals,
-                                        slope_spread_for_plant)
+                                             robustness_values)
+from operator_controller.robust import lipschitz_for_plant, lipschitz_from_signals
 
 NOMINAL = TABLE1.replace(dead_zone_pa=2000.0)
 LEVELS_RAD = (0.5, 1.0, 2.0, 3.0, 4.0, 2.5)
@@ -88,41 +82,6 @@ def test_a_level_close_to_an_old_one_replaces_it():
     for u in (4000.0, 6000.0, 4100.0, 8000.0, 10000.0):
         rest._insert(rest.levels, RestLevel(u, u / 1000.0, 10))
     assert [level.command_pa for level in rest.levels] == [4100.0, 8000.0, 10000.0]
-
-
-@pytest.mark.parametrize('e_factor, with_prior, learnt', [(0.8, 0.0, 0.0), (1.0, 0.25, 0.0),
-                                                          (1.2, 0.5, 0.0)])
-def test_slope_spread_from_levels_matches_the_model_for_an_e_error(e_factor, with_prior, learnt):
-    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL))
-    true_plant = NOMINAL.replace(youngs_modulus_pa=e_factor * NOMINAL.youngs_modulus_pa)
-    model = slope_spread_for_plant(ctrl.model, true_plant, ctrl.p_max_pa, prior_g=1.25)
-    assert model == pytest.approx(with_prior, abs=1e-9)  # docs/controller.md, section 8
-    # Up to 3 rad: the nominal command for 4 rad is beyond the soft plant's critical pressure.
-    levels_rad = (0.5, 1.0, 2.0, 3.0, 2.5)
-    values = robustness_values(run(RestLevels(), true_angle(e_factor), levels_rad), ctrl)
-    assert values['rest_levels'] == len(levels_rad)
-    assert values['slope_spread'] == pytest.approx(with_prior, abs=0.02)
-    assert values['slope_spread_learnt'] == pytest.approx(learnt, abs=0.02)
-
-
-def test_slope_spread_from_levels_is_a_lower_bound_for_a_shape_error():
-    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL))
-
-    def exact(p):
-        return angle_from_pressure_exact(p, NOMINAL)
-    model = slope_spread_for_plant(ctrl.model, exact, ctrl.p_max_pa, angle_range_rad=(0.4, 4.0))
-    running = robustness_values(run(RestLevels(), exact), ctrl)['slope_spread']
-    print(f'exact balance: slope spread {running:.3f} from levels, {model:.3f} model based')
-    assert 0.5 * model < running <= model + 0.02
-
-
-def test_slope_spread_needs_two_slopes_and_flags_a_falling_map():
-    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL))
-    one = [RestLevel(6000.0, 1.0, 10)]
-    assert slope_spread_from_levels(one, ctrl.model, 1.25) is None
-    assert slope_spread_from_levels(one + [RestLevel(9000.0, 2.0, 10)], ctrl.model) is None
-    falling = [RestLevel(6000.0, 1.0, 10), RestLevel(9000.0, 0.9, 10)]
-    assert slope_spread_from_levels(falling, ctrl.model, 1.25) == math.inf
 
 
 def test_eq15_from_levels_is_lipschitz_from_signals_on_the_rest_points():

@@ -56,9 +56,9 @@ def test_default_clamp_is_below_critical_pressure_with_margin():
 
 
 @pytest.mark.parametrize('field, value, match', [
-    ('mode', 'pid', 'mode must be one of'), ('k_m2_per_pa', 0.0, 'nonzero'),
+    ('mode', 'pid', 'mode must be one of'), ('K', math.nan, 'K must be a finite number'),
     ('k_ratio', -1.0, 'k_ratio'), ('kp', -1.0, 'kp must be >= 0'),
-    ('period_s', 0.0, 'period_s'), ('ki_per_s', math.nan, 'finite'),
+    ('sample_period_s', 0.0, 'sample_period_s'), ('ki', math.nan, 'finite'),
     ('pressure_margin', 1.0, 'pressure_margin')])
 def test_bad_parameters_raise_with_the_name(field, value, match):
     with pytest.raises(ValueError, match=match):
@@ -123,7 +123,7 @@ def test_scheduled_k_follows_the_reference():
     assert ctrl.k_m2_per_pa == pytest.approx(0.6 * deadbeat_k_m2_per_pa(DEAD, 3.0))
     ctrl.update(0.0, 1.0)
     assert ctrl.k_m2_per_pa == pytest.approx(0.6 * deadbeat_k_m2_per_pa(DEAD, 1.0))
-    fixed = PaperLoopController(OP.replace(k_m2_per_pa=-1e-9))
+    fixed = PaperLoopController(OP.replace(K=-1e-9))
     fixed.update(0.0, 1.0)
     assert fixed.k_m2_per_pa == -1e-9
 

@@ -47,7 +47,7 @@ def test_warns_once_per_excursion_and_reschedules(mode):
 
 def test_a_burst_of_queued_samples_is_no_excursion():
     """Ten angles queued while the node started, then handled back to back (seen over DDS)."""
-    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD))
+    ctrl = make_controller(ControllerParameters(actuator=DEAD))
     timing = SampleTiming(ctrl)
     times = [k * 0.0003 for k in range(10)] + [0.1 + k / 30.0 for k in range(30)]
     messages = [timing.arrive(t)[1] for t in times]
@@ -60,8 +60,8 @@ def test_a_burst_of_queued_samples_is_no_excursion():
 
 
 def test_sample_timing_gives_arrival_intervals_and_schedules_the_median():
-    # period_s 0.1 until measured
-    ctrl = make_controller(ControllerParameters(mode='inverse_adaptive', actuator=DEAD))
+    # sample_period_s 0.1 until measured
+    ctrl = make_controller(ControllerParameters(actuator=DEAD))
     timing = SampleTiming(ctrl)
     period = 1.0 / 30.0
     times = [k * period for k in range(14)]
@@ -82,24 +82,32 @@ def test_sample_timing_gives_arrival_intervals_and_schedules_the_median():
 
 
 def test_sample_timing_before_any_measurement_uses_sample_period_s():
-    ctrl = make_controller(ControllerParameters(mode='pi', actuator=DEAD, period_s=0.2))
+    ctrl = make_controller(ControllerParameters(mode='pi', actuator=DEAD, sample_period_s=0.2))
     values = SampleTiming(ctrl).values(0.2)
     assert values['measured_sample_period_s'] == 'unknown'
     assert values['sample_period_in_force_s'] == 0.2 and values['sample_period_valid'] is False
     assert values['sample_period_source'] == 'sample_period_s'
 
 
+class WideRange:
+    """A controller verified from 4 to 250 Hz (the shipped laws: 8 to 100 Hz)."""
+
+    valid_period_range_s = (0.004, 0.25)
+
+    def set_sample_period(self, period_s):
+        self.period_s = period_s
+        return 0.004 <= period_s <= 0.25
+
+
 def test_a_new_controller_is_scheduled_on_the_period_measured_so_far():
-    timing = SampleTiming(make_controller(ControllerParameters(mode='inverse_adaptive',
-                                                               actuator=DEAD)))
+    timing = SampleTiming(WideRange())
     for k in range(8):
-        timing.arrive(k * 0.2)  # 5 Hz: valid for inverse_adaptive, not for the PI
+        timing.arrive(k * 0.2)  # 5 Hz: valid for WideRange, not for the PI
     assert timing.period_s is None  # a median of 8 intervals at least (module doc)
     timing.arrive(8 * 0.2)
     assert not timing.watch.outside
     pi = make_controller(ControllerParameters(mode='pi', actuator=DEAD))
     message = timing.watch.attach(pi)
     assert pi.period_s == pytest.approx(0.2) and 'outside' in message and timing.watch.outside
-    back = timing.watch.attach(make_controller(ControllerParameters(mode='inverse_adaptive',
-                                                                    actuator=DEAD)))
+    back = timing.watch.attach(WideRange())
     assert 'back inside' in back and not timing.watch.outside
