@@ -12,22 +12,21 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""operator_controller: one update() step, and the headless staircase acceptance of issue 12.
+"""operator_controller: one update() step, and the headless staircase against its acceptance.
 
-Step cost: the shipped operator controller (predictor + estimate), the
-paper loop and the baseline PI, in microseconds, against a bare Python call.
-Acceptance (headless, plant_sim with the DDS latency, actuator_bringup's
+Step cost: the default operator loop, the linearised PI, the paper loop and
+the baseline PI, in microseconds, against a bare Python call. Acceptance
+(headless, plant_sim with the DDS latency, actuator_bringup's
 controller_study): worst step of the staircase per camera rate and true E,
-settling time and overshoot, and the ratio of the operator's worst settling
-time to the baseline PI's in the same run. The same figures over DDS are the
-experiment runner's benchmark (issue 12).
+settling time and overshoot, against the baseline PI's in the same run. The
+same figures over DDS are the experiment runner's benchmark.
 """
 
 from benchlib import median_time_s
 
 from actuator_model import TABLE1
-from operator_controller import BaselinePI, ControllerParameters, InverseAdaptiveController
-from operator_controller.sampled_loops import PaperLoopController
+from operator_controller import (BaselinePI, ControllerParameters, LinearisedPI,
+                                 OperatorLoopController, PaperLoopController)
 
 TARGET_US = 100.0  # 1 % of the 10 ms period at 100 Hz
 
@@ -54,16 +53,17 @@ def _step_costs(report):
     bare_s = median_time_s(_stepper(type('B', (), {'update': staticmethod(bare)})(), angles),
                            repeat=7, number=number)
     cases = (
-        ('operator controller, 10 Hz (20 predictor substeps)', InverseAdaptiveController(
-            ControllerParameters(mode='inverse_adaptive', actuator=nominal, period_s=0.1)), None),
-        ('operator controller, 100 Hz (2 predictor substeps)', InverseAdaptiveController(
-            ControllerParameters(mode='inverse_adaptive', actuator=nominal, period_s=0.01)), None),
+        ('operator loop, 10 Hz', OperatorLoopController(
+            ControllerParameters(actuator=nominal, sample_period_s=0.1)), None),
+        ('operator loop, 100 Hz', OperatorLoopController(
+            ControllerParameters(actuator=nominal, sample_period_s=0.01)), None),
+        ('linearised PI', LinearisedPI(ControllerParameters(mode='linearised_pi',
+                                                            actuator=nominal)), None),
         ('paper loop', PaperLoopController(ControllerParameters(mode='paper_loop',
                                                                 actuator=nominal)), None),
         ('baseline PI', BaselinePI(ControllerParameters(mode='pi', actuator=nominal)), None),
-        ('operator controller, 10 Hz, reference changing every step', InverseAdaptiveController(
-            ControllerParameters(mode='inverse_adaptive', actuator=nominal)),
-         [0.5 + 0.025 * k for k in range(100)]),
+        ('operator loop, 10 Hz, reference changing every step', OperatorLoopController(
+            ControllerParameters(actuator=nominal)), [0.5 + 0.025 * k for k in range(100)]),
     )
     for name, controller, refs in cases:
         value = median_time_s(_stepper(controller, angles, refs), repeat=7, number=number)
@@ -71,7 +71,8 @@ def _step_costs(report):
                    baseline='bare Python function call through the same harness',
                    baseline_value=bare_s * 1e6, target=f'<= {TARGET_US:g} us',
                    met=value * 1e6 <= TARGET_US,
-                   note='clamp + (operator) predictor of the lag, estimate, model inverse')
+                   note='clamp + (operator loop) Z of eq. 10, reference model, PI, '
+                        'feed-forward calibration')
 
 
 def _acceptance(report):

@@ -38,7 +38,7 @@ from operator_controller import ControllerParameters
 from actuator_bringup.plant_set import run_set, summarise
 from plant_sim.uncertainty import held_out_set, nominal, tuning_set
 
-MODES = ('operator', 'linearised_pi', 'inverse_adaptive', 'pi')
+MODES = ('operator', 'linearised_pi', 'pi')
 RIG_E = (0.8, 1.0, 1.2)
 
 
@@ -80,8 +80,8 @@ def main(argv=None):
         print('|---|---:|---:|---:|')
         for mode in ('operator', 'linearised_pi'):
             p = ControllerParameters(mode=mode)
-            kp, ki = ((p.tracking_kp, p.tracking_ki_per_s) if mode == 'operator'
-                      else (p.linearised_kp, p.linearised_ki_per_s))
+            kp, ki = ((p.tracking_kp, p.tracking_ki) if mode == 'operator'
+                      else (p.linearised_kp, p.linearised_ki))
             for late, gain, rho in margins(kp, ki):
                 print(f'| {mode} (kp {kp:g}, ki {ki:g} /s) | {late} | {gain:.2f} | {rho:.3f} |')
         return

@@ -50,7 +50,7 @@ from plant_sim.uncertainty import tuning_set
 #: mode -> [(parameter, low, high, first step, integer?)]: the design parameters the rule tunes.
 SPACES = {
     'operator': [('tracking_kp', 0.0, 0.6, 0.05, False),
-                 ('tracking_ki_per_s', 0.2, 4.0, 0.3, False),
+                 ('tracking_ki', 0.2, 4.0, 0.3, False),
                  ('feedforward_gain', 0.5, 1.0, 0.05, False),
                  ('feedforward_offset_pa', -3000.0, 3000.0, 400.0, False),
                  ('reference_model_delay_samples', 0, 8, 1, True),
@@ -59,10 +59,10 @@ SPACES = {
                  ('rest_band_pa', 20.0, 300.0, 40.0, False),
                  ('rest_samples', 2, 12, 2, True)],
     'linearised_pi': [('linearised_kp', 0.0, 1.0, 0.05, False),
-                      ('linearised_ki_per_s', 0.05, 6.0, 0.3, False),
+                      ('linearised_ki', 0.05, 6.0, 0.3, False),
                       ('linearised_feedforward_gain', 0.0, 1.0, 0.1, False)],
-    'pi': [('pi_kp_pa_per_rad', 0.0, 3000.0, 200.0, False),
-           ('pi_ki_pa_per_rad_s', 500.0, 20000.0, 1000.0, False)],
+    'pi': [('pi_kp', 0.0, 3000.0, 200.0, False),
+           ('pi_ki', 500.0, 20000.0, 1000.0, False)],
 }
 
 _CASES = None

@@ -42,8 +42,6 @@ setup(
             'estimator_controller = actuator_bringup.estimator_controller:main',
             'analyse = actuator_bringup.analyse:main',
             'bench_video = actuator_bringup.bench:main',
-            'robust_stability = actuator_bringup.robust_stability:main',
-            'controller_report = actuator_bringup.controller_report:main',
         ],
     },
 )

@@ -190,7 +190,7 @@ def lipschitz_series(signals: RunSignals, controller_values: dict):
     mapping (operator_controller.node_parameters.build_parameters, with the
     actuator override rule of actuator_model.overrides), so the analysis and
     the node never disagree on precedence or defaults. The operators are
-    those that RAN: for the modes with A = 0 (operator, inverse_adaptive)
+    those that RAN: for the default mode (operator, A = 0)
     A(N + dN) - A N is identically 0, and so is the series (eq. 15 holds for
     every dN; their stability argument is C's, docs/controller.md). None for
     the PI baselines (no A operator) and if the values are invalid. A value
@@ -212,12 +212,12 @@ def lipschitz_series(signals: RunSignals, controller_values: dict):
     pressure_topic = next((t for t in APPLIED_PRESSURES if signals.has(t)), None)
     if not (signals.has(angle_topic) and pressure_topic):
         return None
-    if params.mode in ('operator', 'inverse_adaptive'):   # A = 0
+    if params.mode == 'operator':   # A = 0
         t = signals.get(angle_topic)[0]
         t = t[t >= 0.0]
         return (t, np.zeros_like(t)) if t.size else None
-    k = params.k_m2_per_pa
-    if k is None:
+    k = params.K
+    if k == 0.0:   # scheduled
         reference = (float(np.max(signals.get(ANGLE_REF)[1])) if signals.has(ANGLE_REF)
                      else float(controller_values.get('reference', 0.0)))
         k = params.k_ratio * deadbeat_k_m2_per_pa(params.actuator, reference)

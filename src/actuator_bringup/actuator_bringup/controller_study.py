@@ -14,16 +14,16 @@
 
 """Headless controller study: the staircase for three controllers, three E, three rates (no rclpy).
 
-Issue 12's comparison, with plant_sim's headless loop (plant_sim.closed_loop:
-regulator lag 0.05 s, tube delay 0.02 s, bending 30 rad/s zeta 0.7, dead
-zone 2 kPa, camera noise 0.005 rad, the frame -> command latency of DDS):
+The comparison on the project's rig, with plant_sim's headless loop
+(plant_sim.closed_loop: regulator lag 0.05 s, tube delay 0.02 s, bending
+30 rad/s zeta 0.7, dead zone 2 kPa, camera noise 0.005 rad, the frame ->
+command latency of DDS):
 
-* 'operator': the InverseAdaptiveController (mode inverse_adaptive, the
-  former default; the key keeps its old name for the study's records) on the
-  bellows model (eq. 10);
-* 'stand_in': the same design on the previous-model stand-in (Hooke's law
+* 'operator': the default loop (mode operator, OperatorLoopController) on
+  the bellows model (eq. 10), with its defaults;
+* 'stand_in': the same loop on the previous-model stand-in (Hooke's law
   in the same moment balance, slope fitted to eq. 10 up to the pressure
-  limit; docs/controller.md, section 12);
+  limit; docs/controller.md, "The previous-model stand-in");
 * 'pi': the baseline PI.
 
 Every case gets the same staircase (plant_sim.staircase: 0.5, 1, 2, 3, 4,
@@ -32,9 +32,11 @@ and the same clamp [0, p_dead + 0.95 p_crit of the nominal bellows model];
 a level above what a controller's own model reaches under that clamp is
 refused, as the node would (the controller keeps the previous level).
 
-`tune` is the one tuning procedure applied to every controller
-(TUNING_RULE); `run_case` is what the benchmark, the report and the tests
-use, and what a DDS comparison can reuse with the same schedule.
+`tune` applies TUNING_RULE, the procedure the baseline PI's defaults come
+from (the operator loop's defaults come from benchmarks/tune_robust.py on
+the tuning plants of the declared set); `run_case` is what the benchmark,
+the report and the tests use, and what a DDS comparison can reuse with the
+same schedule.
 """
 
 from __future__ import annotations
@@ -49,8 +51,9 @@ from actuator_model.rig import NOMINAL_DEAD_ZONE_PA
 from operator_controller import ControllerParameters, make_controller
 from plant_sim.closed_loop import DEFAULT_COMMAND_LATENCY_S
 from plant_sim.dynamics import PlantParameters, PlantSimulator
-from plant_sim.staircase import (STAIRCASE_LEVELS_RAD, Schedule, counted_steps, floor_level_rad,
-                                 run_staircase, staircase, worst_step)
+from plant_sim.staircase import (BAND_FRACTION, MIN_BAND_RAD, STAIRCASE_LEVELS_RAD, Schedule,
+                                 counted_steps, floor_level_rad, run_staircase, staircase,
+                                 worst_step)
 
 NOMINAL = TABLE1.replace(dead_zone_pa=NOMINAL_DEAD_ZONE_PA)
 E_FACTORS = (0.8, 1.0, 1.2)
@@ -58,27 +61,36 @@ RATES_HZ = (10.0, 30.0, 100.0)
 DWELL_S = 4.0
 NOISE_STD_RAD = 0.005
 SEED = 1
-#: Acceptance of issue 12 (headless here): worst settling time per camera rate [s],
+#: Acceptance on the rig (headless here): worst settling time per camera rate [s],
 #: overshoot and steady-state error on every reachable step.
 ACCEPT_SETTLING_S = {10.0: 1.0, 30.0: 0.6, 100.0: 1.0}
 ACCEPT_OVERSHOOT = 0.05
 ACCEPT_SSE_RAD = 0.01
 
+#: The per-step metrics, printed next to every staircase table.
+DEFINITIONS = (
+    f'Per step i from level L(i-1) to L(i), time from the step: settling = first time after '
+    f'which |angle - L(i)| stays within max({100 * BAND_FRACTION:g} % of |L(i) - L(i-1)|, '
+    f'{MIN_BAND_RAD:g} rad) until the next step (entry interpolated linearly between samples; '
+    f'"never" if the window ends outside); overshoot = largest excursion beyond L(i) in the '
+    f'step\'s direction / |step|; steady-state error = mean |L(i) - angle| over the last 10 % of '
+    f'the window; peak = largest pressure command in the window. Metrics on the TRUE angle at '
+    f'the camera samples (plant_sim.staircase). "refused": above what the controller\'s own model '
+    f'reaches under the clamp (it keeps the previous level); "unreachable": the true plant '
+    f'cannot hold the level under the clamp (not counted).')
+
 CASES = {
-    'operator': ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL),
-    # The stand-in with its own result of the same tuning procedure (TUNING_RULE).
-    'stand_in': ControllerParameters(mode='inverse_adaptive', actuator=NOMINAL,
-                                     design_model='hooke_fit',
-                                     assumed_latency_s=0.009),
+    'operator': ControllerParameters(actuator=NOMINAL),
+    'stand_in': ControllerParameters(actuator=NOMINAL, design_model='hooke_fit'),
     'pi': ControllerParameters(mode='pi', actuator=NOMINAL),
 }
-CASE_TITLES = {'operator': 'inverse_adaptive (bellows model, eq. 10)',
-               'stand_in': 'operator on the previous-model stand-in (Hooke)',
+CASE_TITLES = {'operator': 'operator loop (bellows model, eq. 10)',
+               'stand_in': 'operator loop on the previous-model stand-in (Hooke)',
                'pi': 'baseline PI'}
 
 
 def nominal_schedule(dwell_s: float = DWELL_S) -> Schedule:
-    """The staircase with the nominal model's reachable maximum at the default clamp."""
+    """Return the staircase with the nominal model's reachable maximum at the default clamp."""
     params = CASES['operator']
     return staircase(floor_level_rad(params.max_reference_rad), dwell_s)
 
@@ -94,6 +106,7 @@ def accepted_schedule(params: ControllerParameters, schedule: Schedule) -> Sched
 
 
 def true_actuator(e_factor: float):
+    """Return the nominal actuator with its Young's modulus times e_factor."""
     return NOMINAL.replace(youngs_modulus_pa=e_factor * NOMINAL.youngs_modulus_pa)
 
 
@@ -112,7 +125,7 @@ def run_case(params: ControllerParameters, e_factor: float = 1.0, rate_hz: float
              noise_std_rad: float = NOISE_STD_RAD, dwell_s: float = DWELL_S,
              static_model: str = 'bellows', true_dead_zone_pa: float = None,
              **plant_changes) -> CaseRun:
-    """The staircase with `params` against a true plant E x e_factor (SI units).
+    """Run the staircase with `params` against a true plant E x e_factor (SI units).
 
     true_dead_zone_pa: the true plant's dead zone (None: the nominal 2 kPa);
     plant_changes: other PlantParameters fields (regulator lag, bending, ...).
@@ -128,7 +141,7 @@ def run_case(params: ControllerParameters, e_factor: float = 1.0, rate_hz: float
     plant = PlantSimulator(PlantParameters(
         actuator=actuator, noise_std_rad=noise_std_rad, seed=seed,
         static_model=static_model, **plant_changes))
-    controller = make_controller(params.replace(period_s=period))
+    controller = make_controller(params.replace(sample_period_s=period))
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')  # plant_sim warns once if the true plant saturates
         result, steps = run_staircase(plant, controller, schedule, period, latency_s,
@@ -137,7 +150,7 @@ def run_case(params: ControllerParameters, e_factor: float = 1.0, rate_hz: float
 
 
 def worst_over(params: ControllerParameters, conditions, **kwargs):
-    """(settling [s], overshoot, steady-state error [rad], unsettled steps) worst over conditions.
+    """Return (settling [s], overshoot, sse [rad], unsettled steps), worst over conditions.
 
     conditions: iterable of dicts of run_case keyword arguments.
     """
@@ -152,7 +165,7 @@ def worst_over(params: ControllerParameters, conditions, **kwargs):
     return settle, over, sse, unsettled
 
 
-#: The one procedure for every controller (docs/controller.md, section 9).
+#: The baseline PI's tuning procedure (docs/controller.md, "Tuning the baseline PI").
 TUNING_RULE = ('headless staircase (DWELL_S per level) at 10 Hz, noise 0.005 rad, seed 1, true E '
                'x0.8/1.0/1.2 and frame -> command latency 5/9/13/20 ms (the DDS medians and p99 '
                'measured, and a loaded machine); worst over these 12 runs of the reachable steps; '
@@ -163,18 +176,14 @@ TUNING_RULE = ('headless staircase (DWELL_S per level) at 10 Hz, noise 0.005 rad
 TUNING_CONDITIONS = tuple({'e_factor': e, 'latency_s': lat}
                           for e in E_FACTORS for lat in (0.005, 0.009, 0.013, 0.020))
 TUNING_GRIDS = {
-    'operator': {'assumed_latency_s': (0.009, 0.012, 0.015, 0.020),
-                 'timing_uncertainty_s': (0.01, 0.02, 0.04)},
-    'stand_in': {'assumed_latency_s': (0.009, 0.012, 0.015, 0.020),
-                 'timing_uncertainty_s': (0.01, 0.02, 0.04)},
-    'pi': {'pi_kp_pa_per_rad': (0.0, 250.0, 500.0, 750.0, 1000.0, 1500.0, 2000.0, 3000.0),
-           'pi_ki_pa_per_rad_s': (3000.0, 4000.0, 5000.0, 6000.0, 7000.0, 8000.0, 10000.0,
+    'pi': {'pi_kp': (0.0, 250.0, 500.0, 750.0, 1000.0, 1500.0, 2000.0, 3000.0),
+           'pi_ki': (3000.0, 4000.0, 5000.0, 6000.0, 7000.0, 8000.0, 10000.0,
                                   12000.0, 15000.0)},
 }
 
 
 def tuning_key(figures):
-    """Sort key of TUNING_RULE for (settling, overshoot, sse, unsettled)."""
+    """Return the sort key of TUNING_RULE for (settling, overshoot, sse, unsettled)."""
     settle, over, _sse, unsettled = figures
     if over <= 0.025 and unsettled == 0:
         return (0, settle, over)
@@ -184,7 +193,7 @@ def tuning_key(figures):
 
 
 def tune(case: str, grid: dict = None, conditions=TUNING_CONDITIONS, progress=None):
-    """Apply TUNING_RULE to CASES[case] over grid; returns (best changes, figures, all points)."""
+    """Apply TUNING_RULE to CASES[case] over grid; return (best changes, figures, all points)."""
     grid = TUNING_GRIDS[case] if grid is None else grid
     names = sorted(grid)
     points = []
@@ -198,12 +207,6 @@ def tune(case: str, grid: dict = None, conditions=TUNING_CONDITIONS, progress=No
     return best[0], best[1], points
 
 
-def acceptance(params: ControllerParameters = CASES['operator'], rates=RATES_HZ,
-               factors=E_FACTORS, **kwargs):
-    """{(rate, E factor): (worst settling, worst overshoot, worst sse)} of the staircase."""
-    return {(rate, f): worst_step(run_case(params, f, rate, **kwargs).steps)
-            for rate in rates for f in factors}
-
-
 def levels_label() -> str:
+    """Return the staircase's levels as text ('max': the reachable maximum)."""
     return ', '.join('max' if v is None else f'{v:g}' for v in STAIRCASE_LEVELS_RAD)

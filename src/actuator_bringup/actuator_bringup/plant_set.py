@@ -90,7 +90,7 @@ def run_plant(params: ControllerParameters, case: PlantCase, rate_hz: float = RA
     period = 1.0 / rate_hz
     plant = PlantSimulator(case.plant_parameters())
     schedule, top = schedule_for(params, plant, dwell_s)
-    controller = make_controller(params.replace(period_s=period))
+    controller = make_controller(params.replace(sample_period_s=period))
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')  # plant_sim warns once if the true plant saturates
         _result, steps = run_staircase(plant, controller, schedule, period, latency_s,

@@ -41,7 +41,7 @@ SWEEP_E_FACTORS = (0.8, 1.2)
 
 def definitions() -> str:
     """The per-step metrics' definitions, printed next to every staircase table."""
-    from actuator_bringup.controller_report import DEFINITIONS
+    from actuator_bringup.controller_study import DEFINITIONS
     return (DEFINITIONS.replace('"refused": above what the controller\'s own model reaches under '
                                 'the clamp (it keeps the previous level); ', '')
             + ' Over DDS: time from the recorded reference message of each step (the bag\'s '
@@ -247,7 +247,7 @@ def robustness_text(directory: Path) -> str:
 
 def lipschitz_verdict(value: float, mode: str) -> str:
     """What a record-based eq. (15) value can say, for this value and mode (no fixed text)."""
-    if mode in ('operator', 'inverse_adaptive'):
+    if mode == 'operator':
         return ('; A = 0: A(N + dN) - A N is identically 0, eq. 15 holds for every dN and says '
                 'nothing about this loop, whose stability rests on C (docs/controller.md)')
     if not math.isfinite(value):
@@ -256,7 +256,8 @@ def lipschitz_verdict(value: float, mode: str) -> str:
         return ('; >= 1: the condition of eq. 15 FAILS (a record gives a lower bound of the '
                 'norm, so a value >= 1 is conclusive)')
     return ('; < 1 on the pairs this run visited: a record gives only a lower bound of the norm, '
-            'so this does not show that eq. 15 holds (model-based value: robust_stability)')
+            'so this does not show that eq. 15 holds (model-based value: '
+            'benchmarks/figures/robust_stability.py)')
 
 
 def report_single(result, log=print) -> None:

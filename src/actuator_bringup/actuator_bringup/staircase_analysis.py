@@ -222,7 +222,7 @@ def headless_twin(params: LoopParameters, schedule, timing: LoopTiming,
     offset = PRE_ROLL_S - timing.phase_s
     latency = 0.0 if math.isnan(timing.latency_s) else timing.latency_s
     plant = PlantSimulator(replace(params.plant, noise_std_rad=timing.noise_std_rad, seed=seed))
-    controller = make_controller(params.controller.replace(period_s=period))
+    controller = make_controller(params.controller.replace(sample_period_s=period))
     samples = int(math.floor((schedule.end_s + offset - 1e-9) / period))
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')   # plant_sim warns once if the true plant saturates

@@ -208,9 +208,10 @@ def static_run(e_factor=0.9):
 
 
 def test_lipschitz_parameters_follow_the_nodes_mapping(tmp_path):
-    """Issue 9: the analysis takes the controller's parameters through the node's own
-    mapping (node_parameters.build_parameters, actuator_model.overrides). A full parameter
-    file lists youngs_modulus_pa at its default: under an actuator_yaml that means "as the
+    """Check that the analysis maps the controller's parameters as the node does.
+
+    It takes them through node_parameters.build_parameters and
+    actuator_model.overrides. A full parameter file lists youngs_modulus_pa at its default: under an actuator_yaml that means "as the
     file says" (the analysis used to replace the file's E by the default).
     """
     from actuator_model import TABLE1
@@ -239,7 +240,7 @@ def test_lipschitz_parameters_follow_the_nodes_mapping(tmp_path):
 def test_lipschitz_is_for_the_operators_that_ran_and_the_verdict_follows_the_value():
     from actuator_bringup.run_report import lipschitz_verdict
     signals = bench_signals(True)
-    for mode in ('operator', 'inverse_adaptive'):   # A = 0: identically 0
+    for mode in ('operator',):   # A = 0: identically 0
         t, values = analysis.lipschitz_series(signals, {'mode': mode})
         assert t.size and np.all(values == 0.0)
         assert 'identically 0' in lipschitz_verdict(0.0, mode)

@@ -122,7 +122,7 @@ def test_the_controller_gets_the_camera_period_as_the_runner_passes_it():
     scenario = load_scenario('staircase')
     params = loop_parameters(scenario.replace(plant={**scenario.plant, 'camera_rate_hz': 30.0}))
     assert params.camera_rate_hz == 30.0
-    assert params.controller.period_s == pytest.approx(1.0 / 30.0)
+    assert params.controller.sample_period_s == pytest.approx(1.0 / 30.0)
 
 
 def test_value_and_change_times_of_each_kind():

@@ -12,16 +12,16 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""`ros2 run actuator_bringup controller_report --out DIR`: the headless staircase study.
+"""Report of the headless staircase study on the rig (actuator_bringup.controller_study).
 
-Prints, for the shipped operator controller, the same design on the
-previous-model stand-in and the baseline PI, at 10, 30 and 100 Hz and true
-E x0.8 / x1.0 / x1.2, the per-step table of the staircase (metric
-definitions with every table), the worst steps against the acceptance of
-issue 12, and a robustness sweep of the operator controller; writes
-staircase_<rate>hz.png. --tune re-runs the one tuning procedure
-(controller_study.TUNING_RULE) for the three controllers first (about 2
-minutes on 2 cores). No ROS is started.
+`python benchmarks/figures/controller_report.py --out docs/figures` prints,
+for the default operator loop, the same loop on the previous-model
+stand-in and the baseline PI, at 10, 30 and 100 Hz and true E x0.8 / x1.0 /
+x1.2, the per-step table of the staircase (metric definitions with every
+table), the worst steps against the rig's acceptance, and a robustness
+sweep of the operator loop; writes staircase_<rate>hz.png. --tune re-runs
+the baseline PI's tuning procedure (controller_study.TUNING_RULE) first.
+No ROS is started.
 """
 
 import argparse
@@ -30,21 +30,11 @@ import pathlib
 import sys
 
 from actuator_bringup import controller_study as study
-from plant_sim.staircase import BAND_FRACTION, MIN_BAND_RAD, counted_steps, worst_step
-
-DEFINITIONS = (
-    f'Per step i from level L(i-1) to L(i), time from the step: settling = first time after '
-    f'which |angle - L(i)| stays within max({100 * BAND_FRACTION:g} % of |L(i) - L(i-1)|, '
-    f'{MIN_BAND_RAD:g} rad) until the next step (entry interpolated linearly between samples; '
-    f'"never" if the window ends outside); overshoot = largest excursion beyond L(i) in the '
-    f'step\'s direction / |step|; steady-state error = mean |L(i) - angle| over the last 10 % of '
-    f'the window; peak = largest pressure command in the window. Metrics on the TRUE angle at '
-    f'the camera samples (plant_sim.staircase). "refused": above what the controller\'s own model '
-    f'reaches under the clamp (it keeps the previous level); "unreachable": the true plant '
-    f'cannot hold the level under the clamp (not counted).')
-
+from actuator_bringup.controller_study import DEFINITIONS
+from plant_sim.staircase import counted_steps, worst_step
 
 def _cell(row) -> str:
+    """Return one step's table cell: settling / overshoot / sse / peak, or why there is none."""
     if not row.reachable:
         return 'unreachable'
     if row.to_rad == row.from_rad:
@@ -55,7 +45,7 @@ def _cell(row) -> str:
 
 
 def step_rows_table(runs: dict, requested) -> str:
-    """Markdown: one row per requested step, one column per E factor (runs = {E: CaseRun})."""
+    """Return a Markdown table: one row per requested step, one column per E (runs = {E: CaseRun})."""
     factors = list(runs)
     lines = ['| step [rad] | ' + ' | '.join(f'E x{f:.1f}: settling / overshoot / sse [rad] / '
                                            f'peak [kPa]' for f in factors) + ' |',
@@ -76,20 +66,18 @@ def step_rows_table(runs: dict, requested) -> str:
 
 
 def summary_rows(all_runs: dict) -> list:
-    """[(case, rate, E, worst settling, worst overshoot, worst sse)] of
-    all_runs[(case, rate, E)].
-    """
+    """Return [(case, rate, E, worst settling, worst overshoot, worst sse)] of all_runs."""
     return [(case, rate, f, *worst_step(run.steps)) for (case, rate, f), run in all_runs.items()]
 
 
-def _plot(all_runs: dict, rate: float, out: pathlib.Path) -> pathlib.Path:
+def _plot(all_runs: dict, rate: float, factors, out: pathlib.Path) -> pathlib.Path:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(2, len(study.CASES), figsize=(13.0, 6.0), sharex=True,
                              sharey='row')
     for col, case in enumerate(study.CASES):
-        for f in study.E_FACTORS:
+        for f in factors:
             run = all_runs[(case, rate, f)]
             res = run.result
             axes[0, col].plot(res.time_s, res.angle_true_rad, label=f'true E x{f:.1f}')
@@ -115,9 +103,9 @@ def _plot(all_runs: dict, rate: float, out: pathlib.Path) -> pathlib.Path:
 ROBUSTNESS = (
     ('as designed', {}),
     ('latency 0 ms', {'latency_s': 0.0}), ('latency 20 ms', {'latency_s': 0.020}),
-    ('regulator lag 0.06 s (model 0.05)', {'regulator_time_constant_s': 0.06}),
-    ('bending 24 rad/s (model 30)', {'natural_frequency_rad_s': 24.0}),
-    ('tube delay 0.03 s (model 0.02)', {'tube_delay_s': 0.03}),
+    ('regulator lag 0.06 s (rig 0.05)', {'regulator_time_constant_s': 0.06}),
+    ('bending 24 rad/s (rig 30)', {'natural_frequency_rad_s': 24.0}),
+    ('tube delay 0.03 s (rig 0.02)', {'tube_delay_s': 0.03}),
     ('noise 0.01 rad', {'noise_std_rad': 0.01}), ('seed 2', {'seed': 2}),
     ('true dead zone 1 kPa (model 2)', {'true_dead_zone_pa': 1000.0}),
     ('true dead zone 3 kPa (model 2)', {'true_dead_zone_pa': 3000.0}),
@@ -125,11 +113,11 @@ ROBUSTNESS = (
 )
 
 
-def robustness_rows(params, rate_hz: float = 10.0):
-    """[(label, E factor, worst settling, worst overshoot, worst sse)] for ROBUSTNESS."""
+def robustness_rows(params, rate_hz: float = 10.0, factors=study.E_FACTORS):
+    """Return [(label, E factor, worst settling, worst overshoot, worst sse)] for ROBUSTNESS."""
     rows = []
     for label, changes in ROBUSTNESS:
-        for f in study.E_FACTORS:
+        for f in factors:
             run = study.run_case(params, f, rate_hz, **changes)
             rows.append((label, f, *worst_step(run.steps)))
     return rows
@@ -140,41 +128,47 @@ def _worst(value, unit):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog='ros2 run actuator_bringup controller_report',
-                                     description=__doc__.splitlines()[0].split(': ', 1)[1])
+    """Print the report and write the figures; return the exit status."""
+    parser = argparse.ArgumentParser(prog='controller_report',
+                                     description=__doc__.splitlines()[0])
     parser.add_argument('--out', default='.', help='output directory for the PNG files')
     parser.add_argument('--rates', type=float, nargs='+', default=list(study.RATES_HZ),
                         help='camera rates [Hz] (default 10 30 100)')
+    parser.add_argument('--factors', type=float, nargs='+', default=list(study.E_FACTORS),
+                        help='true E / nominal E (default 0.8 1.0 1.2)')
+    parser.add_argument('--dwell', type=float, default=study.DWELL_S,
+                        help=f'time per staircase level [s] (default {study.DWELL_S:g})')
     parser.add_argument('--tune', action='store_true',
-                        help='re-run the tuning procedure of every controller first')
+                        help="re-run the baseline PI's tuning procedure first")
     parser.add_argument('--no-robustness', action='store_true', help='skip the robustness sweep')
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.tune:
         print(f'Tuning procedure: {study.TUNING_RULE}.\n')
-        for case in study.CASES:
+        for case in study.TUNING_GRIDS:
             best, figures, points = study.tune(case)
             print(f'{case}: {len(points)} grid points, chosen {best}: worst settling '
                   f'{_worst(figures[0], " s")}, overshoot {100 * figures[1]:.1f} %, '
                   f'sse {figures[2]:.4f} rad, unsettled steps {figures[3]}')
         print()
-    requested = study.nominal_schedule()
+    factors, dwell = args.factors, args.dwell
+    requested = study.nominal_schedule(dwell)
     print(f'Staircase {study.levels_label()} rad (max = {requested.levels_rad[5]:g} rad), '
-          f'{study.DWELL_S:g} s per level; plant_sim defaults, dead zone 2 kPa, noise '
+          f'{dwell:g} s per level; plant_sim defaults, dead zone 2 kPa, noise '
           f'{study.NOISE_STD_RAD:g} rad, seed {study.SEED}, latency '
           f'{study.DEFAULT_COMMAND_LATENCY_S * 1e3:g} ms.\n{DEFINITIONS}\n')
     all_runs = {}
     for rate in args.rates:
         for case, params in study.CASES.items():
-            runs = {f: study.run_case(params, f, rate) for f in study.E_FACTORS}
+            runs = {f: study.run_case(params, f, rate, dwell_s=dwell) for f in factors}
             all_runs.update({(case, rate, f): run for f, run in runs.items()})
             print(f'### {study.CASE_TITLES[case]}, {rate:g} Hz\n')
             print(step_rows_table(runs, requested))
             print()
-        print(f'wrote {_plot(all_runs, rate, out)}\n')
+        print(f'wrote {_plot(all_runs, rate, factors, out)}\n')
     print('| controller | rate [Hz] | E | worst settling | worst overshoot [%] | worst sse [rad] '
-          '| settling / PI\'s | meets issue 12 |')
+          '| settling / PI\'s | meets the rig\'s acceptance |')
     print('|---|---:|---:|---:|---:|---:|---:|---|')
     for case, rate, f, settle, over, sse in summary_rows(all_runs):
         pi = worst_step(all_runs[('pi', rate, f)].steps)[0]
@@ -186,10 +180,11 @@ def main(argv=None):
               f'{sse:.4f} | {ratio:.2f} | {"yes" if ok else "no"} ({steps} steps, '
               f'<= {limit:g} s) |')
     if not args.no_robustness:
-        print('\nRobustness of the operator controller, 10 Hz (worst over the counted steps):\n')
+        print('\nRobustness of the operator loop, 10 Hz (worst over the counted steps):\n')
         print('| condition | E | worst settling | worst overshoot [%] | worst sse [rad] |')
         print('|---|---:|---:|---:|---:|')
-        for label, f, settle, over, sse in robustness_rows(study.CASES['operator']):
+        for label, f, settle, over, sse in robustness_rows(study.CASES['operator'],
+                                                           factors=factors):
             print(f'| {label} | x{f:.1f} | {_worst(settle, " s")} | {100 * over:.1f} | '
                   f'{sse:.4f} |')
     return 0
