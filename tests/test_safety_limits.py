@@ -103,7 +103,7 @@ class Loop:
             f'{self.commands.values()[-5:]}; ' + self.outputs())
 
     def status(self, node: str, since_s: float) -> dict:
-        """The first /diagnostics status of `node` that arrived after since_s."""
+        """Return the first /diagnostics status of `node` that arrived after since_s."""
         suffix = f'{self.ns}/{node}: '
 
         def find():
@@ -244,9 +244,11 @@ def test_no_run_time_update_lifts_a_pressure_limit(sim):
 
 
 def _restart_peak(loop, name, after_start=lambda: None):
-    """Kill `name` with SIGKILL once the loop tracks, wait until the loop has noticed (the
-    plant: the controller's watchdog sends 0 Pa; the regulator: the plant's timeout empties the
-    actuator), start it again; the peak true angle after the restart, and when.
+    """Kill `name` with SIGKILL once the loop tracks, start it again; return the peak after.
+
+    Waits until the loop has noticed (the plant: the controller's watchdog
+    sends 0 Pa; the regulator: the plant's timeout empties the actuator);
+    returns the peak true angle after the restart, and when.
     """
     loop.ensure_tracking()
     held_pa = loop.chamber.last()
@@ -349,8 +351,10 @@ STOP_WITHIN_S = 1.0
 
 
 class ForeignTraffic:
-    """What other graphs in the domain send: their /clock (other times, jumping back and forth),
-    frames, angles and commands on the root namespace's topics, at their rates.
+    """Send what other graphs in the domain send, at their rates.
+
+    Their /clock (other times, jumping back and forth), frames, angles and
+    commands on the root namespace's topics.
     """
 
     def __init__(self, probe):
@@ -375,8 +379,10 @@ class ForeignTraffic:
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tmp_path, sig):
-    """The graph runs on the probe's /clock (100 Hz) in a namespace while another graph's
-    traffic (its /clock too) fills the domain; the signal goes to every node at once.
+    """Stop a graph on the probe's /clock (100 Hz) amid another graph's traffic.
+
+    The graph runs in a namespace while another graph's traffic (its /clock
+    too) fills the domain; the signal goes to every node at once.
     """
     ns = '/safety_stop'
     with probe.scope():
@@ -419,9 +425,10 @@ def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tm
 
 
 def _dump_and_load(loop, node: str):
-    """`ros2 param dump` then `ros2 param load` through the parameter services: get every
-    parameter, set every one back; the names refused and whether each refused one is
-    read-only.
+    """Do `ros2 param dump` then `ros2 param load` through the parameter services.
+
+    Get every parameter, set every one back; return the names refused and
+    whether each refused one is read-only.
     """
     client = AsyncParameterClient(loop.probe.node, f'{loop.ns}/{node}')
     assert loop.probe.spin_until(client.services_are_ready, 30.0), f'no parameters: {node}'
@@ -457,8 +464,8 @@ def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
     commands = sim.commands.values(start_s)
     print('dump and load at 3.0 rad: ' + '; '.join(report) + f'; then the angle in '
           f'[{min(truth):.4f}, {max(truth):.4f}] rad, commands in [{min(commands):.0f}, '
-          f'{max(commands):.0f}] Pa; stiffness estimate {before.get("stiffness_ratio")} -> '
-          f'{after.get("stiffness_ratio")}', file=sys.stderr)
+          f'{max(commands):.0f}] Pa; integral {before.get("integral_pa")} -> '
+          f'{after.get("integral_pa")} Pa', file=sys.stderr)
     assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in truth)
     assert min(commands) > 0.5 * max(commands)            # no 0 Pa, no new start
     # Not frozen meanwhile: its commands were applied all along (no false alarm; a freeze at
@@ -468,8 +475,10 @@ def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
 
 
 def test_diagnostics_name_their_hardware_and_string_choices_are_constraints(sim):
-    """Every node's /diagnostics has a hardware_id; a string parameter's choices are in its
-    descriptor's additional_constraints (what `ros2 param describe` shows).
+    """Check each node's /diagnostics hardware_id and its string parameters' choices.
+
+    A string parameter's choices are in its descriptor's
+    additional_constraints (what `ros2 param describe` shows).
     """
     sim.ensure_tracking()
     since = time.monotonic()
@@ -523,8 +532,10 @@ def test_the_compressed_topic_is_advertised_only_when_enabled(probe, tmp_path, c
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(probe, tmp_path,
                                                                              sig):
-    """The Python signal handler cannot run while the main thread waits in C (here a callback
-    that waits 30 s in rcl_wait): the signal thread stops the node.
+    """Stop a node whose main thread waits in C: the signal thread does it.
+
+    The Python signal handler cannot run while the main thread waits in C
+    (here a callback that waits 30 s in rcl_wait).
     """
     ns = f'/safety_blocked_{signal.Signals(sig).name.lower()}'
     node = NodeProcess('blocking', [sys.executable, str(HERE / 'blocking_node.py'),

@@ -45,7 +45,7 @@ def _cell(row) -> str:
 
 
 def step_rows_table(runs: dict, requested) -> str:
-    """Return a Markdown table: one row per requested step, one column per E (runs = {E: CaseRun})."""
+    """Return a Markdown table: a row per requested step, a column per E (runs = {E: CaseRun})."""
     factors = list(runs)
     lines = ['| step [rad] | ' + ' | '.join(f'E x{f:.1f}: settling / overshoot / sse [rad] / '
                                            f'peak [kPa]' for f in factors) + ' |',
@@ -107,8 +107,8 @@ ROBUSTNESS = (
     ('bending 24 rad/s (rig 30)', {'natural_frequency_rad_s': 24.0}),
     ('tube delay 0.03 s (rig 0.02)', {'tube_delay_s': 0.03}),
     ('noise 0.01 rad', {'noise_std_rad': 0.01}), ('seed 2', {'seed': 2}),
-    ('true dead zone 1 kPa (model 2)', {'true_dead_zone_pa': 1000.0}),
-    ('true dead zone 3 kPa (model 2)', {'true_dead_zone_pa': 3000.0}),
+    ('true dead zone 1 kPa (nominal 2)', {'true_dead_zone_pa': 1000.0}),
+    ('true dead zone 3 kPa (nominal 2)', {'true_dead_zone_pa': 3000.0}),
     ('exact moment balance as true plant', {'static_model': 'exact'}),
 )
 

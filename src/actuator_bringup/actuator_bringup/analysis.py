@@ -128,8 +128,10 @@ def run_metrics(signals: RunSignals, reference_rad: float | None = None):
 
 
 def pressure_at(signals: RunSignals, topic: str, t) -> np.ndarray:
-    """`topic` held at the samples t [s] (0 before its first message), raised to the largest
-    value in (t[i-1], t[i]]: a command issued between two camera samples counts for the peak.
+    """Return `topic` held at the samples t [s] (0 before its first message), raised to peaks.
+
+    Each sample is raised to the largest value in (t[i-1], t[i]]: a command
+    issued between two camera samples counts for the peak.
     """
     return np.maximum(held(signals, topic, t, before=0.0), _peak_between(signals, topic, t))
 
@@ -178,7 +180,7 @@ def nearest_angle_errors(estimates_rad, known_rad) -> np.ndarray:
 
 
 def lipschitz_series(signals: RunSignals, controller_values: dict):
-    """(time_s, running estimate) of ||A(N + dN) - A N||_Lip (eq. 15) from the records, or None.
+    """Return (time_s, running estimate) of ||A(N + dN) - A N||_Lip (eq. 15) from records, or None.
 
     Uses operator_controller.robust.lipschitz_from_signals on the regulator
     pressure (plant/pressure, or on a bench the measured pressure, else what
@@ -300,7 +302,7 @@ def plot_runs(runs: list, path, title: str = '', lipschitz: dict | None = None) 
 
 
 def _changes(values) -> np.ndarray:
-    """The values where they change (the levels of a reference, in order)."""
+    """Return the values where they change (the levels of a reference, in order)."""
     values = np.asarray(values)
     return values[np.concatenate(([True], values[1:] != values[:-1]))] if values.size else values
 

@@ -27,7 +27,8 @@ command latency of DDS):
 * 'pi': the baseline PI.
 
 Every case gets the same staircase (plant_sim.staircase: 0.5, 1, 2, 3, 4,
-the reachable maximum rounded down to 0.01 rad, 2.5, 0.5 rad, DWELL_S each)
+the reachable maximum rounded down to 0.01 rad, 2.5, 0.5 rad, DWELL_S each,
+after plant_set.PRE_ROLL_S at reference 0 as over DDS)
 and the same clamp [0, p_dead + 0.95 p_crit of the nominal bellows model];
 a level above what a controller's own model reaches under that clamp is
 refused, as the node would (the controller keeps the previous level).
@@ -48,6 +49,7 @@ from dataclasses import dataclass
 
 from actuator_model import TABLE1
 from actuator_model.rig import NOMINAL_DEAD_ZONE_PA
+from actuator_bringup.plant_set import PRE_ROLL_S
 from operator_controller import ControllerParameters, make_controller
 from plant_sim.closed_loop import DEFAULT_COMMAND_LATENCY_S
 from plant_sim.dynamics import PlantParameters, PlantSimulator
@@ -92,7 +94,7 @@ CASE_TITLES = {'operator': 'operator loop (bellows model, eq. 10)',
 def nominal_schedule(dwell_s: float = DWELL_S) -> Schedule:
     """Return the staircase with the nominal model's reachable maximum at the default clamp."""
     params = CASES['operator']
-    return staircase(floor_level_rad(params.max_reference_rad), dwell_s)
+    return staircase(floor_level_rad(params.max_reference_rad), dwell_s, start_s=PRE_ROLL_S)
 
 
 def accepted_schedule(params: ControllerParameters, schedule: Schedule) -> Schedule:
@@ -165,7 +167,7 @@ def worst_over(params: ControllerParameters, conditions, **kwargs):
     return settle, over, sse, unsettled
 
 
-#: The baseline PI's tuning procedure (docs/controller.md, "Tuning the baseline PI").
+#: The baseline PI's tuning procedure (docs/controller.md, section 9).
 TUNING_RULE = ('headless staircase (DWELL_S per level) at 10 Hz, noise 0.005 rad, seed 1, true E '
                'x0.8/1.0/1.2 and frame -> command latency 5/9/13/20 ms (the DDS medians and p99 '
                'measured, and a loaded machine); worst over these 12 runs of the reachable steps; '

@@ -40,7 +40,7 @@ SWEEP_E_FACTORS = (0.8, 1.2)
 
 
 def definitions() -> str:
-    """The per-step metrics' definitions, printed next to every staircase table."""
+    """Return the per-step metrics' definitions, printed next to every staircase table."""
     from actuator_bringup.controller_study import DEFINITIONS
     return (DEFINITIONS.replace('"refused": above what the controller\'s own model reaches under '
                                 'the clamp (it keeps the previous level); ', '')
@@ -70,7 +70,7 @@ class RunResult:
 
 
 def rehearsal_check(signals, truth_csv: Path) -> dict:
-    """The estimated angles against a rehearsal video's known angles (its CSV)."""
+    """Compare the estimated angles with a rehearsal video's known angles (its CSV)."""
     import csv
     with truth_csv.open(newline='') as stream:
         known = [float(row['angle_rad']) for row in csv.DictReader(stream)]
@@ -152,7 +152,7 @@ def _step_table_text(results) -> str:
 
 
 def staircase_text(results, sweep_factors=SWEEP_E_FACTORS) -> tuple:
-    """(printed text, JSON dict) of a group of staircase runs (see the module docstring)."""
+    """Return (printed text, JSON dict) of a group of staircase runs (see the module docstring)."""
     from actuator_bringup import staircase_analysis as sa
     head = results[0]
     lines = [f'Staircase over DDS ({head.notes["mode"]}): {head.plan.describe()}']
@@ -199,7 +199,7 @@ def staircase_text(results, sweep_factors=SWEEP_E_FACTORS) -> tuple:
 
 
 def report(results, log=print) -> None:
-    """The comparison of a group of runs: plot, JSON and the printed tables."""
+    """Report the comparison of a group of runs: plot, JSON and the printed tables."""
     from plant_sim.metrics import format_table
     head = results[0].bag_dir
     if len(results) > 1:
@@ -231,8 +231,10 @@ def report(results, log=print) -> None:
 
 
 def robustness_text(directory: Path) -> str:
-    """A small robustness map (headless, the default loop and the linearised-PI baseline,
-    robustness_map.REPORT_GRID of the declared set), drawn into directory.
+    """Return a small robustness map as text, drawn into directory.
+
+    Headless, the default loop and the linearised-PI baseline,
+    robustness_map.REPORT_GRID of the declared set.
     """
     from actuator_bringup import robustness_map
     text, path = robustness_map.report_map(directory)
@@ -246,7 +248,7 @@ def robustness_text(directory: Path) -> str:
 
 
 def lipschitz_verdict(value: float, mode: str) -> str:
-    """What a record-based eq. (15) value can say, for this value and mode (no fixed text)."""
+    """Return what a record-based eq. (15) value can say for this value and mode (no fixed text)."""
     if mode == 'operator':
         return ('; A = 0: A(N + dN) - A N is identically 0, eq. 15 holds for every dN and says '
                 'nothing about this loop, whose stability rests on C (docs/controller.md)')
@@ -261,7 +263,7 @@ def lipschitz_verdict(value: float, mode: str) -> str:
 
 
 def report_single(result, log=print) -> None:
-    """A run after the comparison: its metrics and, for Fig. 14, the final eq. (15) estimate."""
+    """Report a run after the comparison: its metrics and, for Fig. 14, its final eq. (15) value."""
     from actuator_bringup import staircase_analysis as sa
     lines = [f'[{result.scenario.name}] {result.scenario.description}']
     if 'loop' in result.notes:

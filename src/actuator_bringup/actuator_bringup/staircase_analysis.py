@@ -96,7 +96,7 @@ def recorded_schedule(signals, planned=None, initial_rad: float = 0.0):
 
 
 def commands_of_frames(signals, topic: str, frame_times_s) -> np.ndarray:
-    """The command each frame caused, at the frames' times [s] (the largest if several).
+    """Return the command each frame caused, at the frames' times [s] (the largest if several).
 
     A command reaches the recorder a few milliseconds after the frame's true
     angle (or just before it, when the recorder is busy with the frame), a
@@ -116,7 +116,9 @@ def commands_of_frames(signals, topic: str, frame_times_s) -> np.ndarray:
 
 
 def run_steps(signals, schedule, max_reachable_rad: float = math.inf) -> list:
-    """[StepResult] of a recorded run: true angle (the estimate on a bench), the peak of the
+    """Return the [StepResult] of a recorded run.
+
+    On the true angle (the estimate on a bench), with the peak of the
     commands its frames caused (commands_of_frames).
     """
     from plant_sim.staircase import step_table
@@ -169,7 +171,7 @@ def frame_phase_s(frame_times_s, period_s: float) -> float:
 
 
 def loop_timing(signals, period_s: float, frame_stamps_s=None) -> LoopTiming:
-    """The run's timing from its signals; frame_stamps_s: image header stamps [s] since t0."""
+    """Return the run's timing from its signals; frame_stamps_s: image stamps [s] since t0."""
     t_cmd = signals.get(analysis.PRESSURE_CMD)[0]
     t_true, y_true = signals.get(analysis.ANGLE_TRUE)
     if frame_stamps_s is not None and len(frame_stamps_s):
@@ -192,8 +194,9 @@ def loop_timing(signals, period_s: float, frame_stamps_s=None) -> LoopTiming:
 
 
 def robust_std(values) -> float:
-    """1.4826 x the median absolute deviation: the standard deviation of Gaussian values,
-    unmoved by a few outliers (an estimate paired with the neighbouring frame's true angle
+    """Return 1.4826 x the median absolute deviation, the standard deviation of Gaussian values.
+
+    It is unmoved by a few outliers (an estimate paired with the neighbouring frame's true angle
     during a fast step: 0.5 rad off; with the plain standard deviation one run's twin got
     0.02 rad of noise instead of 0.0004 and settled 1.8 s differently).
     """
@@ -256,7 +259,7 @@ def sweep(scenario, factors, timing: LoopTiming) -> dict:
 
 
 def lipschitz_twin(params: LoopParameters, plan, timing: LoopTiming, controller_values: dict):
-    """The running eq. (15) estimate from the headless twin of a ramp/step run, or None."""
+    """Return the running eq. (15) estimate from the headless twin of a ramp/step run, or None."""
     from actuator_bags.bag_export import Signals
     from plant_sim.staircase import Schedule
     schedule = plan.schedule or Schedule(

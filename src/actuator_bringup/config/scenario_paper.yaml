@@ -1,8 +1,7 @@
-# The main job: the paper's closed loop (Fig. 6: operator-based controller, robust right
-# coprime factorization) on the simulated actuator, 3.0 rad step, with the gains the
-# operator_controller package ships (the inner loop solved on the model with a predictor
-# of the known lag and an online stiffness estimate; see docs/controller.md). Run after
-# it (compare_with): the baseline PI, same plant.
+# The main job: the paper's closed loop (Figs. 6-7: operator-based controller, robust right
+# coprime factorization, A = 0, B = D^-1 and a 2-DOF tracking controller C) on the
+# simulated actuator, 3.0 rad step, with the gains the operator_controller package ships
+# (see docs/controller.md). Run after it (compare_with): the baseline PI, same plant.
 # The true plant is Table 1 plus what the experiment adds (dead zone, regulator lag,
 # tube delay, 0.1 s camera).  Run: ros2 run actuator_bringup experiment
 scenario:

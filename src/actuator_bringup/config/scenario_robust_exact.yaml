@@ -1,11 +1,11 @@
-# Fig. 14 with real model error (issue 12): the shipped operator controller (design model
-# eq. 10, Table 1, p_dead 2 kPa) on a true plant that differs from it: E x1.2 and the exact
-# moment balance of eqs. (5)-(9) as the truth (static_model: exact), so dN != 0. This plant
-# holds only 2.57 rad at the controller's 15.9 kPa clamp (the runner refuses 3 rad), so the
-# ramp goes to 2.5 rad. A slow ramp keeps pressure and angle near the static map, so the
-# running estimate of eq. (15) (the paper loop's operators, K scheduled at 2.5 rad, k_ratio
-# 0.6) measures dN rather than the lag (docs/controller.md section 8; the shipped loop has
-# A = 0, its own counterpart of eq. 15 is the slope spread of section 7c).
+# Fig. 14 with real model error: the default loop (design model eq. 10, Table 1, p_dead
+# 2 kPa) on a true plant that differs from it: E x1.2 and the exact moment balance of
+# eqs. (5)-(9) as the truth (static_model: exact), so dN != 0. This plant holds only
+# 2.57 rad at the controller's 15.9 kPa clamp (the runner refuses 3 rad), so the ramp goes
+# to 2.5 rad. A slow ramp keeps pressure and angle near the static map. The report gives
+# eq. (15) for the operators that ran: A = 0 here, so A(N + dN) - A N is identically 0 and
+# says nothing about this loop (docs/controller.md; the model-based figure for both loops:
+# benchmarks/figures/robust_stability.py).
 scenario:
   name: robust_exact
   description: Fig. 14, true plant exact moment balance with E x1.2, ramp to 2.5 rad

@@ -1,4 +1,4 @@
-# The main job (issue 12): the default loop, mode operator (the paper's Figs. 6-7 with A = 0,
+# The main job: the default loop, mode operator (the paper's Figs. 6-7 with A = 0,
 # B = D^-1 and a 2-DOF tracking controller C on the bellows model, eq. 10) over the whole range, up and down:
 # 0.5, 1, 2, 3, 4, the reachable maximum, 2.5, 0.5 rad, 3 s per level. Run after it
 # (compare_with): the same design on the previous-model stand-in, and the baseline PI,

@@ -127,7 +127,7 @@ def test_bag_without_float_topics_is_a_clear_error(tmp_path):
 
 
 def bench_signals(with_measured=False):
-    """A bench run: no plant/*, the regulator driver's pressure_out (and measured)."""
+    """Return a bench run: no plant/*, the regulator driver's pressure_out (and measured)."""
     t = np.arange(-0.5, 4.0, 0.1)
     y = first_order(t)
     series = {'actuator/angle': (t, y), 'actuator/angle_ref': (np.array([0.0]), np.array([3.0])),
@@ -194,7 +194,7 @@ def test_nearest_angle_errors():
 
 
 def static_run(e_factor=0.9):
-    """A slow ramp on a static plant of eq. (10) with E x e_factor (pressure, angle)."""
+    """Return a slow ramp on a static plant of eq. (10) with E x e_factor (pressure, angle)."""
     from actuator_model import TABLE1
     from plant_sim.dynamics import PlantParameters, PlantSimulator
     plant = PlantSimulator(PlantParameters(actuator=TABLE1.replace(
@@ -211,8 +211,9 @@ def test_lipschitz_parameters_follow_the_nodes_mapping(tmp_path):
     """Check that the analysis maps the controller's parameters as the node does.
 
     It takes them through node_parameters.build_parameters and
-    actuator_model.overrides. A full parameter file lists youngs_modulus_pa at its default: under an actuator_yaml that means "as the
-    file says" (the analysis used to replace the file's E by the default).
+    actuator_model.overrides. A full parameter file lists youngs_modulus_pa
+    at its default: under an actuator_yaml that means "as the file says" (the
+    analysis used to replace the file's E by the default).
     """
     from actuator_model import TABLE1
     signals = static_run()

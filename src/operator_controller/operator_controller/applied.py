@@ -107,12 +107,12 @@ class AppliedMonitor:
 
     # --- inputs ------------------------------------------------------------------------
     def commanded(self, pressure_pa: float, now_s: float) -> None:
-        """A command [Pa] published at now_s [s]."""
+        """Note a command [Pa] published at now_s [s]."""
         self._history.append((float(now_s) + self.delay_s, float(pressure_pa)))
         self._prune(float(now_s))
 
     def reported(self, topic: str, applied_pa: float, now_s: float) -> None:
-        """An applier's applied pressure [Pa] on `topic`, arrived at now_s [s]."""
+        """Take an applier's applied pressure [Pa] on `topic`, arrived at now_s [s]."""
         applied, now = float(applied_pa), float(now_s)
         if not math.isfinite(applied):
             self._reports[topic] = (now, applied, False, f'{topic}: {applied!r} Pa')
@@ -127,7 +127,7 @@ class AppliedMonitor:
         self._reports[topic] = (now, applied, follows, text)
 
     def graph(self, subscribers: int, publishers: Mapping[str, int]) -> None:
-        """Matched subscriptions of actuator/pressure_cmd; publishers of each report topic."""
+        """Update the subscriptions of actuator/pressure_cmd and each report topic's publishers."""
         self._subscribers = int(subscribers)
         self._publishers = {topic: int(count) for topic, count in publishers.items()}
 
@@ -171,7 +171,7 @@ class AppliedMonitor:
         return BACK
 
     def reporting(self) -> bool:
-        """Some applier reports what it applies (a topic with a publisher that has reported)."""
+        """Return whether some applier reports what it applies (a publisher that has reported)."""
         return any(count > 0 and topic in self._reports
                    for topic, count in self._publishers.items())
 
@@ -191,13 +191,13 @@ class AppliedMonitor:
         return True
 
     def applied_pa(self) -> Optional[float]:
-        """The newest applied pressure any applier reported [Pa], or None."""
+        """Return the newest applied pressure any applier reported [Pa], or None."""
         reports = [r for r in self._reports.values() if math.isfinite(r[1])]
         return max(reports)[1] if reports else None
 
     # --- the nominal regulator -----------------------------------------------------------
     def commanded_pa(self, t_s: float) -> float:
-        """The command in force at t_s [s] (what a driver reports it sent) [Pa]."""
+        """Return the command in force at t_s [s] (what a driver reports it sent) [Pa]."""
         u = self._base[2]
         for t_i, u_i in self._history:
             if t_i - self.delay_s > t_s:
@@ -206,7 +206,7 @@ class AppliedMonitor:
         return u
 
     def expected_pa(self, t_s: float) -> float:
-        """The pressure [Pa] the commands sent give at t_s [s] through the nominal regulator."""
+        """Return the pressure [Pa] the commands sent give at t_s [s] via the nominal regulator."""
         t0, x, u = self._base
         for t_i, u_i in self._history:
             if t_i > t_s:

@@ -61,7 +61,7 @@ APPLIED_TOPICS = (topics.PRESSURE_TRUE, topics.PRESSURE_OUT, topics.PRESSURE_MEA
 
 
 def applied_monitor(params, period_s: float) -> AppliedMonitor:
-    """The AppliedMonitor for the nominal lag of `params` and the sample period [s].
+    """Return the AppliedMonitor for the nominal lag of `params` and the sample period [s].
 
     Settled: tube delay, five regulator time constants and the bending's
     4 / (zeta omega_n); stale: three sample periods (plant/pressure comes with
@@ -196,7 +196,7 @@ class ControllerNode(Node):
         return callback
 
     def _commands_applied(self, now_s: float) -> str:
-        """The AppliedMonitor's verdict for this sample (graph counts refreshed), logged."""
+        """Return the AppliedMonitor's verdict for this sample (graph counts refreshed), logged."""
         monitor = self.applied
         monitor.graph(self._pub.get_subscription_count(),
                       {topic: self.count_publishers(topic) for topic in APPLIED_TOPICS})
@@ -315,7 +315,7 @@ class ControllerNode(Node):
                                     throttle_duration_sec=THROTTLE_S)
 
     def on_shutdown(self):
-        """Called by run_node on SIGINT, SIGTERM or an error: the last command is 0 Pa."""
+        """Send 0 Pa as the last command (run_node calls it on SIGINT, SIGTERM or an error)."""
         self.supervisor.stop()
         # Sent at once (Fast DDS publishes synchronously); waiting for acknowledgements
         # would only add the reliable readers' heartbeat period to every stop.

@@ -24,7 +24,7 @@ for the true plant of the same family with a different Young's modulus,
 Z(y_true) = (p - p_dead) / alpha exactly, alpha = E_true / E_nominal
 (eq. 10 depends on p only through p_eff / p_crit and p_crit is
 proportional to E), so the unknown E is one gain in the Z domain
-(docs/controller.md, "The design model").
+(docs/controller.md, section 6).
 
 * BellowsModel: eq. (10) of the paper (neo-Hookean bellows), Y(p) =
   n (C2 - sqrt(C2^2 - 4 C1 C3 p)) / (2 C1), Z(y) = y (n C2 - C1 y) / (n^2 C3),
@@ -59,7 +59,7 @@ class StaticModel:
         self.dead_zone_pa = float(actuator.dead_zone_pa)
 
     def reachable_angle_rad(self, pressure_pa: float) -> float:
-        """The model's angle at chamber pressure pressure_pa [Pa] (the limit in force)."""
+        """Return the model's angle at chamber pressure pressure_pa [Pa] (the limit in force)."""
         return self.angle_rad(float(pressure_pa) - self.dead_zone_pa)
 
 
@@ -113,9 +113,10 @@ def fit_hooke_model(actuator: ActuatorParameters, max_pressure_pa: float,
                     points: int = 1001) -> HookeModel:
     """Return the Hooke stand-in with its slope fitted to eq. (10) of `actuator`.
 
-    The fit runs over 0 ... max_pressure_pa. Least squares in angle on a uniform pressure grid, s = sum(theta p) / sum(p^2)
-    (p effective): the previous model as its authors would have identified
-    it on this actuator over the operating range (docs/controller.md, "The previous-model stand-in").
+    The fit runs over 0 ... max_pressure_pa: least squares in angle on a
+    uniform pressure grid, s = sum(theta p) / sum(p^2) (p effective), the
+    previous model as its authors would have identified it on this actuator
+    over the operating range (docs/controller.md, section 12).
     """
     top = float(max_pressure_pa) - actuator.dead_zone_pa
     if not top > 0.0:

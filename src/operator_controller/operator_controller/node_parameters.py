@@ -168,7 +168,7 @@ def build_parameters(values: Mapping,
 
 
 def plausible_angle_limit_rad(params: ControllerParameters, values: Mapping) -> float:
-    """Return theta_crit of the nominal model + angle_margin_rad [rad]: larger |angles| are implausible.
+    """Return theta_crit of the nominal model + angle_margin_rad [rad], the plausible |angle|.
 
     theta_crit = n C2 / (2 C1) is the angle of eq. (10) at the critical
     pressure, the most the actuator bends; it depends on the geometry only.

@@ -271,7 +271,7 @@ class ControllerParameters:
 
 
 def check_reference(params: ControllerParameters, reference_rad: float) -> float:
-    """The reference as float; ValueError with the reason if it is not finite, < 0 or unreachable.
+    """Return the reference as float; ValueError with the reason if not finite, < 0 or unreachable.
 
     Unreachable: above params.max_reference_rad, the angle the design model
     reaches at the pressure limit in force; the message gives that maximum.

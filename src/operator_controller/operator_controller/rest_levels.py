@@ -84,7 +84,7 @@ class RestLevels:
         self._clear()
 
     def interrupt(self) -> None:
-        """The loop stopped commanding (safe state): the current hold ends here."""
+        """End the current hold: the loop stopped commanding (safe state)."""
         self._close()
         self._reference = None
 
@@ -107,7 +107,7 @@ class RestLevels:
         self._sum_yy += y * y
 
     def _open_level(self):
-        """The current hold as a RestLevel, or None if it is not (yet) a rest level."""
+        """Return the current hold as a RestLevel, or None if it is not (yet) a rest level."""
         if self._n < 2 or self._last_s - self._first_s < self.min_window_s:
             return None
         mean_y = self._sum_y / self._n
@@ -133,7 +133,7 @@ class RestLevels:
         del levels[:-self.max_levels]
 
     def current(self) -> list:
-        """The levels met so far, the current hold included once it is at rest."""
+        """Return the levels met so far, the current hold included once it is at rest."""
         levels = list(self.levels)
         level = self._open_level()
         if level is not None:
@@ -151,7 +151,7 @@ def lipschitz_from_levels(levels, operators):
 
 
 def robustness_values(rest: RestLevels, controller) -> dict:
-    """Return the running estimate that fits the controller's law, for /diagnostics (module doc)."""
+    """Return the running estimate that fits the controller's law (/diagnostics, module doc)."""
     levels = rest.current()
     values = {'rest_levels': len(levels)}
     if controller.params.mode == 'operator':

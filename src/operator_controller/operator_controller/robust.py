@@ -115,7 +115,7 @@ def operating_w_grid(operators: Operators, angle_range_rad=(0.0, 3.5), points: i
 
 def lipschitz_for_plant(operators: Operators, true_plant,
                         angle_range_rad=(0.0, 3.5), points: int = 2001) -> float:
-    """||A(N + dN) - A N||_Lip over the operating range (model based, dimensionless).
+    """Return ||A(N + dN) - A N||_Lip over the operating range (model based, dimensionless).
 
     inf when the true plant is eq. (10) (ActuatorParameters) and the nominal
     pressures of the range reach its p_dead + p_crit: there its angle has an

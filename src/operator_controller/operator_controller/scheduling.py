@@ -18,7 +18,8 @@ The controller takes its sample period from the angle samples it receives:
 `SampleTiming.arrive(t_s)` is called with the arrival time of
 every accepted angle. It returns dt_s, the time since the previous accepted
 angle, for `controller.update(angle, reference, dt_s)` (the common
-protocol; the shipped laws use the scheduled period), and feeds actuator_ros_utils.sample_period.SamplePeriodEstimator
+protocol; the shipped laws use the scheduled period), and feeds
+actuator_ros_utils.sample_period.SamplePeriodEstimator
 (median of the last 16 intervals, the first estimate from 8: robust to a
 late or lost sample, and to the burst of queued samples that a process busy
 starting up handles back to back).
@@ -90,7 +91,7 @@ class PeriodWatch:
         return None
 
     def attach(self, controller) -> Optional[str]:
-        """A new controller (a parameter update): schedule it on the period measured so far.
+        """Attach a new controller (a parameter update): schedule it on the period measured so far.
 
         Returns what update() would say for it: its range may differ, and the
         period measured so far is judged at once against it.

@@ -148,11 +148,11 @@ class Supervisor:
         return STEP if self._ran else START
 
     def step_done(self) -> None:
-        """The control step of the accepted sample succeeded and was published."""
+        """Record that the control step of the accepted sample succeeded and was published."""
         self._ran = True
 
     def step_failed(self, reason: str) -> None:
-        """The control step failed: the node publishes the safe pressure now."""
+        """Record a failed control step: the node publishes the safe pressure now."""
         self.step_failures += 1
         self._enter_safe(f'control step failed: {reason}')
         # The controller is reset by the node; starting it again is a resume
@@ -190,7 +190,7 @@ class Supervisor:
             f'{SAFE_PRESSURE_PA:g} Pa'))
 
     def stop(self) -> None:
-        """The node is shutting down: nothing is stepped any more."""
+        """Stop: the node is shutting down, nothing is stepped any more."""
         self.state = STOPPED
         self.reason = 'stopped: safe pressure sent'
 
@@ -220,7 +220,7 @@ class Supervisor:
 
 
 def reject_message(kind: str, angle_rad: float, count: int, limit_rad: float) -> str:
-    """The throttled warning for a rejected angle."""
+    """Return the throttled warning for a rejected angle."""
     what = 'non-finite' if kind == NONFINITE else \
         f'implausible (|angle| > theta_crit + margin = {limit_rad:.4g} rad)'
     return (f'{what} angle {float(angle_rad)!r} rad ignored ({count} so far); it does not feed '

@@ -32,7 +32,7 @@ def monitor():
 
 
 def chamber_pa(command_pa, since_s):
-    """The nominal regulator's answer to a step to command_pa at t = 0, since_s later."""
+    """Return the nominal regulator's answer to a step to command_pa at t = 0, since_s later."""
     return command_pa * (1.0 - math.exp(-max(since_s - DELAY_S, 0.0) / TAU_S))
 
 

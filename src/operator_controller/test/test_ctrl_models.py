@@ -14,8 +14,6 @@
 
 """Design models: eq. (10) in the effective-pressure domain, the Hooke stand-in, the E family."""
 
-import math
-
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose

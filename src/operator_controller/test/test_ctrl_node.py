@@ -12,8 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The controller node over real rclpy: bounded commands, bad angles, references, parameters,
-watchdog, start-up grace, safe state on failure and shutdown, diagnostics.
+"""The controller node over real rclpy.
+
+Bounded commands, bad angles, references, parameters, watchdog, start-up
+grace, safe state on failure and shutdown, diagnostics.
 """
 
 import math

@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C): operators, composition, anti-windup,
-feed-forward calibration, and the linearised-PI baseline.
+"""The default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C) and the linearised-PI baseline.
+
+Operators, composition, anti-windup, feed-forward calibration.
 """
 
 import math
@@ -64,9 +65,10 @@ def _recorded_inputs():
 
 
 def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
-    """u_k = B^-1(C(e~)_k - A(y_k)) with C = B(p_dead + F(r) + kp e~ + ki T sum e~),
-    e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
-    prefiltered Z(r): rebuilt here.
+    """Rebuild u_k = B^-1(C(e~)_k - A(y_k)) from the operators and compare.
+
+    C = B(p_dead + F(r) + kp e~ + ki T sum e~), e~ = M(Z(r)) - Z(y), M = a
+    delay of samples then the first-order lag, F of the prefiltered Z(r).
     """
     params = PARAMS.replace(rest_samples=0)
     ctrl = OperatorLoopController(params)
@@ -189,9 +191,11 @@ def test_stand_in_design_model_changes_only_z():
 
 
 def test_pi_loop_stability_at_the_corners_of_the_set():
-    """The linearised sampled PI loop (stability.pi_loop_matrix): the default gains are
-    stable at the worst corner of the declared set (largest loop gain, lag, tube delay,
-    extra samples and latency + jitter); four times the integral gain is not.
+    """Check the linearised sampled PI loop (stability.pi_loop_matrix) at the set's corners.
+
+    The default gains are stable at the worst corner of the declared set
+    (largest loop gain, lag, tube delay, extra samples and latency + jitter);
+    four times the integral gain is not.
     """
     from operator_controller.stability import LagModel, pi_loop_spectral_radius
     p = ControllerParameters()

@@ -12,9 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The node's parameters against ControllerParameters: one source of defaults and validity
-rules.
-"""
+"""The node's parameters against ControllerParameters: one source of defaults and rules."""
 
 import math
 

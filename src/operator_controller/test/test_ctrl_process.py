@@ -14,7 +14,7 @@
 
 """The real executables, as a user starts them: --help, start-up errors, shipped YAMLs, faults.
 
-Fault tests (issue 14) over a real controller process: stopped by SIGINT or
+Fault tests over a real controller process: stopped by SIGINT or
 SIGTERM it sends 0 Pa; absurd angles never leave a command standing; a
 controller started (or restarted) after the reference was latched gets it
 and does not start with a watchdog 0 Pa before its first angle.
@@ -65,7 +65,7 @@ def _write(path, text):
     return str(path)
 
 
-# Each start-up error of issue 14, item 6: ROS arguments after --ros-args (tmp is tmp_path).
+# Each start-up error a user can make: ROS arguments after --ros-args (tmp is tmp_path).
 STARTUP_ERRORS = {
     'yaml syntax error': lambda tmp: ['--params-file', _write(tmp / 'a.yaml', 'controller: [1\n')],
     'params file not a mapping': lambda tmp: ['--params-file', _write(tmp / 'b.yaml', '- 1\n')],

@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The paper loop (Fig. 6 sampled literally) and the baseline PI: tracker, clamp, anti-windup,
-tracking.
+"""The paper loop (Fig. 6 sampled literally) and the baseline PI.
+
+Tracker, clamp, anti-windup, tracking.
 """
 
 import math

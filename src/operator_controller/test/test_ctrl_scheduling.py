@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""PeriodWatch and SampleTiming: the controller scheduled on the measured period, dt_s from
-arrival times, one warning per excursion.
+"""PeriodWatch and SampleTiming: the controller scheduled on the measured period.
+
+dt_s from arrival times, one warning per excursion.
 """
 
 import math
