@@ -248,7 +248,7 @@ def robustness_text(directory: Path) -> str:
 
 
 def lipschitz_verdict(value: float, mode: str) -> str:
-    """Return what a record-based eq. (15) value can say for this value and mode (no fixed text)."""
+    """Return what a record-based eq. (15) value can say, for this value and mode."""
     if mode == 'operator':
         return ('; A = 0: A(N + dN) - A N is identically 0, eq. 15 holds for every dN and says '
                 'nothing about this loop, whose stability rests on C (docs/controller.md)')
@@ -263,7 +263,7 @@ def lipschitz_verdict(value: float, mode: str) -> str:
 
 
 def report_single(result, log=print) -> None:
-    """Report a run after the comparison: its metrics and, for Fig. 14, its final eq. (15) value."""
+    """Report a run after the comparison: its metrics and, for Fig. 14, its eq. (15) value."""
     from actuator_bringup import staircase_analysis as sa
     lines = [f'[{result.scenario.name}] {result.scenario.description}']
     if 'loop' in result.notes:
