@@ -121,7 +121,7 @@ def run_grasp(case: GraspCase, grasp_params: GraspParameters = GraspParameters()
     plant = PlantSimulator(PlantParameters(actuator=actuator, grip_object=obj,
                                            noise_std_rad=case.angle_noise_std_rad,
                                            seed=case.seed))
-    angle_controller = make_controller(ControllerParameters(period_s=case.camera_period_s))
+    angle_controller = make_controller(ControllerParameters(sample_period_s=case.camera_period_s))
     grasp = GraspController(angle_controller, GripForceEstimator(), grasp_params)
     step_times, release_s, end_s = _schedule(case)
     target = (case.contact_angle_rad + 1.0 if case.approach_target_rad is None
