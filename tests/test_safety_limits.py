@@ -244,11 +244,11 @@ def test_no_run_time_update_lifts_a_pressure_limit(sim):
 
 
 def _restart_peak(loop, name, after_start=lambda: None):
-    """Kill `name` with SIGKILL once the loop tracks, restart it; return the peak after, when.
+    """Kill `name` with SIGKILL once the loop tracks, start it again; return the peak after.
 
-    Between kill and restart it waits until the loop has noticed (the plant: the
-    controller's watchdog sends 0 Pa; the regulator: the plant's timeout empties the
-    actuator). The peak is that of the true angle after the restart.
+    Waits until the loop has noticed (the plant: the controller's watchdog
+    sends 0 Pa; the regulator: the plant's timeout empties the actuator);
+    returns the peak true angle after the restart, and when.
     """
     loop.ensure_tracking()
     held_pa = loop.chamber.last()
@@ -379,10 +379,10 @@ class ForeignTraffic:
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tmp_path, sig):
-    """The graph runs on the probe's /clock (100 Hz) in a namespace amid another's traffic.
+    """Stop a graph on the probe's /clock (100 Hz) amid another graph's traffic.
 
-    Another graph's traffic (its /clock too) fills the domain; the signal goes to every node
-    at once.
+    The graph runs in a namespace while another graph's traffic (its /clock
+    too) fills the domain; the signal goes to every node at once.
     """
     ns = '/safety_stop'
     with probe.scope():
@@ -464,8 +464,8 @@ def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
     commands = sim.commands.values(start_s)
     print('dump and load at 3.0 rad: ' + '; '.join(report) + f'; then the angle in '
           f'[{min(truth):.4f}, {max(truth):.4f}] rad, commands in [{min(commands):.0f}, '
-          f'{max(commands):.0f}] Pa; stiffness estimate {before.get("stiffness_ratio")} -> '
-          f'{after.get("stiffness_ratio")}', file=sys.stderr)
+          f'{max(commands):.0f}] Pa; integral {before.get("integral_pa")} -> '
+          f'{after.get("integral_pa")} Pa', file=sys.stderr)
     assert all(abs(v - REFERENCE_RAD) <= TRACK_BAND_RAD for v in truth)
     assert min(commands) > 0.5 * max(commands)            # no 0 Pa, no new start
     # Not frozen meanwhile: its commands were applied all along (no false alarm; a freeze at
@@ -475,10 +475,10 @@ def test_loading_the_parameter_dump_of_every_node_changes_nothing(sim):
 
 
 def test_diagnostics_name_their_hardware_and_string_choices_are_constraints(sim):
-    """Every node's /diagnostics has a hardware_id; string choices are in the descriptor.
+    """Check each node's /diagnostics hardware_id and its string parameters' choices.
 
-    A string parameter's choices are in its descriptor's additional_constraints (what
-    `ros2 param describe` shows).
+    A string parameter's choices are in its descriptor's
+    additional_constraints (what `ros2 param describe` shows).
     """
     sim.ensure_tracking()
     since = time.monotonic()
@@ -532,10 +532,10 @@ def test_the_compressed_topic_is_advertised_only_when_enabled(probe, tmp_path, c
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(probe, tmp_path,
                                                                              sig):
-    """A signal stops the node while the main thread waits in C: the signal thread does it.
+    """Stop a node whose main thread waits in C: the signal thread does it.
 
-    The Python signal handler cannot run while the main thread waits in C (here a callback
-    that waits 30 s in rcl_wait).
+    The Python signal handler cannot run while the main thread waits in C
+    (here a callback that waits 30 s in rcl_wait).
     """
     ns = f'/safety_blocked_{signal.Signals(sig).name.lower()}'
     node = NodeProcess('blocking', [sys.executable, str(HERE / 'blocking_node.py'),

@@ -118,8 +118,8 @@ def commands_of_frames(signals, topic: str, frame_times_s) -> np.ndarray:
 def run_steps(signals, schedule, max_reachable_rad: float = math.inf) -> list:
     """Return the [StepResult] of a recorded run.
 
-    On the true angle (the estimate on a bench), with the peak of the commands its frames
-    caused (commands_of_frames).
+    On the true angle (the estimate on a bench), with the peak of the
+    commands its frames caused (commands_of_frames).
     """
     from plant_sim.staircase import step_table
     used = analysis.metric_signals(signals)
@@ -224,7 +224,7 @@ def headless_twin(params: LoopParameters, schedule, timing: LoopTiming,
     offset = PRE_ROLL_S - timing.phase_s
     latency = 0.0 if math.isnan(timing.latency_s) else timing.latency_s
     plant = PlantSimulator(replace(params.plant, noise_std_rad=timing.noise_std_rad, seed=seed))
-    controller = make_controller(params.controller.replace(period_s=period))
+    controller = make_controller(params.controller.replace(sample_period_s=period))
     samples = int(math.floor((schedule.end_s + offset - 1e-9) / period))
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')   # plant_sim warns once if the true plant saturates

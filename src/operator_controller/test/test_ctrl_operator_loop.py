@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C): operators, composition, anti-windup,
-feed-forward calibration, and the linearised-PI baseline.
+"""The default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C) and the linearised-PI baseline.
+
+Operators, composition, anti-windup, feed-forward calibration.
 """
 
 import math
@@ -64,13 +65,14 @@ def _recorded_inputs():
 
 
 def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
-    """u_k = B^-1(C(e~)_k - A(y_k)) with C = B(p_dead + F(r) + kp e~ + ki T sum e~),
-    e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
-    prefiltered Z(r): rebuilt here.
+    """Rebuild u_k = B^-1(C(e~)_k - A(y_k)) from the operators and compare.
+
+    C = B(p_dead + F(r) + kp e~ + ki T sum e~), e~ = M(Z(r)) - Z(y), M = a
+    delay of samples then the first-order lag, F of the prefiltered Z(r).
     """
     params = PARAMS.replace(rest_samples=0)
     ctrl = OperatorLoopController(params)
-    ops, period = ctrl.operators, params.period_s
+    ops, period = ctrl.operators, params.sample_period_s
 
     def z(y):
         return float(ops.d_op(ops.n_inv(min(max(y, 0.0), ops.theta_crit_rad)))) - 2000.0
@@ -89,7 +91,7 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
         model += alpha * (queue.pop(0) - model)
         zf += beta * (zr - zf)
         e = model - z(y)
-        integral += params.tracking_ki_per_s * period * e
+        integral += params.tracking_ki * period * e
         ff = params.feedforward_gain * zf + params.feedforward_offset_pa
         w = ctrl.b_op(2000.0 + ff + params.tracking_kp * e + integral)   # C's output [m^2]
         expected = ctrl.b_inv(w - ctrl.a_op(y))                           # u = B^-1(C - A(y))
@@ -154,7 +156,7 @@ def test_linearised_pi_is_a_pi_on_z_with_a_fixed_feed_forward():
     z1, z0 = ctrl.z_pa(1.0), ctrl.z_pa(0.3)
     e = z1 - z0
     expected = 2000.0 + params.linearised_feedforward_gain * z1 + params.linearised_kp * e + \
-        params.linearised_ki_per_s * params.period_s * e
+        params.linearised_ki * params.sample_period_s * e
     assert ctrl.update(0.3, 1.0) == pytest.approx(expected, rel=1e-12)
     for _ in range(30):
         ctrl.update(1.0, 1.0)
@@ -164,7 +166,7 @@ def test_linearised_pi_is_a_pi_on_z_with_a_fixed_feed_forward():
 @pytest.mark.parametrize('change', [{'feedforward_gain': 0.0}, {'feedforward_gain': 1.2},
                                     {'feedforward_max_gain': 0.9}, {'rest_samples': -1},
                                     {'reference_model_delay_samples': 2.5},
-                                    {'tracking_ki_per_s': -1.0},
+                                    {'tracking_ki': -1.0},
                                     {'feedforward_time_constant_s': -0.1}])
 def test_bad_parameters_raise(change):
     with pytest.raises(ValueError):
@@ -189,17 +191,19 @@ def test_stand_in_design_model_changes_only_z():
 
 
 def test_pi_loop_stability_at_the_corners_of_the_set():
-    """The linearised sampled PI loop (stability.pi_loop_matrix): the default gains are
-    stable at the worst corner of the declared set (largest loop gain, lag, tube delay,
-    extra samples and latency + jitter); four times the integral gain is not.
+    """Check the linearised sampled PI loop (stability.pi_loop_matrix) at the set's corners.
+
+    The default gains are stable at the worst corner of the declared set
+    (largest loop gain, lag, tube delay, extra samples and latency + jitter);
+    four times the integral gain is not.
     """
     from operator_controller.stability import LagModel, pi_loop_spectral_radius
     p = ControllerParameters()
     worst = LagModel(0.15, 0.03, 15.0, 1.0)
-    rho = pi_loop_spectral_radius(p.tracking_kp, p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
+    rho = pi_loop_spectral_radius(p.tracking_kp, p.tracking_ki, 0.1, 1 / 0.6, worst,
                                   0.024, 3)
     assert rho < 1.0
-    assert pi_loop_spectral_radius(p.tracking_kp, 4 * p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
+    assert pi_loop_spectral_radius(p.tracking_kp, 4 * p.tracking_ki, 0.1, 1 / 0.6, worst,
                                    0.024, 3) > 1.0
     # A pure integrator on a static plant: y_{k+1} = k x_k, so the pole is 1 - ki T k; one
     # extra sample late: z^2 - z + ki T k = 0.
