@@ -44,7 +44,7 @@ import numpy as np
 from actuator_bags import bag_export
 from actuator_bags.bag_export import export_csv, held, relative_name  # noqa: F401 - API
 from actuator_bags.bag_format import BagError
-from actuator_ros_utils.topics import PRESSURE_MEASURED, PRESSURE_OUT
+from actuator_ros_utils.topics import IMAGE, PRESSURE_MEASURED, PRESSURE_OUT
 
 ANGLE_TRUE = 'plant/angle_true'
 ANGLE_EST = 'actuator/angle'
@@ -64,33 +64,29 @@ RunSignals = bag_export.Signals
 
 
 def load_signals(bag_dir, name: str | None = None, namespace: str = '') -> RunSignals:
-    """Read every Float64 topic of a bag into arrays; time 0 at the step (see module doc).
+    """Read a run's bag in one pass: every Float64 topic and the camera frames' stamps.
 
-    namespace: the experiment's namespace; topic names are kept relative to it.
+    Time 0 is at the step (see the module doc); the frames' header stamps are
+    `image_stamps_s`'s. namespace: the experiment's namespace; topic names are kept
+    relative to it.
     """
     try:
         return bag_export.load_signals(bag_dir, name, t0_topics=(ANGLE_REF, PRESSURE_CMD),
-                                       types=(FLOAT64,), namespace=namespace)
+                                       types=(FLOAT64,), namespace=namespace,
+                                       header_topics=(IMAGE,))
     except bag_export.NothingToExport as exc:
         raise BagError(f'{bag_dir} has no Float64 messages to analyse') from exc
 
 
-def image_stamps_s(bag_dir, signals: RunSignals, namespace: str = ''):
-    """Header stamps [s since signals' t0] of the recorded camera frames, or None without any.
+def image_stamps_s(signals: RunSignals):
+    """Return the header stamps [s since t0] of the recorded camera frames, or None.
 
     The stamp is the frame's exposure (the plant renders the state of that
     instant); a bag records the frames it was told to keep (image decimation).
+    None when the bag has no frame.
     """
-    from actuator_bags.bag_reader import bag_summary, decoded_messages
-    from actuator_ros_utils.topics import IMAGE
-    topic = '/' + '/'.join(p for p in (namespace.strip('/'), IMAGE) if p)
-    if topic not in {t.name for t in bag_summary(bag_dir).topics}:
-        return None
-    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-              for _t, _s, m in decoded_messages(bag_dir, topics={topic})]
-    if not stamps:
-        return None
-    return (np.asarray(stamps, dtype=np.int64) - signals.t0_ns) * 1e-9
+    stamps = signals.stamps_s.get(IMAGE)
+    return stamps if stamps is not None and stamps.size else None
 
 
 def metric_signals(signals: RunSignals) -> dict:
@@ -128,8 +124,10 @@ def run_metrics(signals: RunSignals, reference_rad: float | None = None):
 
 
 def pressure_at(signals: RunSignals, topic: str, t) -> np.ndarray:
-    """`topic` held at the samples t [s] (0 before its first message), raised to the largest
-    value in (t[i-1], t[i]]: a command issued between two camera samples counts for the peak.
+    """Return `topic` held at the samples t [s] (0 before its first message), raised to peaks.
+
+    Each sample is raised to the largest value in (t[i-1], t[i]]: a command
+    issued between two camera samples counts for the peak.
     """
     return np.maximum(held(signals, topic, t, before=0.0), _peak_between(signals, topic, t))
 
@@ -178,7 +176,7 @@ def nearest_angle_errors(estimates_rad, known_rad) -> np.ndarray:
 
 
 def lipschitz_series(signals: RunSignals, controller_values: dict):
-    """(time_s, running estimate) of ||A(N + dN) - A N||_Lip (eq. 15) from the records, or None.
+    """Return (time_s, running estimate) of ||A(N + dN) - A N||_Lip (eq. 15), or None.
 
     Uses operator_controller.robust.lipschitz_from_signals on the regulator
     pressure (plant/pressure, or on a bench the measured pressure, else what
@@ -190,7 +188,7 @@ def lipschitz_series(signals: RunSignals, controller_values: dict):
     mapping (operator_controller.node_parameters.build_parameters, with the
     actuator override rule of actuator_model.overrides), so the analysis and
     the node never disagree on precedence or defaults. The operators are
-    those that RAN: for the modes with A = 0 (operator, inverse_adaptive)
+    those that RAN: for the default mode (operator, A = 0)
     A(N + dN) - A N is identically 0, and so is the series (eq. 15 holds for
     every dN; their stability argument is C's, docs/controller.md). None for
     the PI baselines (no A operator) and if the values are invalid. A value
@@ -212,12 +210,12 @@ def lipschitz_series(signals: RunSignals, controller_values: dict):
     pressure_topic = next((t for t in APPLIED_PRESSURES if signals.has(t)), None)
     if not (signals.has(angle_topic) and pressure_topic):
         return None
-    if params.mode in ('operator', 'inverse_adaptive'):   # A = 0
+    if params.mode == 'operator':   # A = 0
         t = signals.get(angle_topic)[0]
         t = t[t >= 0.0]
         return (t, np.zeros_like(t)) if t.size else None
-    k = params.k_m2_per_pa
-    if k is None:
+    k = params.K
+    if k == 0.0:   # scheduled
         reference = (float(np.max(signals.get(ANGLE_REF)[1])) if signals.has(ANGLE_REF)
                      else float(controller_values.get('reference', 0.0)))
         k = params.k_ratio * deadbeat_k_m2_per_pa(params.actuator, reference)
@@ -300,7 +298,7 @@ def plot_runs(runs: list, path, title: str = '', lipschitz: dict | None = None) 
 
 
 def _changes(values) -> np.ndarray:
-    """The values where they change (the levels of a reference, in order)."""
+    """Return the values where they change (the levels of a reference, in order)."""
     values = np.asarray(values)
     return values[np.concatenate(([True], values[1:] != values[:-1]))] if values.size else values
 

@@ -37,9 +37,8 @@ Readiness is judged on what this node can observe, not on timing:
   nothing or hold 0 Pa); an ERROR during the run stops it;
 - in simulation, the plant reports on /diagnostics that commands reached
   it (its `commands` count): the runner receiving the controller's commands
-  does not mean the plant does (its subscription was seen to match 2.6 s
-  after the runner's at a 30 Hz camera, and the first step then started
-  from 0 Pa instead of the controller's 2 kPa: 36 % overshoot).
+  does not mean the plant does: its subscription can match seconds later,
+  and the first step would then start from 0 Pa (docs/experiments.md).
 """
 
 from __future__ import annotations
@@ -60,7 +59,7 @@ def crosstalk(publishers: dict) -> list:
 
 
 def status_owner(status_name: str, namespace: str, watched) -> str | None:
-    """The watched node a /diagnostics status belongs to, or None.
+    """Return the watched node a /diagnostics status belongs to, or None.
 
     DiagnosticsPublisher names a status `<fully qualified node name>: <task>`
     ('/rig/regulator: regulator'), so nodes of other namespaces never match.
@@ -128,7 +127,7 @@ class RunnerNode:
                 self.reported[owner] = {kv.key: kv.value for kv in status.values}
 
     def reported_number(self, node: str, key: str) -> float:
-        """The number `key` of the node's latest /diagnostics status (NaN if not reported)."""
+        """Return the number `key` of the node's latest /diagnostics status (NaN: not reported)."""
         try:
             return float(self.reported.get(node, {})[key])
         except (KeyError, ValueError):

@@ -21,7 +21,7 @@ published), max, 1, 0.5 rad, 4 s each (the default needs up to 2.47 s here).
 Bounds: what the default loop measurably does on this staircase headless
 (1 s at rest first, latency 9-25 ms, noise seeds 0 and 3: worst step 2.47 s,
 overshoot 0.3 %, sse 0.009 rad; docs/controller.md section 0: the robust design is slower on
-the rig than the 1.0 s the issue asks) plus three camera periods of settling,
+the rig than the 1.0 s the main job asks) plus three camera periods of settling,
 5 % overshoot and 0.02 rad, which a loaded machine does not break. DDS against
 headless: the twin runs with the latency, estimator noise and camera phase
 measured in the run, so the settling times agree within a few camera periods
@@ -62,9 +62,10 @@ PERIOD_S = 0.1
 
 
 def arrival_jitter_s(signals, frame_stamps_s) -> float:
-    """How much later than its median a true-angle sample reached the recorder, the longest
-    such delay [s]: each frame's stamp against the first true angle recorded after it (the
-    plant publishes both in the same tick).
+    """Return how much later than its median a true-angle sample reached the recorder [s].
+
+    The longest such delay: each frame's stamp against the first true angle recorded after
+    it (the plant publishes both in the same tick).
     """
     import numpy as np
     t_true = signals.get(analysis.ANGLE_TRUE)[0]
@@ -77,8 +78,10 @@ def arrival_jitter_s(signals, frame_stamps_s) -> float:
 
 
 def timer_jitter_s(frame_stamps_s) -> float:
-    """How late the plant's frame timer ticked in this run, the spread of the frame stamps
-    about their 0.1 s grid [s]: the scheduling delay any process of this run could see.
+    """Return how late the plant's frame timer ticked in this run [s].
+
+    The spread of the frame stamps about their 0.1 s grid: the scheduling delay any process
+    of this run could see.
     """
     import numpy as np
     stamps = np.sort(np.asarray(frame_stamps_s, dtype=float))
@@ -118,7 +121,9 @@ def staircase_run(tmp_path_factory):
 
 @pytest.mark.process
 def test_the_run_leaves_a_complete_record_from_a_domain_of_its_own(staircase_run):
-    """The runner's own domain (not the session's), nothing left in the temp directory, the
+    """The run leaves a complete record from a domain of its own.
+
+    The runner's own domain (not the session's), nothing left in the temp directory, the
     six topics recorded (frames decimated), the files next to the bag, the table printed.
     """
     import os
@@ -155,7 +160,7 @@ def test_the_runner_never_publishes_a_level_out_of_reach(staircase_run):
     # Every step within a few ms of its planned time after the first: no drift. On a loaded
     # machine the runner's timer and the recorder's delivery are late by what this run's
     # own frames show.
-    stamps = analysis.image_stamps_s(bag, signals)
+    stamps = analysis.image_stamps_s(signals)
     allowed_s = 0.05 + timer_jitter_s(stamps) + arrival_jitter_s(signals, stamps)
     for got, want in zip(schedule.step_times_s, plan.schedule.step_times_s):
         assert abs(got - want) < allowed_s, (got, want, allowed_s)
@@ -179,7 +184,7 @@ def test_every_step_settles_over_dds_within_a_bound_noise_cannot_break(staircase
 @pytest.mark.process
 def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
     _result, bag, params, plan, signals, schedule, steps = staircase_run
-    stamps = analysis.image_stamps_s(bag, signals)
+    stamps = analysis.image_stamps_s(signals)
     timing = sa.loop_timing(signals, PERIOD_S, stamps)
     assert timing.latency_source == 'image stamps'
     assert 0.0 < timing.latency_s < PERIOD_S and timing.noise_std_rad < 0.02

@@ -14,7 +14,7 @@
 
 """Staircase reference across the range and its per-step metrics (pure, no ROS).
 
-Issue 12's scenario: the reference steps through levels up and down, e.g.
+The main job's scenario: the reference steps through levels up and down, e.g.
 0.5, 1, 2, 3, 4, the reachable maximum, 2.5, 0.5 rad, holding each for
 dwell_s. The same functions serve the headless loop (plant_sim.closed_loop)
 and recorded runs (bags): they take plain time arrays, the measured or true
@@ -50,7 +50,7 @@ from .closed_loop import DEFAULT_COMMAND_LATENCY_S, ClosedLoopResult, run_closed
 from .dynamics import PlantSimulator
 from .metrics import step_metrics
 
-#: Levels of issue 12's staircase; None stands for the reachable maximum.
+#: Levels of the main job's staircase; None stands for the reachable maximum.
 STAIRCASE_LEVELS_RAD = (0.5, 1.0, 2.0, 3.0, 4.0, None, 2.5, 0.5)
 #: Settling band: max(BAND_FRACTION |step|, MIN_BAND_RAD).
 BAND_FRACTION = 0.02
@@ -79,7 +79,7 @@ class Schedule:
             raise ValueError(f'end_s ({self.end_s!r}) must be after the last step time')
 
     def reference_rad(self, time_s):
-        """The reference at time_s [s] (float or array): initial_rad before the first step."""
+        """Return the reference at time_s [s] (a float or array), initial_rad before any step."""
         t = np.asarray(time_s, dtype=float)
         idx = np.searchsorted(np.asarray(self.step_times_s, dtype=float), t, side='right') - 1
         table = np.asarray((self.initial_rad, *self.levels_rad), dtype=float)
@@ -93,7 +93,7 @@ class Schedule:
         return self.end_s
 
     def steps(self):
-        """[(start_s, end_s, from_rad, to_rad)] of every step, in order."""
+        """Return [(start_s, end_s, from_rad, to_rad)] of every step, in order."""
         ends = (*self.step_times_s[1:], self.end_s)
         froms = (self.initial_rad, *self.levels_rad[:-1])
         return list(zip(self.step_times_s, ends, froms, self.levels_rad))
@@ -102,7 +102,7 @@ class Schedule:
 def staircase(max_reachable_rad: float, dwell_s: float = 3.0,
               levels: Sequence[Optional[float]] = STAIRCASE_LEVELS_RAD,
               start_s: float = 0.0, initial_rad: float = 0.0) -> Schedule:
-    """Issue 12's staircase: `levels` (None -> max_reachable_rad) each held dwell_s [s].
+    """Return the staircase of `levels` (None -> max_reachable_rad), each held dwell_s [s].
 
     Levels above max_reachable_rad stay in the schedule (the table marks them
     unreachable); the first step is at start_s, the schedule ends after the
@@ -171,13 +171,14 @@ def step_table(time_s, angle_rad, schedule: Schedule, pressure_pa=None,
 
 
 def counted_steps(results: Sequence[StepResult]) -> list:
-    """The steps acceptance counts: reachable, and a real step (the level changed)."""
+    """Return the steps acceptance counts: reachable, and a real step (the level changed)."""
     return [r for r in results if r.reachable and r.to_rad != r.from_rad]
 
 
 def worst_step(results: Sequence[StepResult]):
-    """(worst settling time [s], worst overshoot fraction, worst steady-state error [rad])
-    over counted_steps (a step without a settling time counts as never settled: inf).
+    """Return the worst settling time [s], overshoot fraction and steady-state error [rad].
+
+    Over counted_steps; a step without a settling time counts as never settled (inf).
     """
     chosen = counted_steps(results)
     if not chosen:
