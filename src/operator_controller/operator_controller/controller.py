@@ -53,11 +53,18 @@ def state_values(controller) -> dict:
 
 
 def make_controller(params: ControllerParameters):
-    """Return the controller of params.mode (parameters.MODES)."""
+    """Return the controller of params.mode (parameters.MODES but 'grasp').
+
+    Mode 'grasp' needs the grasp's own values as well: grasp.make_grasp_loop
+    builds it (ValueError here).
+    """
     if params.mode == 'operator':
         return OperatorLoopController(params)
     if params.mode == 'linearised_pi':
         return LinearisedPI(params)
     if params.mode == 'paper_loop':
         return PaperLoopController(params)
-    return BaselinePI(params)
+    if params.mode == 'pi':
+        return BaselinePI(params)
+    raise ValueError(f'mode {params.mode!r} is not built by make_controller (grasp: '
+                     'operator_controller.grasp.make_grasp_loop)')

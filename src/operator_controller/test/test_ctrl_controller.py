@@ -29,10 +29,13 @@ OP = ControllerParameters(actuator=DEAD)
 def test_the_factory_builds_the_law_of_each_mode():
     kinds = {'operator': OperatorLoopController, 'paper_loop': PaperLoopController,
              'pi': BaselinePI, 'linearised_pi': LinearisedPI}
-    assert set(kinds) == set(MODES)
+    assert set(kinds) | {'grasp'} == set(MODES)
     for mode, kind in kinds.items():
         ctrl = make_controller(OP.replace(mode=mode))
         assert type(ctrl) is kind and ctrl.params.mode == mode
+    # grasp needs the node's grasp.* values too: operator_controller.grasp builds it
+    with pytest.raises(ValueError, match='make_grasp_loop'):
+        make_controller(OP.replace(mode='grasp'))
 
 
 def test_reference_refusal_gives_the_reachable_maximum():
