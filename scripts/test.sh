@@ -2,6 +2,10 @@
 # Sets up the workspace if needed, then runs every test (pure, node, process level).
 #   bash scripts/test.sh [pytest args]         every test
 #   bash scripts/test.sh --fast [pytest args]  the fast lane: no process, no DDS (-m "not process")
+# Both run on two pytest-xdist workers (one per core), each with its own ROS domain
+# (conftest.py reserves one per process); a test module stays on one worker, so the
+# module-scoped runs it shares are made once. TEST_WORKERS=N sets the number of workers
+# (0: one process, no xdist); `-n`/`-p no:xdist` among the arguments take precedence.
 set -euo pipefail
 top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$top"
@@ -13,4 +17,13 @@ fi
 bash scripts/setup.sh
 # shellcheck disable=SC1091
 source scripts/env.sh
-exec python -m pytest "${lane[@]}" "$@"
+workers=("-n" "${TEST_WORKERS:-2}" "--dist" "loadscope")
+for arg in "$@"; do
+  case "$arg" in
+    -n|-n*|--numprocesses|--numprocesses=*|no:xdist|--pdb|--trace) workers=() ;;
+  esac
+done
+if [ "${TEST_WORKERS:-2}" = "0" ]; then
+  workers=()
+fi
+exec python -m pytest "${workers[@]}" "${lane[@]}" "$@"

@@ -44,7 +44,7 @@ def test_fast_dds_files_are_grouped_by_what_they_belong_to():
 
 @pytest.fixture
 def shm_dir():
-    """A private directory on /dev/shm (tmpfs, like Fast DDS's files); removed afterwards."""
+    """Yield a private directory on /dev/shm (tmpfs, like Fast DDS's files), removed after."""
     import shutil
     import tempfile
     path = tempfile.mkdtemp(prefix='actuator_cleanup_test_', dir='/dev/shm')
@@ -114,15 +114,32 @@ PARTICIPANT = ('import rclpy, time\n'
                '    rclpy.try_shutdown()\n')
 
 
-def own_segments(pid, pattern=r'^fastrtps_[0-9a-z]{16}_el$'):
-    """Fast DDS segments whose _el lock the process holds (/proc/locks names the pid)."""
+def locked_inodes(pid=None) -> set:
+    """Inodes that a lock of `pid` (None: of any process) covers, from /proc/locks."""
     inodes = set()
     for line in open('/proc/locks').read().splitlines():
         fields = line.split()
-        if '->' not in fields and len(fields) > 5 and fields[4] == str(pid):
+        if '->' not in fields and len(fields) > 5 and (pid is None or fields[4] == str(pid)):
             inodes.add(int(fields[5].split(':')[2]))
-    return sorted(p.name[:-3] for p in cleanup.SHM_DIR.iterdir()
-                  if re.match(pattern, p.name) and p.stat().st_ino in inodes)
+    return inodes
+
+
+def locked_files(pid=None, pattern=r'^fastrtps_(port\d+|[0-9a-z]{16})_el$') -> dict:
+    """Fast DDS files whose _el lock `pid` (None: any process) holds: name -> inode of the lock."""
+    inodes = locked_inodes(pid)
+    found = {}
+    for p in cleanup.SHM_DIR.iterdir():
+        try:
+            if re.match(pattern, p.name) and p.stat().st_ino in inodes:
+                found[p.name[:-3]] = p.stat().st_ino
+        except FileNotFoundError:       # another participant on this host removed it
+            pass
+    return found
+
+
+def own_segments(pid, pattern=r'^fastrtps_[0-9a-z]{16}_el$'):
+    """Fast DDS segments whose _el lock the process holds (/proc/locks names the pid)."""
+    return sorted(locked_files(pid, pattern))
 
 
 def own_ports(pid):
@@ -141,7 +158,7 @@ def test_kill_9_a_participant_then_clean_removes_its_segment_only():
         dead_segments, living_segments = own_segments(victim.pid), own_segments(survivor.pid)
         dead_ports = own_ports(victim.pid)
         assert dead_segments and living_segments    # one per SHM transport of the participant
-        living_files = held_files() & {p.name for p in cleanup.SHM_DIR.iterdir()}
+        locked_before = locked_files()
         victim.send_signal(signal.SIGKILL)
         victim.wait(timeout=10)
         assert all((cleanup.SHM_DIR / s).exists() for s in dead_segments)  # SIGKILL left them
@@ -149,22 +166,27 @@ def test_kill_9_a_participant_then_clean_removes_its_segment_only():
         report = clean_shm()
         took_s = time.perf_counter() - start
         for name in dead_segments:
-            assert {name, name + '_el'} <= set(report.removed)
-            assert not (cleanup.SHM_DIR / name).exists()
+            # Removed by this clean, or by a concurrent one that came first (a runner
+            # started by another test or session on this host: the same cleaner).
+            assert not (cleanup.SHM_DIR / name).exists(), (name, report.removed)
+            assert not (cleanup.SHM_DIR / (name + '_el')).exists(), (name, report.removed)
         for name in living_segments:
             assert (cleanup.SHM_DIR / name).exists()
             assert (cleanup.SHM_DIR / (name + '_el')).exists()
-        # Whatever else a living process uses stays (the survivor may still map the dead
-        # one's segments until its Fast DDS watchdog lets go of them: those go, as Fast DDS
-        # itself removes them).
+        # Whatever a living participant locks stays: every file whose _el lock was held
+        # before the kill and still is after the clean (by the same inode: a removed file
+        # keeps its lock), the survivor's and those of other runs on this host. A segment
+        # that is only mapped goes once its owner's lock is free (the survivor may still map
+        # the dead one's, or another run's survivor a dead participant's, until its Fast DDS
+        # watchdog lets go of them, as Fast DDS itself removes them).
         # (Asked of the report, not of the directory: other runs on this host start and
         # stop participants meanwhile, and those remove their own files.)
-        # Likewise the dead one's port files, which the survivor opens while it still sends
-        # to that port: the cleaner may see them unheld between two sends (CI saw it once).
-        dead_files = {f for s in dead_segments for f in (s, s + '_el')} | {
-            f for p in dead_ports for f in (p, p + '_el', f'sem.{p}_mutex')}
-        kept = (living_files & held_files()) - dead_files
-        assert kept and not kept & set(report.removed), kept & set(report.removed)
+        locked_now = locked_inodes()
+        kept = {name for name, inode in locked_before.items() if inode in locked_now} \
+            - set(dead_segments) - set(dead_ports)
+        kept_files = {f for name in kept for f in (name, name + '_el', f'sem.{name}_mutex')}
+        assert set(living_segments) <= kept, (living_segments, kept)
+        assert not kept_files & set(report.removed), kept_files & set(report.removed)
         assert survivor.poll() is None
         assert took_s < 10.0                    # a /proc scan; generous for a loaded machine
     finally:
