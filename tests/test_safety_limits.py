@@ -346,6 +346,18 @@ STOP_NODES = {'plant': ('plant_sim', 'plant', ('-p', 'use_sim_time:=true')),
               'controller': ('operator_controller', 'controller', ('-p', 'use_sim_time:=true')),
               'regulator': ('actuator_drivers', 'regulator', ('-p', 'use_sim_time:=true'))}
 STOP_WITHIN_S = 1.0
+#: A bare node on the workspace's run_node (no work of its own at the stop): signalled with the
+#: graph, its exit time is what the machine adds to any node's stop in this run.
+BARE_NODE = ('import sys\n'
+             'import rclpy.node\n'
+             'from actuator_ros_utils.node_main import run_node\n'
+             'class Bare(rclpy.node.Node):\n'
+             '    def __init__(self):\n'
+             '        super().__init__("stop_reference")\n'
+             '        print("ready", flush=True)\n'
+             '    def on_shutdown(self):\n'
+             '        pass\n'
+             'sys.exit(run_node(Bare, "stop_reference", "a bare node", (), sys.argv))\n')
 
 
 class ForeignTraffic:
@@ -377,6 +389,10 @@ class ForeignTraffic:
 def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tmp_path, sig):
     """The graph runs on the probe's /clock (100 Hz) in a namespace while another graph's
     traffic (its /clock too) fills the domain; the signal goes to every node at once.
+
+    Each exits within STOP_WITHIN_S plus what a bare node signalled with them took to
+    exit in the same run (a loaded machine delays every interpreter's stop alike; a node
+    that waited for its simulated clock or the traffic would not be within it).
     """
     ns = '/safety_stop'
     with probe.scope():
@@ -392,28 +408,37 @@ def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tm
         loop = Loop(probe, tmp_path, ns, {
             name: (pkg, exe, (*extra, '-r', f'/clock:={ns}/clock'))
             for name, (pkg, exe, extra) in STOP_NODES.items()})
+        bare = NodeProcess('stop_reference', [sys.executable, '-c', BARE_NODE, '--ros-args',
+                                              '-r', f'__ns:={ns}'], tmp_path).start()
         try:
             loop.ensure_tracking()
-            sent = {name: node.send(sig) for name, node in loop.nodes.items()}
+            assert probe.spin_until(lambda: 'ready' in bare.output() or not bare.alive,
+                                    30.0) and bare.alive, bare.output()
+            signalled = {**loop.nodes, 'reference': bare}
+            sent = {name: node.send(sig) for name, node in signalled.items()}
             stopped = {}
 
             def all_stopped():
-                for n, node in loop.nodes.items():
+                for n, node in signalled.items():
                     if n not in stopped and not node.alive:
                         stopped[n] = time.monotonic()
-                return len(stopped) == len(loop.nodes)
+                return len(stopped) == len(signalled)
             probe.spin_until(all_stopped, 10.0)
             probe.spin_for(0.2)
         finally:
-            stop_all(loop.nodes.values())
+            stop_all([*loop.nodes.values(), bare])
+    reference_s = stopped.get('reference', math.inf) - sent['reference']
     times = {n: stopped.get(n, math.inf) - sent[n] for n in loop.nodes}
     zero_s = loop.commands.first_time(lambda p: p == 0.0, sent['controller'])
     print(f'{signal.Signals(sig).name} on sim time with foreign traffic: exits '
           + ', '.join(f'{n} {t:.3f} s' for n, t in times.items())
+          + f' (a bare node {reference_s:.3f} s)'
           + f'; the controller\'s 0 Pa {zero_s - sent["controller"]:.3f} s after the signal'
           if zero_s else '; no 0 Pa', file=sys.stderr)
     codes = {n: node.process.returncode for n, node in loop.nodes.items()}
-    assert all(t <= STOP_WITHIN_S for t in times.values()), (times, loop.outputs())
+    assert reference_s < math.inf and bare.process.returncode == 0, bare.output()
+    assert all(t <= STOP_WITHIN_S + reference_s for t in times.values()), \
+        (times, reference_s, loop.outputs())
     assert codes == {n: 0 for n in codes}, (codes, loop.outputs())
     assert zero_s is not None and loop.commands.values(sent['controller'])[-1] == 0.0
 

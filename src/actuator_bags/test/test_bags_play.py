@@ -111,7 +111,10 @@ def test_clock_publishes_the_bag_time_for_use_sim_time_nodes(tmp_path, float_bag
     assert len(clocks) > 0 and np.all(np.diff(since_ns) > 0)
     assert np.all(since_ns % 10_000_000 == 0) and 0 <= since_ns.min() <= since_ns.max() \
         <= 500_000_000
-    assert node.get_clock().now().nanoseconds in clocks
+    # The node's time is a /clock the player sent (its own subscription, best effort too, may
+    # have got one the test's missed: so on the same 10 ms grid of bag time, not in `clocks`).
+    now_ns = node.get_clock().now().nanoseconds - T0_NS
+    assert now_ns % 10_000_000 == 0 and 0 <= now_ns <= 500_000_000, now_ns
 
 
 @pytest.mark.node

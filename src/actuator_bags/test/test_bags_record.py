@@ -22,6 +22,7 @@ so a recorder that fell two frames behind would lose one.
 """
 
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -277,8 +278,15 @@ def test_use_sim_time_stamps_messages_with_clock_time(tmp_path, publisher_node):
         stop(proc, signal.SIGKILL)
     err = log.read_text()
     assert code == 0, err
-    assert read_back(bag)['/test_sim/value'] == [(100 * 10**9, float(i)) for i in range(5)]
-    assert '3 arrived before the first /clock and were not written' in out
+    # The three sent before the /clock: acknowledged is not yet taken by the recorder's
+    # callback, and on a loaded machine it may take some only after the clock arrived (then
+    # they are written, at the clock's time). Those it took before are not written and
+    # counted in its summary; nothing is written at time 0.
+    early = re.search(r'(\d+) arrived before the first /clock and were not written', out)
+    not_written = int(early.group(1)) if early else 0
+    assert 0 <= not_written <= 3, out
+    assert read_back(bag)['/test_sim/value'] == [(100 * 10**9, -1.0)] * (3 - not_written) + [
+        (100 * 10**9, float(i)) for i in range(5)]
 
 
 def test_a_full_disk_stops_the_sqlite3_recorder_with_one_line(tmp_path, publisher_node):

@@ -16,6 +16,7 @@
 
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -98,7 +99,11 @@ def test_stop_escalates_sigint_sigterm_sigkill(tmp_path, ignore, stopped_by):
             + 'print("ready", flush=True)\ntime.sleep(60)\n')
     proc = ManagedProcess('sleeper', [sys.executable, '-c', code], None, tmp_path / 'log')
     assert wait_for_output(proc, 'ready', 20.0)
-    exit_code = proc.stop(sigint_timeout_s=1.0, sigterm_timeout_s=1.0, sigkill_timeout_s=5.0)
+    # A stage the sleeper ignores waits 1 s; the one that stops it has a loaded machine's
+    # bound (Python's exit on SIGINT took over 1 s beside two busy processes).
+    timeouts = {s: 1.0 if s in ignore else 20.0 for s in ('SIGINT', 'SIGTERM')}
+    exit_code = proc.stop(sigint_timeout_s=timeouts['SIGINT'],
+                          sigterm_timeout_s=timeouts['SIGTERM'], sigkill_timeout_s=20.0)
     assert proc.stopped_by == stopped_by and exit_code is not None and not proc.running()
 
 
@@ -113,7 +118,16 @@ def test_stop_all_runs_each_stage_for_every_process(tmp_path):
              for name in ('polite', 'stubborn')]
     for proc in procs:
         assert wait_for_output(proc, 'ready', 20.0)
-    results = stop_all(procs, sigint_timeout_s=1.0, sigterm_timeout_s=5.0)
+    # The SIGINT stage lasts its whole timeout (the stubborn one ignores it): long enough for
+    # the polite one's exit, which a loaded machine slows, measured now on a third sleeper.
+    reference = ManagedProcess('reference', [sys.executable, '-c', code, 'polite'], None,
+                               tmp_path / 'reference')
+    assert wait_for_output(reference, 'ready', 20.0)
+    start_s = time.monotonic()
+    assert reference.stop(sigint_timeout_s=20.0) is not None
+    assert reference.stopped_by == 'SIGINT'
+    results = stop_all(procs, sigint_timeout_s=1.0 + 5 * (time.monotonic() - start_s),
+                       sigterm_timeout_s=20.0)
     assert results['polite'][1] == 'SIGINT' and results['stubborn'][1] == 'SIGTERM'
     assert all(code is not None for code, _sig in results.values())
     assert not any(p.running() for p in procs)
