@@ -357,7 +357,9 @@ GRACE_S = 5.0
 def test_a_controller_that_never_gets_an_angle_sends_0_pa_once_after_its_grace(probe,
                                                                               tmp_path):
     """No estimator: nothing for startup_grace_s, then one 0 Pa and a warning. Timed from
-    the start of the controller's process (its start-up included). If the probe matched only
+    the start of the controller's process: not before the grace; at the latest the grace
+    after the probe matched its publisher (the node, and its grace, began before that: its
+    start-up, which a loaded machine slows, measured in this run). If the probe matched only
     after the grace (a loaded machine: start-up and discovery), the 0 Pa may have gone out
     unseen: then again, in a namespace of its own, with twice the grace (up to 4 times).
     """
@@ -383,7 +385,7 @@ def test_a_controller_that_never_gets_an_angle_sends_0_pa_once_after_its_grace(p
     print(f'no angle: 0 Pa {first_s:.3f} s after the controller process started (grace '
           f'{grace_s:g} s; the probe matched after {matched_s:.2f} s)', file=sys.stderr)
     assert commands.values() == [0.0]
-    assert grace_s <= first_s <= grace_s + CHECK_PERIOD_S + LOAD_SLACK_S
+    assert grace_s <= first_s <= matched_s + grace_s + CHECK_PERIOD_S + LOAD_SLACK_S
     assert 'is the estimator running' in controller.output()
     assert controller.process.returncode == 0
 
