@@ -21,6 +21,7 @@ message naming the marker.
 
 import os
 import pathlib
+import signal
 import sys
 
 import pytest
@@ -32,6 +33,12 @@ if str(WORKSPACE / 'tests') not in sys.path:
 import testkit  # noqa: E402
 from testkit import wait_for  # noqa: E402,F401  (kept importable from conftest)
 
+# A session started with SIGINT ignored (a background job of a shell without job control,
+# `cmd &` in a script) hands that to every child, and a Python child then installs no
+# KeyboardInterrupt: tests that stop a child with SIGINT would see it ignored. The default
+# handler here makes the children's SIGINT their default again.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 testkit.clean_dead_shm()
 _DOMAIN_ID, _DOMAIN_RESERVATION = testkit.reserve_domain()
 testkit.isolate_dds(os.environ, _DOMAIN_ID)
