@@ -137,7 +137,7 @@ def pytest_sessionfinish(session, exitstatus):
 # ---- fixtures ------------------------------------------------------------------------------
 @pytest.fixture
 def ros_context():
-    """A private, initialised rclpy Context and a SingleThreadedExecutor on it.
+    """Yield a private, initialised rclpy Context and a SingleThreadedExecutor on it.
 
     Yields (context, executor, spin_until) where spin_until(condition,
     timeout_s) spins the executor until condition() holds.
@@ -166,14 +166,16 @@ def ros_context():
 
 @pytest.fixture
 def wait():
-    """The bounded poll `wait_for(condition, timeout_s, spin=None)`."""
+    """Return the bounded poll `wait_for(condition, timeout_s, spin=None)`."""
     return testkit.wait_for
 
 
 @pytest.fixture
 def processes(tmp_path):
-    """testkit.Processes logging into tmp_path: whatever the test starts through it is
-    stopped (SIGINT, SIGTERM, SIGKILL) when the test ends, however it ends.
+    """Yield a testkit.Processes logging into tmp_path.
+
+    Whatever the test starts through it is stopped (SIGINT, SIGTERM, SIGKILL)
+    when the test ends, however it ends.
     """
     group = testkit.Processes(tmp_path)
     try:

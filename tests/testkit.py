@@ -12,8 +12,10 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Test support shared by every test of the workspace: bounded polling, processes that are
-always stopped, a private ROS domain, scratch directories.
+"""Test support shared by every test of the workspace.
+
+Bounded polling, processes that are always stopped, a private ROS domain,
+scratch directories.
 
 Where it lives, and why there: `tests/testkit.py`, a plain module beside the
 workspace-level tests; no package, and nothing outside the tests imports it.
@@ -79,7 +81,7 @@ def wait_for(condition, timeout_s: float, spin=None, period_s: float = 0.01):
 
 
 def spinner(executor, timeout_sec: float = 0.01):
-    """The `spin` argument of wait_for for an rclpy executor."""
+    """Return the `spin` argument of wait_for for an rclpy executor."""
     return lambda: executor.spin_once(timeout_sec=timeout_sec)
 
 
@@ -112,9 +114,11 @@ def reserve_domain():
 
 
 def clean_dead_shm() -> int:
-    """Remove the Fast DDS shared-memory files of dead participants (what every runner
-    start does: actuator_bringup.cleanup, files of living participants are kept), so a
-    session does not start among stale, locked ports; how many files went (0 without it).
+    """Remove the Fast DDS shared-memory files of dead participants; return how many went.
+
+    What every runner start does (actuator_bringup.cleanup, files of living
+    participants are kept), so a session does not start among stale, locked
+    ports; 0 without the workspace.
     """
     try:
         from actuator_bringup.cleanup import clean_shm
@@ -124,8 +128,10 @@ def clean_dead_shm() -> int:
 
 
 def isolate_dds(environ, domain_id: str) -> None:
-    """Put `environ` (os.environ for the session) on `domain_id`, localhost discovery only,
-    with the shared-memory Fast DDS profile that carries camera frames between processes.
+    """Put `environ` (os.environ for the session) on `domain_id`, localhost discovery only.
+
+    With the shared-memory Fast DDS profile that carries camera frames between
+    processes.
     """
     environ['ROS_DOMAIN_ID'] = str(domain_id)
     environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
@@ -145,8 +151,10 @@ def adopt(process):
 
 
 def start(argv, log_path, env=None, name=None):
-    """Start `argv` as the runner starts a node (actuator_bringup.processes.ManagedProcess:
-    own session, output to `log_path`, SIGTERM if this process dies) and register it.
+    """Start `argv` as the runner starts a node, and register it.
+
+    actuator_bringup.processes.ManagedProcess: its own session, output to
+    `log_path`, SIGTERM if this process dies.
     """
     from actuator_bringup.processes import ManagedProcess
     log_path = pathlib.Path(log_path)
@@ -156,16 +164,19 @@ def start(argv, log_path, env=None, name=None):
 
 
 def stop_process(process, timeout_s: float = 10.0, interrupt: bool = False):
-    """Stop a Popen or ManagedProcess: SIGINT (if `interrupt`), SIGTERM, then SIGKILL, each
-    stage waiting up to `timeout_s`. Returns the exit code; safe on one that already ended.
+    """Stop a Popen or ManagedProcess; return its exit code.
+
+    SIGINT (if `interrupt`), SIGTERM, then SIGKILL, each stage waiting up to
+    `timeout_s`; safe on one that already ended.
     """
     return stop_all([process], timeout_s, interrupt)[0]
 
 
 def stop_all(processes, timeout_s: float = 10.0, interrupt: bool = True) -> list:
-    """Stop several at once (each stage goes to all still running, then waits for them):
-    SIGINT first if `interrupt` (Ctrl-C, as a launch sends it), SIGTERM, SIGKILL.
-    Returns their exit codes in order.
+    """Stop several at once; return their exit codes in order.
+
+    Each stage goes to all still running, then waits for them: SIGINT first if
+    `interrupt` (Ctrl-C, as a launch sends it), SIGTERM, SIGKILL.
     """
     from actuator_ros_utils.processes import escalate
     popens = [getattr(p, 'proc', p) for p in processes]
@@ -192,8 +203,10 @@ def reap() -> list:
 
 
 class Processes:
-    """The processes of one test: `start` registers, `stop_all` (the fixture's teardown)
-    stops every one still running, `output` gives each log's tail for an assertion text.
+    """Hold the processes of one test.
+
+    `start` registers, `stop_all` (the fixture's teardown) stops every one
+    still running, `output` gives each log's tail for an assertion text.
     """
 
     def __init__(self, log_dir):
@@ -213,7 +226,7 @@ class Processes:
 
 
 def wait_for_output(proc, text: str, timeout_s: float) -> bool:
-    """True once `text` appears in a ManagedProcess's log (False on timeout or exit)."""
+    """Wait until `text` appears in a ManagedProcess's log (False on timeout or exit)."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         try:
@@ -228,7 +241,7 @@ def wait_for_output(proc, text: str, timeout_s: float) -> bool:
 
 
 def log_tail(path, chars: int = 2000) -> str:
-    """The last `chars` characters of a log file ('' if there is none)."""
+    """Return the last `chars` characters of a log file ('' if there is none)."""
     try:
         return pathlib.Path(path).read_text(errors='replace')[-chars:]
     except OSError:
@@ -237,8 +250,10 @@ def log_tail(path, chars: int = 2000) -> str:
 
 # ---- scratch directories -------------------------------------------------------------------
 def scratch_dir(prefix: str, parent=None) -> pathlib.Path:
-    """A new directory (e.g. under /dev/shm for shared-memory tests); remove with
-    remove_tree. For ordinary files pytest's tmp_path is the place.
+    """Make a new directory (e.g. under /dev/shm for shared-memory tests).
+
+    Remove it with remove_tree. For ordinary files pytest's tmp_path is the
+    place.
     """
     return pathlib.Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
 
@@ -248,6 +263,6 @@ def remove_tree(path) -> None:
 
 
 def copy_tree(source, target) -> pathlib.Path:
-    """A private copy of a data directory (a bag, a workspace file set) a test may change."""
+    """Copy a data directory (a bag, a workspace file set) for a test that may change it."""
     shutil.copytree(source, target, dirs_exist_ok=True)
     return pathlib.Path(target)
