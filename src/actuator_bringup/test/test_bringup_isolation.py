@@ -156,9 +156,13 @@ def test_crosstalk_names_every_topic_with_a_second_publisher():
 
 def test_choose_domain_never_picks_the_domain_it_was_started_on(monkeypatch):
     # The session's own domain, even when nothing of it is up or its reservation is gone.
+    # (The host's participants and reservations do not decide here: other runs on this host
+    # may use 204. Nothing is seen in use, and every domain asked for is granted.)
+    from actuator_bringup import isolation
     monkeypatch.setenv('ROS_DOMAIN_ID', '203')
-    domain, reservation = choose_domain(candidates=([203], [204]), rng=random.Random(1))
-    try:
-        assert domain == 204
-    finally:
-        reservation.release()
+    monkeypatch.setattr(isolation, 'bound_udp_ports', set)
+    monkeypatch.setattr(isolation, 'shm_port_numbers', set)
+    asked = []
+    domain, _reservation = choose_domain(candidates=([203], [204]), rng=random.Random(1),
+                                         reserve=lambda d: asked.append(d) or object())
+    assert domain == 204 and asked == [204]

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Float64
 
@@ -48,7 +49,10 @@ def test_camera_node_replays_a_folder_stamped_bgr8_and_counts_a_broken_file(
     executor.add_node(node)
     helper = node  # one node both publishes and listens: enough for the message contents
     frames = []
-    helper.create_subscription(Image, IMAGE, frames.append, IMAGE_SUB_QOS)
+    # Every frame, as a recorder keeps them (IMAGE_SUB_QOS keeps the newest only: a loaded
+    # machine's late spin would drop one of the three).
+    helper.create_subscription(Image, IMAGE, frames.append,
+                               QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     assert spin_until(lambda: node.driver.ended, 20.0)
     assert spin_until(lambda: len(frames) == 3, 5.0), len(frames)
     assert node.driver.counters.frames == 3 and node.driver.counters.skipped == 1
