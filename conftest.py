@@ -21,6 +21,7 @@ message naming the marker.
 
 import os
 import pathlib
+import signal
 import sys
 
 import pytest
@@ -32,6 +33,12 @@ if str(WORKSPACE / 'tests') not in sys.path:
 import testkit  # noqa: E402
 from testkit import wait_for  # noqa: E402,F401  (kept importable from conftest)
 
+# A session started with SIGINT ignored (a background job of a shell without job control,
+# `cmd &` in a script) hands that to every child, and a Python child then installs no
+# KeyboardInterrupt: tests that stop a child with SIGINT would see it ignored. The default
+# handler here makes the children's SIGINT their default again.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 testkit.clean_dead_shm()
 _DOMAIN_ID, _DOMAIN_RESERVATION = testkit.reserve_domain()
 testkit.isolate_dds(os.environ, _DOMAIN_ID)
@@ -130,7 +137,7 @@ def pytest_sessionfinish(session, exitstatus):
 # ---- fixtures ------------------------------------------------------------------------------
 @pytest.fixture
 def ros_context():
-    """Give a private, initialised rclpy Context and a SingleThreadedExecutor on it.
+    """Yield a private, initialised rclpy Context and a SingleThreadedExecutor on it.
 
     Yields (context, executor, spin_until) where spin_until(condition,
     timeout_s) spins the executor until condition() holds.
@@ -159,16 +166,16 @@ def ros_context():
 
 @pytest.fixture
 def wait():
-    """Give the bounded poll `wait_for(condition, timeout_s, spin=None)`."""
+    """Return the bounded poll `wait_for(condition, timeout_s, spin=None)`."""
     return testkit.wait_for
 
 
 @pytest.fixture
 def processes(tmp_path):
-    """Give a testkit.Processes logging into tmp_path, stopped when the test ends.
+    """Yield a testkit.Processes logging into tmp_path.
 
-    Whatever the test starts through it is stopped (SIGINT, SIGTERM, SIGKILL) when the
-    test ends, however it ends.
+    Whatever the test starts through it is stopped (SIGINT, SIGTERM, SIGKILL)
+    when the test ends, however it ends.
     """
     group = testkit.Processes(tmp_path)
     try:
