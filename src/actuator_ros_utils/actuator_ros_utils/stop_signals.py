@@ -21,8 +21,10 @@ The contract, for every node started by `node_main.run_node`:
   publishes 0 Pa; STOP_LINGER_S later the nodes are destroyed, so that the
   readers can take what on_shutdown published;
 - a main thread that has not begun its stop STOP_GRACE_S after the signal
-  (blocked in C code) is stood in for by the signal thread: on_shutdown(),
-  the linger, the stacks of every thread on stderr, exit 1;
+  and has not run the Python handler either (blocked in C code) is stood in
+  for by the signal thread: on_shutdown(), the linger, the stacks of every
+  thread on stderr, exit 1; one that runs Python (slow, e.g. on a loaded
+  machine, not blocked) gets until STOP_BUSY_GRACE_S before the same;
 - a process still there STOP_DEADLINE_S after the signal is ended by
   faulthandler's C thread (exit 1);
 - after a stop by a signal the process ends as soon as DDS is released
@@ -46,6 +48,8 @@ import rclpy
 #: A main thread that has not begun its stop this long after SIGINT/SIGTERM: the signal
 #: thread stops the nodes itself [s].
 STOP_GRACE_S = 0.3
+#: The same for a main thread that ran the Python handler (not blocked, only slow) [s].
+STOP_BUSY_GRACE_S = 0.7
 #: A process still there this long after SIGINT/SIGTERM is ended by faulthandler [s].
 STOP_DEADLINE_S = 2.0
 #: After on_shutdown, before the node goes [s] (the module docstring says why).
@@ -63,7 +67,8 @@ class StopSignals:
     node cannot stop. The C level of the signal (`signal.set_wakeup_fd`) writes
     a byte at once, so a thread blocked on that byte (no GIL held while it
     waits) sets the stop event and wakes the executor. If the main thread has
-    not begun its stop STOP_GRACE_S later, that thread does the safe stop
+    not begun its stop STOP_GRACE_S later (STOP_BUSY_GRACE_S if it ran the
+    Python handler: it is not blocked, only slow), that thread does the safe stop
     itself: every node's on_shutdown() (the controller's 0 Pa), the linger,
     the stacks of every thread and one line on stderr, exit 1. Last of all, a
     process still there STOP_DEADLINE_S after the signal is ended by
@@ -77,6 +82,7 @@ class StopSignals:
         self.nodes = []
         self.received = None
         self.main_stopping = threading.Event()
+        self.python_ran = threading.Event()   # the main thread ran the Python handler
         self._previous = {}
         self._wakeup = None
         self._read_fd = self._write_fd = None
@@ -95,6 +101,7 @@ class StopSignals:
         threading.Thread(target=self._watch, name='stop-signals', daemon=True).start()
 
     def _handler(self, signum, _frame):
+        self.python_ran.set()
         self._stopping(signum)
 
     def _watch(self) -> None:
@@ -105,8 +112,11 @@ class StopSignals:
         if not data:
             return   # restored: the process goes on without us
         self._stopping(data[0])
-        if not self.main_stopping.wait(STOP_GRACE_S):
-            self._stop_for_the_main_thread()
+        if self.main_stopping.wait(STOP_GRACE_S):
+            return
+        if self.python_ran.is_set() and self.main_stopping.wait(STOP_BUSY_GRACE_S - STOP_GRACE_S):
+            return
+        self._stop_for_the_main_thread()
 
     def _stopping(self, signum) -> None:
         if self.received is None:

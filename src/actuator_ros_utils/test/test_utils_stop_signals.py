@@ -18,6 +18,7 @@ Install off the main thread changes nothing (the signals themselves:
 test_utils_node_main.py).
 """
 
+import os
 import signal
 import threading
 
@@ -100,3 +101,58 @@ def test_a_signal_sets_the_stop_and_wakes_the_executor(monkeypatch):
     signals._stopping(signal.SIGTERM)
     assert stop.is_set() and woken == [True]
     assert signals.received == signal.SIGTERM
+
+
+class ScriptedEvent:
+    """Stand in for main_stopping: each wait returns the next scripted answer."""
+
+    def __init__(self, answers):
+        self.answers = list(answers)
+        self.waits = []
+
+    def wait(self, timeout_s):
+        self.waits.append(timeout_s)
+        return self.answers.pop(0)
+
+
+@pytest.mark.parametrize('python_ran, answers, waits, stands_in', [
+    (False, [False], [stop_signals.STOP_GRACE_S], True),          # blocked in C
+    (False, [True], [stop_signals.STOP_GRACE_S], False),          # stopped in time
+    (True, [False, True],                                         # slow, not blocked
+     [stop_signals.STOP_GRACE_S, stop_signals.STOP_BUSY_GRACE_S - stop_signals.STOP_GRACE_S],
+     False),
+    (True, [False, False],                                        # runs Python, never stops
+     [stop_signals.STOP_GRACE_S, stop_signals.STOP_BUSY_GRACE_S - stop_signals.STOP_GRACE_S],
+     True),
+], ids=['blocked', 'in-time', 'slow', 'stuck-in-python'])
+def test_the_signal_thread_stands_in_only_for_a_main_thread_that_does_not_stop(
+        monkeypatch, python_ran, answers, waits, stands_in):
+    monkeypatch.setattr(stop_signals.faulthandler, 'dump_traceback_later',
+                        lambda *a, **k: None)
+    signals = stop_signals.StopSignals(threading.Event(), 'prog')
+    signals.main_stopping = ScriptedEvent(answers)
+    stood_in = []
+    monkeypatch.setattr(signals, '_stop_for_the_main_thread', lambda: stood_in.append(True))
+    if python_ran:
+        signals.python_ran.set()
+    signals._read_fd, write_fd = os.pipe()
+    try:
+        os.write(write_fd, bytes([signal.SIGINT]))
+        signals._watch()
+    finally:
+        os.close(signals._read_fd)
+        os.close(write_fd)
+    assert signals.stop.is_set() and signals.received == signal.SIGINT
+    assert signals.main_stopping.waits == waits
+    assert stood_in == ([True] if stands_in else [])
+    assert stop_signals.STOP_GRACE_S < stop_signals.STOP_BUSY_GRACE_S \
+        < stop_signals.STOP_DEADLINE_S - stop_signals.STOP_LINGER_S
+
+
+def test_the_python_handler_marks_a_main_thread_that_runs_python(monkeypatch):
+    monkeypatch.setattr(stop_signals.faulthandler, 'dump_traceback_later',
+                        lambda *a, **k: None)
+    signals = stop_signals.StopSignals(threading.Event(), 'prog')
+    assert not signals.python_ran.is_set()
+    signals._handler(signal.SIGTERM, None)
+    assert signals.python_ran.is_set() and signals.stop.is_set()
