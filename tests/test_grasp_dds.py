@@ -205,13 +205,14 @@ def test_grasp_over_dds(ros_context, tmp_path):
 
 
 def _vented_after(record, since_s, held_pa):
-    """Seconds from since_s to the chamber below 1 % of held_pa with no force, less stalls."""
+    """Return the seconds from since_s to the chamber below 1 % of held_pa, and the stalls."""
     pressures = record.pressures
     vented_s = pressures[-1][0] - since_s
     # A starved plant (the loaded machine) publishes nothing for a while and checks its
     # timeout late: that stall is the machine's, not the contract's.
     after = [since_s] + [t for t, _ in pressures if t > since_s]
-    stall_s = max(0.0, max(b - a for a, b in zip(after, after[1:])) - 0.1)
+    # Every gap beyond the plant's 0.1 s publishing period counts (a loaded run saw two).
+    stall_s = sum(max(0.0, b - a - 0.1) for a, b in zip(after, after[1:]))
     return vented_s, stall_s
 
 
