@@ -437,20 +437,31 @@ def test_nothing_outside_the_test_trees_imports_test_code():
 
 #: Files whose docstrings are reworded in other branches; ruff.toml switches D205 and D401
 #: on for everything once they are merged (then this test and the list go).
-DOCSTRINGS_REWORDED_ELSEWHERE = (
-    'src/operator_controller', 'tests/test_grip.py', 'tests/test_grasp_dds.py',
-    'benchmarks/bench_controller.py', 'benchmarks/bench_robustness.py',
-    'benchmarks/bench_robustness_dds.py', 'benchmarks/tune_robust.py',
-    *(f'src/actuator_bringup/actuator_bringup/{name}.py' for name in (
-        'controller_study', 'robust_stability', 'controller_report', 'plant_set',
-        'robustness_map', 'grasp_headless', 'grasp_experiment')))
+#: What an issue-tracker reference looks like (the word, then a number): none in the code.
+ISSUE_REFERENCE = re.compile(r'\bissues?\s+#?\d+', re.IGNORECASE)
+CODE_SUFFIXES = ('.py', '.yaml', '.yml', '.xml', '.cfg', '.sh', '.ini', '.toml', '.json')
 
 
-def test_docstrings_open_with_an_imperative_summary_line():
-    """D205 and D401 (ament_pep257 checks both) hold on every tree already reworded."""
-    excluded = [p for p in DOCSTRINGS_REWORDED_ELSEWHERE if (WORKSPACE / p).exists()]
-    result = subprocess.run(['ruff', 'check', '--no-cache', '--select', 'D205,D401',
-                             '--extend-exclude', ','.join(excluded),
-                             'src', 'tests', 'benchmarks', 'conftest.py'],
-                            cwd=WORKSPACE, capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stdout[-4000:]
+def _code_files():
+    for top in ('src', 'tests', 'benchmarks', 'scripts', '.ci'):
+        for path in sorted((WORKSPACE / top).rglob('*')):
+            if path.is_file() and (path.suffix in CODE_SUFFIXES or top in ('scripts', '.ci')):
+                yield path
+    for name in ('conftest.py', 'pytest.ini', 'ruff.toml', 'colcon.meta'):
+        yield WORKSPACE / name
+
+
+def test_no_code_refers_to_an_issue_number():
+    """Check that code states its contract, not the tracker's history (no "issue N")."""
+    found = [f'{path.relative_to(WORKSPACE)}:{number}: {line.strip()}'
+             for path in _code_files() if path.exists()
+             for number, line in enumerate(path.read_text(errors='replace').split('\n'), 1)
+             if ISSUE_REFERENCE.search(line)]
+    assert not found, '\n'.join(found[:20])
+
+
+def test_the_issue_reference_pattern_finds_references():
+    number = '12'   # not written next to the word, or this file would match
+    assert ISSUE_REFERENCE.search(f'# as issue {number} asked')
+    assert ISSUE_REFERENCE.search(f'Issues #{number}')
+    assert not ISSUE_REFERENCE.search('the issue of a 12 V supply')

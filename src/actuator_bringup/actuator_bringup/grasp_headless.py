@@ -200,7 +200,7 @@ def step_figures(run: GraspRun) -> List[StepFigures]:
 
 
 def released(run: GraspRun) -> bool:
-    """The run ends in angle tracking near the release angle, without force."""
+    """Tell whether the run ends in angle tracking near the release angle, without force."""
     return run.state[-1] == 'track' and run.fine_force_n[-1] == 0.0 and run.angle_rad[-1] < 0.3
 
 

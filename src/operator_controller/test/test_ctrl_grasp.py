@@ -33,8 +33,10 @@ L = NOMINAL.length_m
 
 
 class StaticContact:
-    """Quasi-static plant: the chamber holds the last command; the angle is eq. (10)'s, stopped
-    at theta_c by a rigid object (if any); the force is the balance (G1) at theta_c.
+    """Stand in for a quasi-static plant with a rigid object.
+
+    The chamber holds the last command; the angle is eq. (10)'s, stopped at
+    theta_c by a rigid object (if any); the force is the balance (G1) at theta_c.
     """
 
     def __init__(self, theta_c=2.0):
