@@ -35,17 +35,22 @@ import math
 import time
 
 from operator_controller import ControllerParameters
-from actuator_bringup.plant_set import run_set, summarise
+from actuator_bringup.plant_set import OVERSHOOT_LIMIT, run_set, scheduled_margins, summarise
 from plant_sim.uncertainty import held_out_set, nominal, tuning_set
 
-MODES = ('operator', 'linearised_pi', 'inverse_adaptive', 'pi')
+MODES = ('operator', 'linearised_pi', 'pi')
 RIG_E = (0.8, 1.0, 1.2)
+SECTION = 'robustness on the declared set, headless'
+TARGET_FRACTION = 0.9
+RIG_LIMIT_S = 1.0
 
 
 def margins(kp, ki_per_s, period_s=0.1, latency_s=0.009 + 0.015):
-    """Spectral radius of the linearised sampled PI loop (stability.pi_loop_matrix) at the
-    corners of the declared set: per (extra samples late, loop gain) the worst over the
-    corners of lag, tube delay, bending omega_n and zeta; latency = DDS 9 ms + 15 ms jitter.
+    """Return the spectral radius of the sampled PI loop at the corners of the declared set.
+
+    stability.pi_loop_matrix, linearised: per (extra samples late, loop gain) the worst
+    over the corners of lag, tube delay, bending omega_n and zeta; latency = DDS 9 ms +
+    15 ms jitter.
     """
     import itertools
     from operator_controller.stability import LagModel, pi_loop_spectral_radius
@@ -66,6 +71,62 @@ def _fmt(value):
     return 'never' if not math.isfinite(value) else f'{value:.2f}'
 
 
+def measure(modes=MODES, plants=24, shift=0):
+    """Return {mode: {'tuning': SetSummary, 'held-out': SetSummary, 'rig': [PlantRun]}}."""
+    results = {}
+    for mode in modes:
+        params = ControllerParameters(mode=mode)
+        results[mode] = {}
+        for name, cases in (('tuning', tuning_set(plants)), ('held-out', held_out_set(plants))):
+            cases = [c.replace(late_samples=c.late_samples - shift) for c in cases]
+            results[mode][name] = summarise(run_set(params, cases))
+        results[mode]['rig'] = run_set(params, [nominal().replace(e_factor=e) for e in RIG_E])
+    return results
+
+
+def tables(results) -> str:
+    """Return the set table and the rig table (markdown) of measure()'s results."""
+    lines = ['| mode | set | passed | median worst settling [s] | worst settling [s] | '
+             'median worst overshoot [%] | worst overshoot [%] |',
+             '|---|---|---:|---:|---:|---:|---:|']
+    for mode, sets in results.items():
+        for name in ('tuning', 'held-out'):
+            s = sets[name]
+            lines.append(f'| {mode} | {name} | {s.passed}/{s.plants} ({100 * s.fraction:.0f} %) | '
+                         f'{_fmt(s.median_settling_s)} | {_fmt(s.worst_settling_s)} | '
+                         f'{100 * s.median_overshoot:.1f} | {100 * s.worst_overshoot:.1f} |')
+    lines += ['', '| mode | rig E x0.8 | rig E x1.0 | rig E x1.2 |', '|---|---|---|---|']
+    for mode, sets in results.items():
+        lines.append(f'| {mode} | ' + ' | '.join(
+            f'{_fmt(r.settling_s)} s / {100 * r.overshoot:.1f} %' for r in sets['rig']) + ' |')
+    return '\n'.join(lines)
+
+
+def run(report, plants=24):
+    """Add the headless figures (default vs the baselines, held-out and rig) to `report`."""
+    start = time.monotonic()
+    results = measure(plants=plants)
+    held = results['operator']['held-out']
+    base = results['linearised_pi']['held-out']
+    report.add(SECTION, 'operator (default): held-out plants passing (every step <= 1.5 s, '
+               '<= 5 %)', 100 * held.fraction, '%', target='>= 90 %',
+               met=held.fraction >= TARGET_FRACTION,
+               note=f'{held.passed}/{held.plants} held-out plants (seeds 9000-), strict reading '
+                    'of "late"; `python benchmarks/bench_robustness.py`')
+    report.add(SECTION, 'operator (default): held-out median worst-step settling',
+               held.median_settling_s, 's', baseline='linearised_pi',
+               baseline_value=base.median_settling_s, target="ahead of linearised_pi's",
+               met=held.median_settling_s < base.median_settling_s)
+    for r in results['operator']['rig']:
+        report.add(SECTION, f'operator (default): rig E x{r.case.e_factor:.1f} worst settling',
+                   r.settling_s, 's', target=f'<= {RIG_LIMIT_S:g} s, overshoot <= 5 %',
+                   met=r.settling_s <= RIG_LIMIT_S and r.overshoot <= OVERSHOOT_LIMIT,
+                   note=f'rig E x{r.case.e_factor:.1f}: worst overshoot {100 * r.overshoot:.1f} %')
+    report.text(SECTION, tables(results) + f'\n\n({time.monotonic() - start:.0f} s headless, '
+                '10 Hz, the DDS latency; the same plants as `bench_robustness_dds`\'s first 20 '
+                'held-out ones plus 4)')
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--modes', nargs='+', default=list(MODES))
@@ -76,6 +137,11 @@ def main(argv=None):
                         help='only the PI-loop spectral radius at the corners of the set')
     args = parser.parse_args(argv)
     if args.margins:
+        print('| operator (default, scheduled) | extra samples late | E factor | onset n | '
+              'worst spectral radius |\n|---|---:|---:|---:|---:|')
+        for name, late, e, n, rho in scheduled_margins(ControllerParameters()):
+            print(f'| {name} | {late} | {e:.2f} | {n} | {rho:.3f} |')
+        print('\nunscheduled gains (as before any onset is measured):\n')
         print('| mode | extra samples late | loop gain dZ/ds | worst spectral radius |')
         print('|---|---:|---:|---:|')
         for mode in ('operator', 'linearised_pi'):
@@ -85,25 +151,7 @@ def main(argv=None):
             for late, gain, rho in margins(kp, ki):
                 print(f'| {mode} (kp {kp:g}, ki {ki:g} /s) | {late} | {gain:.2f} | {rho:.3f} |')
         return
-    print('| mode | set | passed | median worst settling [s] | worst settling [s] | '
-          'median worst overshoot [%] | worst overshoot [%] |')
-    print('|---|---|---:|---:|---:|---:|---:|')
-    rig_lines = []
-    for mode in args.modes:
-        params = ControllerParameters(mode=mode)
-        shift = 1 if args.former_reading else 0
-        for name, cases in (('tuning', tuning_set(args.plants)),
-                            ('held-out', held_out_set(args.plants))):
-            cases = [c.replace(late_samples=c.late_samples - shift) for c in cases]
-            s = summarise(run_set(params, cases))
-            print(f'| {mode} | {name} | {s.passed}/{s.plants} ({100 * s.fraction:.0f} %) | '
-                  f'{_fmt(s.median_settling_s)} | {_fmt(s.worst_settling_s)} | '
-                  f'{100 * s.median_overshoot:.1f} | {100 * s.worst_overshoot:.1f} |', flush=True)
-        rig = run_set(params, [nominal().replace(e_factor=e) for e in RIG_E])
-        rig_lines.append(f'| {mode} | ' + ' | '.join(
-            f'{_fmt(r.settling_s)} s / {100 * r.overshoot:.1f} %' for r in rig) + ' |')
-    print('\n| mode | rig E x0.8 | rig E x1.0 | rig E x1.2 |\n|---|---|---|---|')
-    print('\n'.join(rig_lines))
+    print(tables(measure(args.modes, args.plants, 1 if args.former_reading else 0)))
 
 
 if __name__ == '__main__':

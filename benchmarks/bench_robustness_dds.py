@@ -101,45 +101,97 @@ def _fmt(v):
     return 'never' if not math.isfinite(v) else f'{v:.2f}'
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--plants', type=int, default=20)
-    parser.add_argument('--modes', nargs='+', default=['operator', 'linearised_pi'])
-    parser.add_argument('--json', default='/tmp/bench_robustness_dds.json')
-    args = parser.parse_args(argv)
+SECTION = 'robustness on the declared set, over DDS'
+TARGET_FRACTION = 0.9
+RIG_LIMIT_S = 1.0
+
+
+def measure(plants=20, modes=('operator', 'linearised_pi'), json_path=None) -> list:
+    """Return one row per run (held-out plants, then the rig, per mode); rows go to json_path."""
     tmp = Path(tempfile.mkdtemp(prefix='bench_robustness_dds_'))
-    started = time.monotonic()
     rows = []
-    plants = held_out_set(args.plants)
+    held_out = held_out_set(plants)
     rig = [nominal().replace(e_factor=e) for e in (0.8, 1.0, 1.2)]
-    for mode in args.modes:
-        for i, case in enumerate(plants):
+    for mode in modes:
+        for i, case in enumerate(held_out):
             row = run_case(tmp, f'{mode}_held_{i}', case, mode)
             row['set'] = 'held-out'
             rows.append(row)
             print(f"{mode} held-out {i}: {'PASS' if row['passed'] else 'fail'} "
                   f"{_fmt(row['settling_s'])} s / {100 * row['overshoot']:.1f} % "
                   f"({row['wall_s']:.0f} s) {case.label()} {row.get('error', '')}", flush=True)
-            Path(args.json).write_text(json.dumps(rows, indent=1, default=str))
+            if json_path:
+                Path(json_path).write_text(json.dumps(rows, indent=1, default=str))
         for case in rig:
             row = run_case(tmp, f'{mode}_rig_{int(100 * case.e_factor)}', case, mode)
             row['set'] = 'rig'
+            row['e_factor'] = case.e_factor
             rows.append(row)
             print(f"{mode} rig E x{case.e_factor:.1f}: {_fmt(row['settling_s'])} s / "
                   f"{100 * row['overshoot']:.1f} % {row.get('error', '')}", flush=True)
-            Path(args.json).write_text(json.dumps(rows, indent=1, default=str))
-    print('\n| mode | held-out passed | median worst settling [s] | worst overshoot [%] | '
-          'rig E x0.8 / 1.0 / 1.2 |\n|---|---:|---:|---:|---|')
-    for mode in args.modes:
-        held = [r for r in rows if r['mode'] == mode and r['set'] == 'held-out']
-        rigs = [r for r in rows if r['mode'] == mode and r['set'] == 'rig']
-        passed = sum(r['passed'] for r in held)
-        med = statistics.median(r['settling_s'] for r in held)
-        worst_over = max((r['overshoot'] for r in held if not math.isnan(r['overshoot'])),
-                         default=math.nan)
-        print(f'| {mode} | {passed}/{len(held)} ({100 * passed / len(held):.0f} %) | {_fmt(med)} '
-              f'| {100 * worst_over:.1f} | ' + ' / '.join(
-                  f"{_fmt(r['settling_s'])} s, {100 * r['overshoot']:.1f} %" for r in rigs) + ' |')
+            if json_path:
+                Path(json_path).write_text(json.dumps(rows, indent=1, default=str))
+    return rows
+
+
+def summary(rows, mode) -> dict:
+    """Return passed, plants, median worst settling [s], worst overshoot and the rig rows."""
+    held = [r for r in rows if r['mode'] == mode and r['set'] == 'held-out']
+    overs = [r['overshoot'] for r in held if not math.isnan(r['overshoot'])]
+    return {'passed': sum(r['passed'] for r in held), 'plants': len(held),
+            'median_s': statistics.median(r['settling_s'] for r in held),
+            'worst_overshoot': max(overs, default=math.nan),
+            'rig': [r for r in rows if r['mode'] == mode and r['set'] == 'rig']}
+
+
+def table(rows, modes) -> str:
+    """Return the markdown table of the runs."""
+    lines = ['| mode | held-out passed | median worst settling [s] | worst overshoot [%] | '
+             'rig E x0.8 / 1.0 / 1.2 |', '|---|---:|---:|---:|---|']
+    for mode in modes:
+        s = summary(rows, mode)
+        lines.append(f"| {mode} | {s['passed']}/{s['plants']} "
+                     f"({100 * s['passed'] / s['plants']:.0f} %) | {_fmt(s['median_s'])} | "
+                     f"{100 * s['worst_overshoot']:.1f} | " + ' / '.join(
+                         f"{_fmt(r['settling_s'])} s, {100 * r['overshoot']:.1f} %"
+                         for r in s['rig']) + ' |')
+    return '\n'.join(lines)
+
+
+def run(report, plants=20, modes=('operator', 'linearised_pi')):
+    """Add the DDS figures (default vs linearised_pi, held-out and rig) to `report`."""
+    started = time.monotonic()
+    rows = measure(plants, modes, '/tmp/bench_robustness_dds.json')
+    op, base = summary(rows, modes[0]), summary(rows, modes[1])
+    report.add(SECTION, f'{modes[0]} (default): held-out plants passing over DDS (every step '
+               '<= 1.5 s, <= 5 %)', 100 * op['passed'] / op['plants'], '%', target='>= 90 %',
+               met=op['passed'] / op['plants'] >= TARGET_FRACTION,
+               note=f"{op['passed']}/{op['plants']} held-out plants, a fresh controller process "
+                    f"each; {modes[1]}: {base['passed']}/{base['plants']}")
+    report.add(SECTION, f'{modes[0]} (default): held-out median worst-step settling over DDS',
+               op['median_s'], 's', baseline=modes[1], baseline_value=base['median_s'],
+               target=f"ahead of {modes[1]}'s", met=op['median_s'] < base['median_s'])
+    for r in op['rig']:
+        met = r['settling_s'] <= RIG_LIMIT_S and r['overshoot'] <= OVERSHOOT_LIMIT
+        report.add(SECTION, f"{modes[0]} (default): rig E x{r['e_factor']:.1f} worst settling "
+                   'over DDS', r['settling_s'], 's', target=f'<= {RIG_LIMIT_S:g} s, overshoot '
+                   '<= 5 %', met=met,
+                   note=f"rig E x{r['e_factor']:.1f} over DDS: worst overshoot "
+                        f"{100 * r['overshoot']:.1f} %")
+    report.text(SECTION, table(rows, modes) + f'\n\n({(time.monotonic() - started) / 60:.1f} '
+                f'min, {len(rows)} runs; `python benchmarks/bench_robustness_dds.py --plants '
+                f'{plants}`)')
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--plants', type=int, default=20)
+    parser.add_argument('--modes', nargs='+', default=['operator', 'linearised_pi'])
+    parser.add_argument('--json', default='/tmp/bench_robustness_dds.json')
+    args = parser.parse_args(argv)
+    started = time.monotonic()
+    rows = measure(args.plants, args.modes, args.json)
+    print('\n' + table(rows, args.modes))
     print(f'\n({(time.monotonic() - started) / 60:.1f} min, {len(rows)} runs; '
           f'rows in {args.json})')
 

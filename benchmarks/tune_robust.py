@@ -57,7 +57,13 @@ SPACES = {
                  ('reference_model_time_constant_s', 0.0, 0.5, 0.05, False),
                  ('feedforward_time_constant_s', 0.0, 0.5, 0.05, False),
                  ('rest_band_pa', 20.0, 300.0, 40.0, False),
-                 ('rest_samples', 2, 12, 2, True)],
+                 ('rest_samples', 2, 12, 2, True),
+                 ('dead_time_exponent', 0.0, 2.0, 0.25, False),
+                 ('dead_time_kp_exponent', -1.0, 2.0, 0.25, False),
+                 ('reference_model_delay_offset_samples', -1, 3, 1, True),
+                 ('onset_fraction', 0.02, 0.5, 0.05, False),
+                 ('loop_gain_exponent', 0.0, 1.5, 0.25, False),
+                 ('onset_fast_fraction', 0.1, 2.0, 0.25, False)],
     'linearised_pi': [('linearised_kp', 0.0, 1.0, 0.05, False),
                       ('linearised_ki_per_s', 0.05, 6.0, 0.3, False),
                       ('linearised_feedforward_gain', 0.0, 1.0, 0.1, False)],
@@ -88,9 +94,18 @@ def main(argv=None):
     parser.add_argument('--method', choices=('compass', 'de'), default='compass')
     parser.add_argument('--generations', type=int, default=4, help='de: generations')
     parser.add_argument('--popsize', type=int, default=6, help='de: population per dimension')
+    parser.add_argument('--set', nargs='*', default=[], metavar='NAME=VALUE',
+                        help='fixed parameters besides the tuned ones (true/false for flags)')
     args = parser.parse_args(argv)
     space = SPACES[args.mode]
     base = ControllerParameters(mode=args.mode)
+    fixed = {}
+    for item in args.set:
+        name, value = item.split('=', 1)
+        default = getattr(base, name)
+        fixed[name] = (value.lower() in ('1', 'true') if isinstance(default, bool)
+                       else type(default)(float(value)))
+    base = base.replace(**fixed)
     x = list(args.x0) if args.x0 else [getattr(base, name) for name, *_ in space]
     steps = [step for *_n, step, _i in space]
     start = time.monotonic()

@@ -135,3 +135,44 @@ def tuning_score(runs) -> tuple:
     """
     s = summarise(runs)
     return (s.plants - s.passed, s.median_settling_s, s.worst_overshoot)
+
+
+def scheduled_margins(params: ControllerParameters, latency_s: float = 0.009,
+                      jitter_s: float = 0.015) -> list:
+    """Return [(plant, extra late d, E factor, onset n, worst spectral radius)], scheduled loop.
+
+    plant 'set': every corner of the declared set (lag, tube delay, bending omega_n
+    and zeta at their bounds; d over its range; E at its bounds and nominal);
+    plant 'rig': the project's rig (nominal dynamics, d = 0) at E x0.8/1.0/1.2.
+    Each is scheduled by operator_loop.scheduled_design on the earliest onset n it
+    can show (stability.fastest_onset_samples with the latency and no jitter), before
+    and after the slope scaling (the calibrated slope = E, clipped to the
+    feed-forward's bounds); its PI loop (stability.pi_loop_matrix, loop gain 1 / E)
+    is evaluated with the latency plus the jitter. Per row the worst radius over
+    the corners that give that n.
+    """
+    import itertools
+    from operator_controller.operator_loop import scheduled_design
+    from operator_controller.stability import (LagModel, fastest_onset_samples,
+                                               pi_loop_spectral_radius)
+    from plant_sim import uncertainty as u
+    rig = u.nominal()
+    plants = [('set', late, e, LagModel(*corner))
+              for late in range(u.LATE_SAMPLES_RANGE[0], u.LATE_SAMPLES_RANGE[1] + 1)
+              for e in (u.E_FACTOR_RANGE[0], 1.0, u.E_FACTOR_RANGE[1])
+              for corner in itertools.product(u.REGULATOR_LAG_RANGE_S, u.TUBE_DELAY_RANGE_S,
+                                              u.NATURAL_FREQUENCY_RANGE_RAD_S, u.DAMPING_RANGE)]
+    plants += [('rig', 0, e, LagModel(rig.regulator_time_constant_s, rig.tube_delay_s,
+                                      rig.natural_frequency_rad_s, rig.damping_ratio))
+               for e in (0.8, 1.0, 1.2)]
+    worst = {}
+    for name, late, e, lag in plants:
+        slope = min(max(e, params.feedforward_gain), params.feedforward_max_gain)
+        n = fastest_onset_samples(lag, params.period_s, latency_s, late, params.onset_fraction)
+        for scaled in (None, slope):
+            kp, ki, _ = scheduled_design(params, n, scaled)
+            rho = pi_loop_spectral_radius(kp, ki, params.period_s, 1.0 / e, lag,
+                                          latency_s + jitter_s, late)
+            key = (name, late, e, n)
+            worst[key] = max(worst.get(key, 0.0), rho)
+    return [key + (rho,) for key, rho in sorted(worst.items())]

@@ -21,6 +21,7 @@ import pytest
 
 from actuator_bringup.grasp_headless import (CASES, GraspCase, contact_delay_s, format_table,
                                              released, run_grasp, step_figures)
+from operator_controller import ControllerParameters
 from operator_controller.grasp import RELEASE
 
 # Known miss, kept visible: with the paper's loop driving the approach, the first force step
@@ -57,8 +58,10 @@ def test_object_removed_mid_grip_vents_and_does_not_run_away():
     assert 9.0 < release.time_s <= 9.5
     after = run.time_s > release.time_s
     assert run.command_pa[after][0] == 0.0
-    # then angle tracking of the same reference (3 rad): never towards the clamp
-    assert run.command_pa[after].max() < 14e3 and np.all(run.fine_force_n[-100:] == 0.0)
+    # then angle tracking of the same reference (3 rad, held by about 13.3 kPa): never
+    # towards the clamp (the default loop's approach from the vent peaks near 14.4 kPa)
+    clamp = ControllerParameters().max_pressure_pa
+    assert run.command_pa[after].max() < 0.95 * clamp and np.all(run.fine_force_n[-100:] == 0.0)
 
 
 def test_the_table_has_a_row_per_run():

@@ -93,3 +93,23 @@ def test_report_single_names_the_mode_of_the_loop_that_ran(tmp_path):
     lines = []
     run_report.report_single(result, log=lines.append)
     assert '(mode operator)' in lines[0] and 'A = 0' in lines[0]
+
+
+def test_scheduled_loops_are_stable_at_every_corner_of_the_set():
+    """The default's scheduled C (operator_loop.scheduled_design) on the earliest onset each
+    corner of the declared set (and the rig) can show: every sampled PI loop contracts;
+    and the schedule matters: the unscheduled fast gains of a 1-sample onset would not
+    hold a soft plant 3 samples late.
+    """
+    from operator_controller.operator_loop import scheduled_design
+    from operator_controller.stability import LagModel, pi_loop_spectral_radius
+    params = ControllerParameters()
+    rows = plant_set.scheduled_margins(params)
+    assert {row[0] for row in rows} == {'set', 'rig'}
+    assert {row[1] for row in rows if row[0] == 'set'} == {1, 2, 3}
+    assert max(row[4] for row in rows) < 1.0
+    # The set's onsets are never below d + 1 (causality).
+    assert all(row[3] >= row[1] + 1 for row in rows)
+    kp, ki, _ = scheduled_design(params, 1)
+    assert pi_loop_spectral_radius(kp, ki, 0.1, 1 / 0.6, LagModel(0.15, 0.03, 15.0, 1.0),
+                                   0.024, 3) > 1.0

@@ -69,6 +69,11 @@ FIELDS = {
     'feedforward_time_constant_s': 'feedforward_time_constant_s',
     'linearised_kp': 'linearised_kp', 'linearised_ki': 'linearised_ki_per_s',
     'linearised_feedforward_gain': 'linearised_feedforward_gain',
+    'dead_time_scheduling': 'dead_time_scheduling', 'dead_time_exponent': 'dead_time_exponent',
+    'dead_time_kp_exponent': 'dead_time_kp_exponent',
+    'reference_model_delay_offset_samples': 'reference_model_delay_offset_samples',
+    'onset_threshold_rad': 'onset_threshold_rad', 'onset_fraction': 'onset_fraction',
+    'loop_gain_exponent': 'loop_gain_exponent', 'hold_integral_at_zero': 'hold_integral_at_zero',
 }
 #: Node parameters that are fields of ControllerParameters.lag (LagModel), same names.
 LAG_FIELDS = ('regulator_time_constant_s', 'tube_delay_s', 'natural_frequency_rad_s',
@@ -110,6 +115,21 @@ SPECS = (
     _spec('linearised_kp', 'linearised_pi: proportional gain on Z(r) - Z(y)', '1', 0.0, 10.0),
     _spec('linearised_ki', 'linearised_pi: integral gain', '1/s', 0.0, 100.0),
     _spec('linearised_feedforward_gain', 'linearised_pi: feed-forward f Z(r)', '1', 0.0, 10.0),
+    # --- operator: the dead-time meter and the scheduling of C and M on it --------------
+    _spec('dead_time_scheduling', 'operator: time the response to each reference step and '
+          'schedule C\'s gains and M\'s delay on the earliest onset seen'),
+    _spec('dead_time_exponent', 'operator: ki = tracking_ki (n_ref / n)^exponent for a measured '
+          'onset of n samples', '1', 0.0, 3.0),
+    _spec('dead_time_kp_exponent', 'operator: kp = tracking_kp (n_ref / n)^exponent', '1',
+          0.0, 3.0),
+    _spec('reference_model_delay_offset_samples', 'operator: M\'s delay = measured onset + this',
+          'samples', -5, 5),
+    _spec('onset_threshold_rad', 'operator: the response has begun once the angle moved by '
+          'max(this, onset_fraction x step)', 'rad', 1e-4, 1.0),
+    _spec('onset_fraction', 'operator: see onset_threshold_rad', '1', 0.0, 0.99),
+    _spec('loop_gain_exponent', 'operator: C\'s gains x (calibrated slope)^exponent after two '
+          'rest levels', '1', 0.0, 3.0),
+    _spec('hold_integral_at_zero', 'operator: the integral holds while the reference is 0'),
     _spec('design_model', 'inverse_adaptive: static model the controller inverts: bellows '
           '(eq. 10), hooke / hooke_fit (previous-model stand-in)', choices=DESIGN_MODELS),
     # --- inverse_adaptive: the predictor's plant dynamics and the stiffness/offset estimate

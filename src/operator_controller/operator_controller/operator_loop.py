@@ -60,10 +60,40 @@ from .parameters import ControllerParameters, check_reference
 from .tracking import PITracker, require_finite
 
 
+#: A response that has not moved this many samples after a step is not timed.
+MAX_ONSET_SAMPLES = 20
+
+
+def scheduled_design(params: ControllerParameters, onset_samples=None, slope=None):
+    """Return C's (kp, ki [1/s]) and M's delay [samples] for a measured dead time and slope.
+
+    n = onset_samples (None: not measured yet), n_ref = reference_model_delay_samples -
+    reference_model_delay_offset_samples (the dead time the unscheduled design assumes):
+
+        ki = tracking_ki_per_s (n_ref / n)^dead_time_exponent (alpha^)^loop_gain_exponent
+        kp = tracking_kp (n_ref / n)^dead_time_kp_exponent (alpha^)^loop_gain_exponent
+        M's delay = n + reference_model_delay_offset_samples
+
+    alpha^ = slope (the calibrated F's slope, clipped; None before two rest pairs: 1):
+    the plant seen by C has the gain dZ/ds = 1 / alpha, so the scaling moves the loop
+    gain towards 1. Without a measurement the unscheduled design (n = n_ref).
+    """
+    p = params
+    n_ref = max(p.reference_model_delay_samples - p.reference_model_delay_offset_samples, 1)
+    n = n_ref if onset_samples is None else max(int(onset_samples), 1)
+    scale = 1.0 if slope is None else float(slope) ** p.loop_gain_exponent
+    kp = p.tracking_kp * (n_ref / n) ** p.dead_time_kp_exponent * scale
+    ki = p.tracking_ki_per_s * (n_ref / n) ** p.dead_time_exponent * scale
+    if onset_samples is None:
+        return kp, ki, int(p.reference_model_delay_samples)
+    return kp, ki, min(max(n + int(p.reference_model_delay_offset_samples), 0), 20)
+
+
 class OperatorLoopController:
     """Figs. 6-7 with A = 0, B = D^-1 and the 2-DOF tracking controller C (module doc)."""
 
     MODE = 'operator'
+    SCHEDULED = True   # the dead-time meter and gain scheduling (module doc)
 
     def __init__(self, params: ControllerParameters = ControllerParameters()):
         if params.mode != self.MODE:
@@ -71,7 +101,7 @@ class OperatorLoopController:
                              f'got {params.mode!r}')
         self.params = params
         kp, ki, prior, rest, model = self._design(params)
-        self._model_delay, self._model_tau_s = model
+        self._model_delay0, self._model_tau_s = model
         # K of B(u) = K u is not used (B = D^-1); Operators needs one for its B methods.
         self.operators = Operators(params.actuator, -1.0)
         ops = self.operators
@@ -83,6 +113,7 @@ class OperatorLoopController:
         # same loop with N^-1 and D of that model; 'bellows' keeps the operators of eq. 17-18.
         self._stand_in = params.design() if params.design_model != 'bellows' else None
         self.tracker = PITracker(kp, ki, params.period_s)
+        self._gains = (kp, ki)
         self._rest_samples = rest
         self._prior = np.array(prior)
         self._gain_bounds = (params.feedforward_gain, params.feedforward_max_gain)
@@ -133,6 +164,10 @@ class OperatorLoopController:
         self.tracker.reset()
         self._model_queue = []
         self._model_pa = None
+        self._model_delay = self._model_delay0
+        self._onset = None   # [samples since the step, y at the step, threshold, sign]
+        self.dead_time_samples = None   # measured onset of the response [samples]
+        self.tracker.kp, self.tracker.ki_per_s = self._gains
         self._rest_count = 0
         self._rest_sum = 0.0
         self._calibrated_reference = None
@@ -184,7 +219,11 @@ class OperatorLoopController:
         r = check_reference(self.params, reference_rad)
         if r != self._last_reference:
             self._rest_count, self._rest_sum = 0, 0.0
+            if self._last_reference is not None:
+                self._start_onset(y, r - self._last_reference)
             self._last_reference = r
+        else:
+            self._watch_onset(y)
         z_r = self.z_pa(r)
         z_y = self.z_pa(y)
         if self._model_pa is None:   # M starts at rest at the first reference (tuned so)
@@ -201,12 +240,49 @@ class OperatorLoopController:
             limit = high if raw > high else low
             tracker.reset(tracker.integral + (limit - frozen))   # du/dx = 1
             command = limit
+        elif r == 0.0 and self.SCHEDULED and self.params.hold_integral_at_zero:
+            command = frozen   # at reference 0 the error is one-sided (module doc)
         else:
             tracker.step(e)
             command = raw
             self._watch_rest(r, z_r, e, command)
         self.last_command_pa = command
         return command
+
+    # --- dead-time meter and scheduling (module doc) -------------------------------------
+    def _start_onset(self, y: float, step_rad: float) -> None:
+        """Start timing the response to a reference step of step_rad [rad] from angle y."""
+        p = self.params
+        if self.SCHEDULED and p.dead_time_scheduling:
+            self._onset = [0, y, max(p.onset_threshold_rad, p.onset_fraction * abs(step_rad)),
+                           math.copysign(1.0, step_rad)]
+
+    def _watch_onset(self, y: float) -> None:
+        """Count one sample of a step; at the response's onset reschedule if it came earlier."""
+        if self._onset is None:
+            return
+        onset = self._onset
+        onset[0] += 1
+        if (y - onset[1]) * onset[3] <= onset[2]:
+            if onset[0] >= MAX_ONSET_SAMPLES:
+                self._onset = None
+            return
+        self._onset = None
+        if self.dead_time_samples is None or onset[0] < self.dead_time_samples:
+            self.dead_time_samples = onset[0]
+            self._schedule()
+
+    def _schedule(self) -> None:
+        """Apply scheduled_design to the tracker and M (a delay change keeps M's output)."""
+        slope = self._slope() if len(self.rest_pairs) >= 2 else None
+        kp, ki, delay = scheduled_design(self.params, self.dead_time_samples, slope)
+        self.tracker.kp, self.tracker.ki_per_s = kp, ki
+        queue = self._model_queue
+        while len(queue) > delay:
+            queue.pop(0)
+        while len(queue) < delay:
+            queue.insert(0, queue[0] if queue else self._model_pa)
+        self._model_delay = delay
 
     def _prefilter(self, z_r: float) -> float:
         """Z(r) through the first-order prefilter of F (feedforward_time_constant_s) [Pa]."""
@@ -236,6 +312,16 @@ class OperatorLoopController:
                                  + [(z_r, s)])
         # Bumpless: the command at this reference stays what it was.
         self.tracker.reset(self.tracker.integral + old - self.base_pa(z_r))
+        if self.SCHEDULED and len(self.rest_pairs) >= 2:
+            self._schedule()
+
+    def _slope(self) -> float:
+        """Least-squares slope of the rest pairs (>= 2), clipped to the feed-forward's bounds."""
+        z = np.array([p[0] for p in self.rest_pairs])
+        v = np.array([p[1] for p in self.rest_pairs])
+        zm, vm = float(z.mean()), float(v.mean())
+        low, high = self._gain_bounds
+        return min(max(float(np.dot(z - zm, v - vm) / np.dot(z - zm, z - zm)), low), high)
 
     def base_pa(self, z_r: float) -> float:
         """F at an effective reference pressure z_r [Pa] (module doc, feed-forward calibration).
@@ -249,16 +335,12 @@ class OperatorLoopController:
         pairs = self.rest_pairs
         if not pairs:
             return float(self._prior[0] * z_r + self._prior[1])
-        low, high = self._gain_bounds
         if len(pairs) == 1:
             z1, s1 = pairs[0]
-            return float(s1 + low * (z_r - z1))
-        z = np.array([p[0] for p in pairs])
-        v = np.array([p[1] for p in pairs])
-        zm, vm = float(z.mean()), float(v.mean())
-        slope = float(np.dot(z - zm, v - vm) / np.dot(z - zm, z - zm))
-        slope = min(max(slope, low), high)
-        return float(vm + slope * (z_r - zm))
+            return float(s1 + self._gain_bounds[0] * (z_r - z1))
+        zm = float(np.mean([p[0] for p in pairs]))
+        vm = float(np.mean([p[1] for p in pairs]))
+        return float(vm + self._slope() * (z_r - zm))
 
     def expected_pa(self, z_r: float) -> float:
         """M(Z(r)) [Pa]: the reference through the nominal response model (one sample on).
@@ -310,3 +392,5 @@ class LinearisedPI(OperatorLoopController):
     def _design(params):
         return (params.linearised_kp, params.linearised_ki_per_s,
                 (params.linearised_feedforward_gain, 0.0), 0, (0, 0.0))
+
+    SCHEDULED = False   # no dead-time meter, no slope scaling, integral runs at 0 too

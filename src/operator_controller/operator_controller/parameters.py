@@ -76,7 +76,9 @@ _NUMBERS = ('k_ratio', 'kp', 'ki_per_s', 'pi_kp_pa_per_rad', 'pi_ki_pa_per_rad_s
             'feedforward_max_gain', 'rest_samples', 'rest_band_pa',
             'reference_model_delay_samples', 'feedforward_time_constant_s',
             'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki_per_s',
-            'linearised_feedforward_gain')
+            'linearised_feedforward_gain', 'dead_time_exponent', 'dead_time_kp_exponent',
+            'reference_model_delay_offset_samples', 'onset_threshold_rad', 'onset_fraction',
+            'loop_gain_exponent')
 
 
 @dataclass(frozen=True)
@@ -98,6 +100,15 @@ class ControllerParameters:
         with the angle (e~_1 = M(Z(r)) - Z(y)).
     linearised_kp, linearised_ki_per_s, linearised_feedforward_gain: the
         linearised-PI baseline (the same error, F = gain Z(r), no calibration).
+    dead_time_scheduling, dead_time_exponent, dead_time_kp_exponent,
+        reference_model_delay_offset_samples, onset_threshold_rad [rad],
+        onset_fraction, loop_gain_exponent: the operator loop's dead-time meter
+        (samples from a reference step until the angle has moved by
+        max(threshold, fraction x step)) and the scheduling of C's gains and
+        M's delay on it and on the calibrated slope
+        (operator_loop.scheduled_design).
+    hold_integral_at_zero: the operator loop's integral holds while the
+        reference is 0 (the clipped angle's error is one-sided there).
     actuator: the NOMINAL model (its dead_zone_pa is compensated); default
         Table 1 with the nominal 2 kPa dead zone (NOMINAL_ACTUATOR).
     design_model: static model the operator controller inverts: 'bellows'
@@ -123,16 +134,16 @@ class ControllerParameters:
     """
 
     mode: str = 'operator'
-    tracking_kp: float = 0.16
-    tracking_ki_per_s: float = 1.72
-    feedforward_gain: float = 0.7021
+    tracking_kp: float = 0.185
+    tracking_ki_per_s: float = 1.945
+    feedforward_gain: float = 0.67085
     feedforward_max_gain: float = 1.4
-    feedforward_offset_pa: float = 1000.0
+    feedforward_offset_pa: float = 1100.0
     rest_samples: int = 12
     reference_model_delay_samples: int = 4
-    reference_model_time_constant_s: float = 0.1044
-    rest_band_pa: float = 200.0
-    feedforward_time_constant_s: float = 0.1
+    reference_model_time_constant_s: float = 0.1669
+    rest_band_pa: float = 220.0
+    feedforward_time_constant_s: float = 0.15
     linearised_kp: float = 0.0422
     linearised_ki_per_s: float = 1.37
     linearised_feedforward_gain: float = 0.0813
@@ -157,6 +168,14 @@ class ControllerParameters:
     p_min_pa: float = 0.0
     p_max_pa: float = None
     pressure_margin: float = 0.05
+    dead_time_scheduling: bool = True
+    dead_time_exponent: float = 1.0
+    dead_time_kp_exponent: float = 0.125
+    reference_model_delay_offset_samples: int = 1
+    onset_threshold_rad: float = 0.03
+    onset_fraction: float = 0.0625
+    loop_gain_exponent: float = 0.28125
+    hold_integral_at_zero: bool = True
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -200,6 +219,19 @@ class ControllerParameters:
         if not 0.0 <= self.feedforward_time_constant_s <= 5.0:
             raise ValueError(f'feedforward_time_constant_s must be in [0, 5] s, got '
                              f'{self.feedforward_time_constant_s!r}')
+        for name in ('dead_time_scheduling', 'hold_integral_at_zero'):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f'{name} must be a bool, got {getattr(self, name)!r}')
+        for name in ('dead_time_exponent', 'dead_time_kp_exponent', 'loop_gain_exponent'):
+            if not 0.0 <= getattr(self, name) <= 3.0:
+                raise ValueError(f'{name} must be in [0, 3], got {getattr(self, name)!r}')
+        offset = self.reference_model_delay_offset_samples
+        if int(offset) != offset or not -5 <= offset <= 5:
+            raise ValueError(f'reference_model_delay_offset_samples must be an integer in '
+                             f'[-5, 5], got {offset!r}')
+        if not self.onset_threshold_rad > 0.0 or not 0.0 <= self.onset_fraction < 1.0:
+            raise ValueError(f'need onset_threshold_rad > 0 and 0 <= onset_fraction < 1, got '
+                             f'{self.onset_threshold_rad!r} and {self.onset_fraction!r}')
         if int(self.rest_samples) != self.rest_samples or self.rest_samples < 0:
             raise ValueError(f'rest_samples must be an integer >= 0 (0: no feed-forward '
                              f'calibration), got {self.rest_samples!r}')

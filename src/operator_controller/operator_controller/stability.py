@@ -243,3 +243,22 @@ def pi_loop_matrix(kp: float, ki_per_s: float, period_s: float, loop_gain: float
 def pi_loop_spectral_radius(*args, **kwargs) -> float:
     """Largest |eigenvalue| of pi_loop_matrix (same arguments): < 1 means stable."""
     return float(np.max(np.abs(np.linalg.eigvals(pi_loop_matrix(*args, **kwargs)))))
+
+
+def fastest_onset_samples(lag: LagModel, period_s: float, latency_s: float,
+                          late_samples: int, fraction: float, limit: int = 50) -> int:
+    """Return the earliest sample at which the dead-time meter can see a step's response.
+
+    The linearised plant of pi_loop_matrix (loop gain 1) driven by a unit step
+    of s from sample 0 on: n = late_samples + min{k >= 1: Z_k >= fraction}, the
+    first sample whose (late) angle has covered `fraction` of the step. A real
+    step is never seen earlier (its feed-forward is prefiltered, a dead zone
+    only delays it), so a plant of these dynamics is scheduled with n or more.
+    """
+    phi, gamma, c = lifted_plant(_with_latency(lag, latency_s), 1.0, period_s)
+    x = np.zeros(phi.shape[0])
+    for k in range(1, limit + 1):
+        x = phi @ x + gamma
+        if float(c @ x) >= fraction:
+            return k + int(late_samples)
+    return limit + int(late_samples)

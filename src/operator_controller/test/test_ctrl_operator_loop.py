@@ -24,6 +24,7 @@ import pytest
 from actuator_model import TABLE1, pressure_from_angle
 from operator_controller import (ControllerParameters, LinearisedPI, OperatorLoopController,
                                  make_controller)
+from operator_controller.operator_loop import scheduled_design
 
 DEAD = TABLE1.replace(dead_zone_pa=2000.0)
 PARAMS = ControllerParameters(actuator=DEAD)
@@ -66,7 +67,8 @@ def _recorded_inputs():
 def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
     """u_k = B^-1(C(e~)_k - A(y_k)) with C = B(p_dead + F(r) + kp e~ + ki T sum e~),
     e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
-    prefiltered Z(r): rebuilt here.
+    prefiltered Z(r), and kp, ki, M's delay scheduled on the earliest measured onset
+    (scheduled_design): rebuilt here.
     """
     params = PARAMS.replace(rest_samples=0)
     ctrl = OperatorLoopController(params)
@@ -76,12 +78,31 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
         return float(ops.d_op(ops.n_inv(min(max(y, 0.0), ops.theta_crit_rad)))) - 2000.0
 
     alpha = -math.expm1(-period / params.reference_model_time_constant_s)
-    delay = params.reference_model_delay_samples
+    kp, ki, delay = scheduled_design(params)
+    assert (kp, ki, delay) == (params.tracking_kp, params.tracking_ki_per_s,
+                               params.reference_model_delay_samples)
     tau_f = params.feedforward_time_constant_s
     assert tau_f > 0.0   # the default prefilters F's reference
     beta = -math.expm1(-period / tau_f)
     queue, model, integral, zf = None, None, 0.0, None
+    last_r, onset, best, onsets = None, None, None, []
     for y, r in _recorded_inputs():
+        if last_r is not None and r != last_r:   # a step: time its response
+            onset = [0, y, max(params.onset_threshold_rad,
+                               params.onset_fraction * abs(r - last_r)), np.sign(r - last_r)]
+        elif onset is not None:
+            onset[0] += 1
+            if (y - onset[1]) * onset[3] > onset[2]:
+                onsets.append(onset[0])
+                if best is None or onset[0] < best:
+                    best = onset[0]
+                    kp, ki, delay = scheduled_design(params, best)
+                    while len(queue) > delay:
+                        queue.pop(0)
+                    while len(queue) < delay:
+                        queue.insert(0, queue[0])
+                onset = None
+        last_r = r
         zr = z(r)
         if queue is None:   # M and the prefilter start at rest at the first reference
             queue, model, zf = [zr] * delay, zr, zr
@@ -89,9 +110,9 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
         model += alpha * (queue.pop(0) - model)
         zf += beta * (zr - zf)
         e = model - z(y)
-        integral += params.tracking_ki_per_s * period * e
+        integral += ki * period * e
         ff = params.feedforward_gain * zf + params.feedforward_offset_pa
-        w = ctrl.b_op(2000.0 + ff + params.tracking_kp * e + integral)   # C's output [m^2]
+        w = ctrl.b_op(2000.0 + ff + kp * e + integral)                   # C's output [m^2]
         expected = ctrl.b_inv(w - ctrl.a_op(y))                           # u = B^-1(C - A(y))
         expected = min(max(expected, params.p_min_pa), params.max_pressure_pa)
         got = ctrl.update(y, r)
@@ -100,6 +121,25 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
         assert got == pytest.approx(ctrl.command_from_operators(y, r, model,
                                                                 ctrl.tracker.integral),
                                     rel=1e-9, abs=1e-6)
+    assert len(onsets) == 3 and ctrl.dead_time_samples == best == min(onsets)
+    assert (ctrl.tracker.kp, ctrl.tracker.ki_per_s) == (kp, ki) != scheduled_design(params)[:2]
+
+
+def test_scheduled_design_and_its_stability_for_every_onset():
+    """scheduled_design: the unscheduled design at n_ref, ki ~ 1/n, M's delay n + offset,
+    the gains x slope^exponent.
+    """
+    p = ControllerParameters()
+    n_ref = p.reference_model_delay_samples - p.reference_model_delay_offset_samples
+    assert scheduled_design(p, n_ref)[:2] == pytest.approx(scheduled_design(p)[:2])
+    kp1, ki1, delay1 = scheduled_design(p, 1)
+    assert ki1 == pytest.approx(p.tracking_ki_per_s * n_ref ** p.dead_time_exponent)
+    assert delay1 == 1 + p.reference_model_delay_offset_samples
+    kp_s, ki_s, _ = scheduled_design(p, 2, slope=1.3)
+    kp_u, ki_u, _ = scheduled_design(p, 2)
+    assert ki_s / ki_u == pytest.approx(1.3 ** p.loop_gain_exponent)
+    # Stability of the scheduled loops over the declared set:
+    # actuator_bringup's test_scheduled_loops_are_stable_at_every_corner_of_the_set.
 
 
 def test_anti_windup_puts_the_command_on_the_limit_and_recovers_at_once():
@@ -189,18 +229,23 @@ def test_stand_in_design_model_changes_only_z():
 
 
 def test_pi_loop_stability_at_the_corners_of_the_set():
-    """The linearised sampled PI loop (stability.pi_loop_matrix): the default gains are
-    stable at the worst corner of the declared set (largest loop gain, lag, tube delay,
-    extra samples and latency + jitter); four times the integral gain is not.
+    """The linearised sampled PI loop (stability.pi_loop_matrix) at the worst corner of the
+    declared set (largest loop gain, lag, tube delay, extra samples and latency + jitter):
+    the gains scheduled on the earliest onset that corner can show are stable; four times
+    their integral gain is not; the unscheduled gains (in force until the first onset is
+    seen) sit on the edge there (docs/controller.md, section 0.3).
     """
-    from operator_controller.stability import LagModel, pi_loop_spectral_radius
+    from operator_controller.stability import (LagModel, fastest_onset_samples,
+                                               pi_loop_spectral_radius)
     p = ControllerParameters()
     worst = LagModel(0.15, 0.03, 15.0, 1.0)
-    rho = pi_loop_spectral_radius(p.tracking_kp, p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
-                                  0.024, 3)
-    assert rho < 1.0
-    assert pi_loop_spectral_radius(p.tracking_kp, 4 * p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
-                                   0.024, 3) > 1.0
+    n = fastest_onset_samples(worst, 0.1, 0.009, 3, p.onset_fraction)
+    assert n >= 4
+    kp, ki, _ = scheduled_design(p, n)
+    assert pi_loop_spectral_radius(kp, ki, 0.1, 1 / 0.6, worst, 0.024, 3) < 1.0
+    assert pi_loop_spectral_radius(kp, 4 * ki, 0.1, 1 / 0.6, worst, 0.024, 3) > 1.0
+    assert pi_loop_spectral_radius(p.tracking_kp, p.tracking_ki_per_s, 0.1, 1 / 0.6, worst,
+                                   0.024, 3) < 1.02
     # A pure integrator on a static plant: y_{k+1} = k x_k, so the pole is 1 - ki T k; one
     # extra sample late: z^2 - z + ki T k = 0.
     fast = LagModel(1e-4, 0.0, 1e4, 1.0)
