@@ -74,6 +74,7 @@ FIELDS = {
     'reference_model_delay_offset_samples': 'reference_model_delay_offset_samples',
     'onset_threshold_rad': 'onset_threshold_rad', 'onset_fraction': 'onset_fraction',
     'loop_gain_exponent': 'loop_gain_exponent', 'hold_integral_at_zero': 'hold_integral_at_zero',
+    'linearised_feedforward_time_constant_s': 'linearised_feedforward_time_constant_s',
 }
 #: Node parameters that are fields of ControllerParameters.lag (LagModel), same names.
 LAG_FIELDS = ('regulator_time_constant_s', 'tube_delay_s', 'natural_frequency_rad_s',
@@ -130,6 +131,8 @@ SPECS = (
     _spec('loop_gain_exponent', 'operator: C\'s gains x (calibrated slope)^exponent after two '
           'rest levels', '1', 0.0, 3.0),
     _spec('hold_integral_at_zero', 'operator: the integral holds while the reference is 0'),
+    _spec('linearised_feedforward_time_constant_s', 'linearised_pi: first-order prefilter of '
+          'Z(r) in its feed-forward (0 = none)', 's', 0.0, 5.0),
     _spec('design_model', 'inverse_adaptive: static model the controller inverts: bellows '
           '(eq. 10), hooke / hooke_fit (previous-model stand-in)', choices=DESIGN_MODELS),
     # --- inverse_adaptive: the predictor's plant dynamics and the stiffness/offset estimate

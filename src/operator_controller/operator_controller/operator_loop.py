@@ -94,6 +94,7 @@ class OperatorLoopController:
 
     MODE = 'operator'
     SCHEDULED = True   # the dead-time meter and gain scheduling (module doc)
+    PREFILTER_FIELD = 'feedforward_time_constant_s'
 
     def __init__(self, params: ControllerParameters = ControllerParameters()):
         if params.mode != self.MODE:
@@ -286,7 +287,7 @@ class OperatorLoopController:
 
     def _prefilter(self, z_r: float) -> float:
         """Z(r) through the first-order prefilter of F (feedforward_time_constant_s) [Pa]."""
-        tau = self.params.feedforward_time_constant_s
+        tau = getattr(self.params, self.PREFILTER_FIELD)
         if self._z_ff is None or tau <= 0.0:
             self._z_ff = z_r
         else:
@@ -394,3 +395,4 @@ class LinearisedPI(OperatorLoopController):
                 (params.linearised_feedforward_gain, 0.0), 0, (0, 0.0))
 
     SCHEDULED = False   # no dead-time meter, no slope scaling, integral runs at 0 too
+    PREFILTER_FIELD = 'linearised_feedforward_time_constant_s'   # its own, tuned with it

@@ -78,7 +78,7 @@ _NUMBERS = ('k_ratio', 'kp', 'ki_per_s', 'pi_kp_pa_per_rad', 'pi_ki_pa_per_rad_s
             'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki_per_s',
             'linearised_feedforward_gain', 'dead_time_exponent', 'dead_time_kp_exponent',
             'reference_model_delay_offset_samples', 'onset_threshold_rad', 'onset_fraction',
-            'loop_gain_exponent')
+            'loop_gain_exponent', 'linearised_feedforward_time_constant_s')
 
 
 @dataclass(frozen=True)
@@ -109,6 +109,8 @@ class ControllerParameters:
         (operator_loop.scheduled_design).
     hold_integral_at_zero: the operator loop's integral holds while the
         reference is 0 (the clipped angle's error is one-sided there).
+    linearised_feedforward_time_constant_s [s]: the linearised-PI baseline's
+        own prefilter of Z(r) (the value it was tuned with).
     actuator: the NOMINAL model (its dead_zone_pa is compensated); default
         Table 1 with the nominal 2 kPa dead zone (NOMINAL_ACTUATOR).
     design_model: static model the operator controller inverts: 'bellows'
@@ -176,6 +178,7 @@ class ControllerParameters:
     onset_fraction: float = 0.0625
     loop_gain_exponent: float = 0.28125
     hold_integral_at_zero: bool = True
+    linearised_feedforward_time_constant_s: float = 0.1
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -216,9 +219,9 @@ class ControllerParameters:
                 or not 0 <= self.reference_model_delay_samples <= 20):
             raise ValueError('reference_model_delay_samples must be an integer in [0, 20], got '
                              f'{self.reference_model_delay_samples!r}')
-        if not 0.0 <= self.feedforward_time_constant_s <= 5.0:
-            raise ValueError(f'feedforward_time_constant_s must be in [0, 5] s, got '
-                             f'{self.feedforward_time_constant_s!r}')
+        for name in ('feedforward_time_constant_s', 'linearised_feedforward_time_constant_s'):
+            if not 0.0 <= getattr(self, name) <= 5.0:
+                raise ValueError(f'{name} must be in [0, 5] s, got {getattr(self, name)!r}')
         for name in ('dead_time_scheduling', 'hold_integral_at_zero'):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f'{name} must be a bool, got {getattr(self, name)!r}')
