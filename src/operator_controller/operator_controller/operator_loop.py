@@ -32,23 +32,32 @@ fails (docs/controller.md, section 4); A = 0 removes that path and the
 Bezout identity still holds, so the inner loop is the exact static inverse
 of the model and the plant seen by C is, in the Z domain, a gain
 E_nominal / E_true times the plant's lag, delay and bending (plus an offset
-for a dead-zone error): nearly linear over the whole declared set, so a
-fixed-gain PI designed for that set holds everywhere.
+for a dead-zone error): nearly linear over the whole declared set, a PI
+whose gains are chosen for the plant's dead time holds everywhere.
 
-Two small named elements, both covered by the stability argument (the PI
-loop's, which does not depend on them; docs/controller.md):
+Small named elements, all covered by the stability argument (the PI loop's
+at every corner of the set with the gains it is scheduled to;
+docs/controller.md, section 0.3):
 
 * anti-windup: conditional integration with back-calculation: when the
   unclamped command passes a limit, the integral is set so that the command
   lies exactly on it;
-* feed-forward calibration: F's (g^, b^) start at the nominal prior and are
-  refined at every level where the loop has come to rest (reference held,
-  |e~_1| inside a band for rest_samples samples, not saturated): the rest
-  command's effective pressure s = u - p_dead satisfies s = g Z(r) + b for
-  the true plant, and a two-parameter Bayesian least-squares fit of the rest
-  pairs (prior g^ ~ N(g0, sg^2), b^ ~ N(b0, sb^2)) gives the new F. F acts on
-  the reference only, outside the feedback loop; a change of F is
-  compensated in the integral (the command does not jump).
+* feed-forward calibration: F's slope and offset start at the prior
+  (g0, b0) and are refined at every level where the loop has come to rest
+  (reference held, |e~_1| inside a band for rest_samples samples, not
+  saturated): the rest command's effective pressure s = u - p_dead
+  satisfies s = g Z(r) + b for the true plant; one pair moves F through it
+  with the slope g0, two or more give the least-squares line (base_pa). F
+  acts on the reference only, outside the feedback loop; a change of F is
+  compensated in the integral (the command does not jump);
+* dead-time meter and scheduling: at every reference step the samples n
+  until the angle has moved by max(onset_threshold_rad, onset_fraction x
+  step); the earliest n seen schedules C's gains and M's delay
+  (scheduled_design); after two rest pairs the gains are also scaled by the
+  calibrated slope. The angle cannot move before the command reaches it, so
+  n never under-states the dead time;
+* the integral holds while the reference is 0 (the angle, clipped at 0,
+  gives a one-sided error there).
 """
 
 import math
