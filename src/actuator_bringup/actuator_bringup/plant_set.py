@@ -77,7 +77,7 @@ class PlantRun:
 
 
 def schedule_for(params: ControllerParameters, plant: PlantSimulator, dwell_s: float = DWELL_S):
-    """The staircase for this controller and plant, levels clipped to the plant's reach."""
+    """Return the staircase for this controller and plant, levels clipped to the plant's reach."""
     reach = true_reachable_max_rad(plant, params.max_pressure_pa) - REACH_MARGIN_RAD
     top = floor_level_rad(min(params.max_reference_rad, reach))
     return clip_levels(staircase(top, dwell_s, start_s=PRE_ROLL_S), top), top
@@ -86,7 +86,7 @@ def schedule_for(params: ControllerParameters, plant: PlantSimulator, dwell_s: f
 def run_plant(params: ControllerParameters, case: PlantCase, rate_hz: float = RATE_HZ,
               dwell_s: float = DWELL_S,
               latency_s: float = DEFAULT_COMMAND_LATENCY_S) -> PlantRun:
-    """The staircase of one plant with a fresh controller of `params` (module doc)."""
+    """Run the staircase of one plant with a fresh controller of `params` (module doc)."""
     period = 1.0 / rate_hz
     plant = PlantSimulator(case.plant_parameters())
     schedule, top = schedule_for(params, plant, dwell_s)
@@ -130,8 +130,10 @@ def summarise(runs) -> SetSummary:
 
 
 def tuning_score(runs) -> tuple:
-    """The one tuning rule's key (smaller is better): fewest failed plants, then the
-    median worst settling, then the worst overshoot (docs/controller.md).
+    """Return the one tuning rule's key (smaller is better).
+
+    Fewest failed plants, then the median worst settling, then the worst overshoot
+    (docs/controller.md).
     """
     s = summarise(runs)
     return (s.plants - s.passed, s.median_settling_s, s.worst_overshoot)

@@ -56,8 +56,10 @@ def test_map_runs_every_mode_and_draws(tmp_path):
 
 
 def test_report_map_is_small_and_marks_failures(tmp_path):
-    """The main job's map: the REPORT_GRID for the default and the baseline, PNG + JSON + a
-    text table whose cells carry * exactly where a plant fails the acceptance.
+    """The main job's map: the REPORT_GRID for the default and the baseline.
+
+    PNG + JSON + a text table whose cells carry * exactly where a plant fails the
+    acceptance.
     """
     text, path = robustness_map.report_map(tmp_path)
     grid = robustness_map.REPORT_GRID
@@ -77,7 +79,8 @@ def test_report_map_is_small_and_marks_failures(tmp_path):
 
 
 def test_report_single_names_the_mode_of_the_loop_that_ran(tmp_path):
-    """The Fig. 14 line of a single run reads the mode from the scenario's loop parameters
+    """The Fig. 14 line of a single run reads the mode from the scenario's loop parameters.
+
     (LoopParameters.controller) and gives the A = 0 reading for the default loop.
     """
     from types import SimpleNamespace
@@ -96,10 +99,11 @@ def test_report_single_names_the_mode_of_the_loop_that_ran(tmp_path):
 
 
 def test_scheduled_loops_are_stable_at_every_corner_of_the_set():
-    """The default's scheduled C (operator_loop.scheduled_design) on the earliest onset each
-    corner of the declared set (and the rig) can show: every sampled PI loop contracts;
-    and the schedule matters: the unscheduled fast gains of a 1-sample onset would not
-    hold a soft plant 3 samples late.
+    """The default's scheduled C at every corner of the declared set (and the rig) is stable.
+
+    operator_loop.scheduled_design on the earliest onset each corner can show: every
+    sampled PI loop contracts; and the schedule matters: the fast gains of a 1-sample
+    onset would not hold a soft plant 3 samples late.
     """
     from operator_controller.operator_loop import scheduled_design
     from operator_controller.stability import LagModel, pi_loop_spectral_radius

@@ -210,7 +210,7 @@ DEFAULT_VALUES = {spec.name: spec.default for spec in SPECS}
 
 
 def load_actuator_file(values: Mapping) -> Optional[ActuatorParameters]:
-    """The actuator of values['actuator_yaml'] (read once: the parameter is read-only) or None."""
+    """Return the actuator of values['actuator_yaml'] (read once: read-only) or None."""
     path = values.get(ACTUATOR_YAML, '')
     return ActuatorParameters.from_yaml(path) if path else None
 

@@ -278,7 +278,7 @@ class ControllerParameters:
         return model if self.p_max_pa is None else min(float(self.p_max_pa), model)
 
     def design(self):
-        """The static design model (models.py) of these parameters (built once)."""
+        """Return the static design model (models.py) of these parameters (built once)."""
         return self._design
 
     @cached_property
@@ -307,7 +307,9 @@ class ControllerParameters:
 
 
 def check_reference(params: ControllerParameters, reference_rad: float) -> float:
-    """The reference as float; ValueError with the reason if it is not finite, < 0 or unreachable.
+    """Return the reference as float; ValueError with the reason if it is not valid.
+
+    Not valid: not finite, < 0 or unreachable.
 
     Unreachable: above params.max_reference_rad, the angle the design model
     reaches at the pressure limit in force; the message gives that maximum.

@@ -93,7 +93,7 @@ def lifted_plant(lag: LagModel, slope_rad_per_pa: float, period_s: float):
 
 
 def _with_latency(lag: LagModel, latency_s: float) -> LagModel:
-    """The lag with latency_s [s] added to the tube delay (a pure delay adds up)."""
+    """Return the lag with latency_s [s] added to the tube delay (a pure delay adds up)."""
     return replace(lag, tube_delay_s=lag.tube_delay_s + float(latency_s))
 
 

@@ -12,8 +12,9 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C): operators, composition, anti-windup,
-feed-forward calibration, and the linearised-PI baseline.
+"""The default loop (Figs. 6-7, A = 0, B = D^-1, 2-DOF C) and the linearised-PI baseline.
+
+Operators, composition, anti-windup, feed-forward calibration, scheduling.
 """
 
 import math
@@ -65,10 +66,11 @@ def _recorded_inputs():
 
 
 def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
-    """u_k = B^-1(C(e~)_k - A(y_k)) with C = B(p_dead + F(r) + kp e~ + ki T sum e~),
-    e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
-    prefiltered Z(r), and kp, ki, M's delay scheduled on the earliest measured onset
-    (scheduled_design): rebuilt here.
+    """u_k = B^-1(C(e~)_k - A(y_k)), rebuilt here from the operators.
+
+    C = B(p_dead + F(r) + kp e~ + ki T sum e~), e~ = M(Z(r)) - Z(y), M = a delay of
+    samples then the first-order lag, F of the prefiltered Z(r), and kp, ki, M's delay
+    scheduled on the earliest measured onset (scheduled_design).
     """
     params = PARAMS.replace(rest_samples=0)
     ctrl = OperatorLoopController(params)
@@ -126,8 +128,9 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
 
 
 def test_scheduled_design_and_its_stability_for_every_onset():
-    """scheduled_design: the unscheduled design at n_ref, ki ~ 1/n, M's delay n + offset,
-    the gains x slope^exponent.
+    """scheduled_design: the unscheduled design at n_ref, ki ~ 1/n, M's delay n + offset.
+
+    And the gains x slope^exponent.
     """
     p = ControllerParameters()
     n_ref = p.reference_model_delay_samples - p.reference_model_delay_offset_samples
@@ -229,8 +232,9 @@ def test_stand_in_design_model_changes_only_z():
 
 
 def test_pi_loop_stability_at_the_corners_of_the_set():
-    """The linearised sampled PI loop (stability.pi_loop_matrix) at the worst corner of the
-    declared set (largest loop gain, lag, tube delay, extra samples and latency + jitter):
+    """The linearised sampled PI loop (stability.pi_loop_matrix) at the set's worst corner.
+
+    The worst corner: (largest loop gain, lag, tube delay, extra samples and latency + jitter):
     the gains scheduled on the earliest onset that corner can show are stable; four times
     their integral gain is not; the unscheduled gains (in force until the first onset is
     seen) sit on the edge there (docs/controller.md, section 0.3).
