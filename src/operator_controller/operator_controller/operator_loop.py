@@ -71,31 +71,38 @@ from .tracking import PITracker, require_finite
 
 #: A response that has not moved this many samples after a step is not timed.
 MAX_ONSET_SAMPLES = 20
+#: The camera period the defaults were tuned at [s]: the schedule's unit of dead time.
+DESIGN_PERIOD_S = 0.1
 
 
-def scheduled_design(params: ControllerParameters, onset_samples=None, slope=None):
+def scheduled_design(params: ControllerParameters, onset_samples=None, slope=None,
+                     period_s: float = DESIGN_PERIOD_S):
     """Return C's (kp, ki [1/s]) and M's delay [samples] for a measured dead time and slope.
 
-    n = onset_samples (None: not measured yet), n_ref = reference_model_delay_samples -
-    reference_model_delay_offset_samples (the dead time the unscheduled design assumes):
+    n = onset_samples at the sample period period_s (None: not measured yet), its
+    dead time in design periods n' = n period_s / DESIGN_PERIOD_S, n_ref =
+    reference_model_delay_samples - reference_model_delay_offset_samples (the dead
+    time the unscheduled design assumes, in design periods):
 
-        ki = tracking_ki_per_s (n_ref / n)^dead_time_exponent (alpha^)^loop_gain_exponent
-        kp = tracking_kp (n_ref / n)^dead_time_kp_exponent (alpha^)^loop_gain_exponent
-        M's delay = n + reference_model_delay_offset_samples
+        ki = tracking_ki_per_s (n_ref / n')^dead_time_exponent (alpha^)^loop_gain_exponent
+        kp = tracking_kp (n_ref / n')^dead_time_kp_exponent (alpha^)^loop_gain_exponent
+        M's delay = n + reference_model_delay_offset_samples DESIGN_PERIOD_S / period_s
 
     alpha^ = slope (the calibrated F's slope, clipped; None before two rest pairs: 1):
     the plant seen by C has the gain dZ/ds = 1 / alpha, so the scaling moves the loop
-    gain towards 1. Without a measurement the unscheduled design (n = n_ref).
+    gain towards 1. Without a measurement the unscheduled design (n' = n_ref).
     """
     p = params
+    ratio = float(period_s) / DESIGN_PERIOD_S
     n_ref = max(p.reference_model_delay_samples - p.reference_model_delay_offset_samples, 1)
-    n = n_ref if onset_samples is None else max(int(onset_samples), 1)
+    n = n_ref if onset_samples is None else max(int(onset_samples), 1) * ratio
     scale = 1.0 if slope is None else float(slope) ** p.loop_gain_exponent
     kp = p.tracking_kp * (n_ref / n) ** p.dead_time_kp_exponent * scale
     ki = p.tracking_ki_per_s * (n_ref / n) ** p.dead_time_exponent * scale
     if onset_samples is None:
-        return kp, ki, int(p.reference_model_delay_samples)
-    return kp, ki, min(max(n + int(p.reference_model_delay_offset_samples), 0), 20)
+        return kp, ki, int(round(p.reference_model_delay_samples / ratio))
+    delay = int(onset_samples) + int(round(p.reference_model_delay_offset_samples / ratio))
+    return kp, ki, min(max(delay, 0), MAX_ONSET_SAMPLES + 20)
 
 
 class OperatorLoopController:
@@ -285,7 +292,8 @@ class OperatorLoopController:
     def _schedule(self) -> None:
         """Apply scheduled_design to the tracker and M (a delay change keeps M's output)."""
         slope = self._slope() if len(self.rest_pairs) >= 2 else None
-        kp, ki, delay = scheduled_design(self.params, self.dead_time_samples, slope)
+        kp, ki, delay = scheduled_design(self.params, self.dead_time_samples, slope,
+                                         self.tracker.period_s)
         self.tracker.kp, self.tracker.ki_per_s = kp, ki
         queue = self._model_queue
         while len(queue) > delay:
