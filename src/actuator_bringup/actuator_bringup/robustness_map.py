@@ -123,7 +123,7 @@ def format_text(result: MapResult) -> str:
 
 
 def report_map(directory: Path, modes=('operator', 'linearised_pi')):
-    """The main job's small map (REPORT_GRID) headless: (text, PNG path); JSON beside it."""
+    """Draw the main job's small map (REPORT_GRID) headless; return (text, PNG path)."""
     result = compute_map(tuple(modes), **REPORT_GRID)
     path = draw_map(result, Path(directory) / 'robustness_map.png')
     path.with_suffix('.json').write_text(json.dumps(result.to_json(), indent=1))

@@ -83,6 +83,23 @@ SPECS = (
     _spec('linearised_kp', 'linearised_pi: proportional gain on Z(r) - Z(y)', '1', 0.0, 10.0),
     _spec('linearised_ki', 'linearised_pi: integral gain', '1/s', 0.0, 100.0),
     _spec('linearised_feedforward_gain', 'linearised_pi: feed-forward f Z(r)', '1', 0.0, 10.0),
+    # --- operator: the dead-time meter and the scheduling of C and M on it --------------
+    _spec('dead_time_scheduling', 'operator: time the response to each reference step and '
+          'schedule C\'s gains and M\'s delay on the earliest onset seen'),
+    _spec('dead_time_exponent', 'operator: ki = tracking_ki (n_ref / n)^exponent for a measured '
+          'onset of n samples', '1', 0.0, 3.0),
+    _spec('dead_time_kp_exponent', 'operator: kp = tracking_kp (n_ref / n)^exponent', '1',
+          0.0, 3.0),
+    _spec('reference_model_delay_offset_samples', 'operator: M\'s delay = measured onset + this',
+          'samples', -5, 5),
+    _spec('onset_threshold_rad', 'operator: the response has begun once the angle moved by '
+          'max(this, onset_fraction x step)', 'rad', 1e-4, 1.0),
+    _spec('onset_fraction', 'operator: see onset_threshold_rad', '1', 0.0, 0.99),
+    _spec('loop_gain_exponent', 'operator: C\'s gains x (calibrated slope)^exponent after two '
+          'rest levels', '1', 0.0, 3.0),
+    _spec('hold_integral_at_zero', 'operator: the integral holds while the reference is 0'),
+    _spec('linearised_feedforward_time_constant_s', 'linearised_pi: first-order prefilter of '
+          'Z(r) in its feed-forward (0 = none)', 's', 0.0, 5.0),
     _spec('design_model', 'operator, linearised_pi: static model whose effective pressure Z the '
           'loop works in: bellows (eq. 10), hooke / hooke_fit (previous-model stand-in)',
           choices=DESIGN_MODELS),
