@@ -257,7 +257,7 @@ class OperatorLoopController:
             limit = high if raw > high else low
             tracker.reset(tracker.integral + (limit - frozen))   # du/dx = 1
             command = limit
-        elif r == 0.0 and self.SCHEDULED and self.params.hold_integral_at_zero:
+        elif self._holds_integral(r):
             command = frozen   # at reference 0 the error is one-sided (module doc)
         else:
             tracker.step(e)
@@ -381,7 +381,16 @@ class OperatorLoopController:
         return self._model_pa
 
     def track(self, command_pa: float, angle_rad: float, reference_rad: float) -> None:
-        """Bumpless start: the integral makes the command for (angle, reference) command_pa."""
+        """Start bumplessly: the integral makes the command for (angle, reference) command_pa.
+
+        Not at reference 0 where the integral holds (hold_integral_at_zero): the
+        angle there says nothing about the command (it is 0 for every pressure
+        below the dead zone), so winding the integral to give command_pa (the
+        safe 0 Pa after a freeze or the watchdog: -(p_dead + F(0)), about
+        -3 kPa) would only be carried into the next step as a false deficit. The
+        held integral stays as it is, and the next command at rest is the one a
+        loop at rest gives.
+        """
         u = require_finite('command', command_pa, 'Pa')
         y = require_finite('angle', angle_rad, 'rad')
         r = check_reference(self.params, reference_rad)
@@ -389,8 +398,13 @@ class OperatorLoopController:
         self._model_pa = None
         self._z_ff = z_r
         e = z_r - self.z_pa(y)
-        self.tracker.track(u - self.p_dead_pa - self.base_pa(z_r), e)
+        if not self._holds_integral(r):
+            self.tracker.track(u - self.p_dead_pa - self.base_pa(z_r), e)
         self.last_command_pa = u
+
+    def _holds_integral(self, reference_rad: float) -> bool:
+        """Tell whether the integral holds at this reference (0, with hold_integral_at_zero)."""
+        return reference_rad == 0.0 and self.SCHEDULED and self.params.hold_integral_at_zero
 
 
 class LinearisedPI(OperatorLoopController):

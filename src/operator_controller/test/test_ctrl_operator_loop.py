@@ -220,6 +220,32 @@ def test_track_gives_a_bumpless_start():
     assert ctrl.update(1.0, 1.0) == pytest.approx(6000.0, abs=1e-6)
 
 
+def test_a_resume_at_reference_0_carries_no_deficit_into_the_first_step():
+    """Check that track(0 Pa) at reference 0 leaves the held integral as a loop at rest has it.
+
+    Bumpless there would wind the integral to -(p_dead + F(0)) and start the
+    first step with that deficit; the loop instead goes on as a fresh one.
+    """
+    angles = [0.0] * 5 + [0.0, 0.0, 0.05, 0.2, 0.45, 0.7, 0.85, 0.95, 1.0, 1.0]
+    refs = [0.0] * 5 + [1.0] * 10
+
+    def run(resume):
+        ctrl = OperatorLoopController(PARAMS)
+        if resume:
+            ctrl.track(0.0, 0.0, 0.0)     # the node's start after a freeze
+        return [ctrl.update(y, r) for y, r in zip(angles, refs)], ctrl
+    fresh, _ = run(False)
+    resumed, ctrl = run(True)
+    assert resumed == pytest.approx(fresh, abs=1e-9)
+    assert fresh[0] > 0.0   # the loop at rest commands its feed-forward, not 0 Pa
+    # Away from 0 (and in the baseline, whose integral runs at 0) the start stays bumpless.
+    ctrl.track(4000.0, 0.5, 0.5)
+    assert ctrl.update(0.5, 0.5) == pytest.approx(4000.0, abs=1e-6)
+    baseline = LinearisedPI(PARAMS.replace(mode='linearised_pi'))
+    baseline.track(0.0, 0.0, 0.0)
+    assert baseline.update(0.0, 0.0) == pytest.approx(0.0, abs=1e-6)
+
+
 def test_stand_in_design_model_changes_only_z():
     """design_model hooke_fit: the same loop with Z of the Hooke stand-in (models.py)."""
     stand_in = PARAMS.replace(design_model='hooke_fit')
