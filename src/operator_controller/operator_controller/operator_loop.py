@@ -383,13 +383,12 @@ class OperatorLoopController:
     def track(self, command_pa: float, angle_rad: float, reference_rad: float) -> None:
         """Start bumplessly: the integral makes the command for (angle, reference) command_pa.
 
-        Not at reference 0 where the integral holds (hold_integral_at_zero): the
-        angle there says nothing about the command (it is 0 for every pressure
-        below the dead zone), so winding the integral to give command_pa (the
-        safe 0 Pa after a freeze or the watchdog: -(p_dead + F(0)), about
-        -3 kPa) would only be carried into the next step as a false deficit. The
-        held integral stays as it is, and the next command at rest is the one a
-        loop at rest gives.
+        Except for a loop that has not stepped since its reset, at reference 0
+        where its integral holds (hold_integral_at_zero): the angle there says
+        nothing about the command (0 for every pressure below the dead zone),
+        and winding the fresh integral to give command_pa (the node's start from
+        the safe 0 Pa once an applier follows: -(p_dead + F(0))) would carry a
+        false deficit into the first step. It starts as a fresh loop at rest.
         """
         u = require_finite('command', command_pa, 'Pa')
         y = require_finite('angle', angle_rad, 'rad')
@@ -398,7 +397,7 @@ class OperatorLoopController:
         self._model_pa = None
         self._z_ff = z_r
         e = z_r - self.z_pa(y)
-        if not self._holds_integral(r):
+        if not (self._last_reference is None and self._holds_integral(r)):
             self.tracker.track(u - self.p_dead_pa - self.base_pa(z_r), e)
         self.last_command_pa = u
 

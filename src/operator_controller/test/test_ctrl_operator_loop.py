@@ -221,10 +221,11 @@ def test_track_gives_a_bumpless_start():
 
 
 def test_a_resume_at_reference_0_carries_no_deficit_into_the_first_step():
-    """Check that track(0 Pa) at reference 0 leaves the held integral as a loop at rest has it.
+    """Check that a fresh loop's track(0 Pa) at reference 0 leaves it a fresh loop at rest.
 
     Bumpless there would wind the integral to -(p_dead + F(0)) and start the
-    first step with that deficit; the loop instead goes on as a fresh one.
+    first step with that deficit. A loop that has run stays bumpless at 0 too
+    (a grasp's release, a resume after the watchdog).
     """
     angles = [0.0] * 5 + [0.0, 0.0, 0.05, 0.2, 0.45, 0.7, 0.85, 0.95, 1.0, 1.0]
     refs = [0.0] * 5 + [1.0] * 10
@@ -238,9 +239,12 @@ def test_a_resume_at_reference_0_carries_no_deficit_into_the_first_step():
     resumed, ctrl = run(True)
     assert resumed == pytest.approx(fresh, abs=1e-9)
     assert fresh[0] > 0.0   # the loop at rest commands its feed-forward, not 0 Pa
-    # Away from 0 (and in the baseline, whose integral runs at 0) the start stays bumpless.
+    # A loop that has run, away from 0 or at 0, and the baseline (whose integral runs at
+    # 0): the start stays bumpless.
     ctrl.track(4000.0, 0.5, 0.5)
     assert ctrl.update(0.5, 0.5) == pytest.approx(4000.0, abs=1e-6)
+    ctrl.track(0.0, 0.0, 0.0)
+    assert ctrl.update(0.0, 0.0) == pytest.approx(0.0, abs=1e-6)
     baseline = LinearisedPI(PARAMS.replace(mode='linearised_pi'))
     baseline.track(0.0, 0.0, 0.0)
     assert baseline.update(0.0, 0.0) == pytest.approx(0.0, abs=1e-6)
