@@ -64,7 +64,7 @@ def _fmt(value: float) -> str:
 
 def _render_section(report: Report, section: str, stamp: str) -> list:
     """Return the markdown lines of one section of this run: its table, notes and texts."""
-    lines = [f'## {section}', '', f'Measured {stamp} UTC.', '']
+    lines = [f'## {section}', '', f'Measured {stamp} UTC on {_machine()}.', '']
     rows = [row for row in report.rows if row.section == section]
     if rows:
         lines += ['| metric | median | baseline (same run) | ratio | target | met |',
@@ -86,11 +86,12 @@ def _render_section(report: Report, section: str, stamp: str) -> list:
 def parse_sections(text: str) -> list:
     """Split a BENCHMARKS.md into [(section name, lines)] in file order.
 
-    A section written before sections carried their own date gets the file's
-    former `- Date:` line as its `Measured ...` line, so that every kept
-    figure still says when it was measured.
+    A section written before sections carried their own date and machine gets
+    the file's former `- Date:` and `- Machine:` lines in its `Measured ...`
+    line, so that every kept figure still says when and where it was measured.
     """
     date = re.search(r'^- Date: (.+?) UTC$', text, re.MULTILINE)
+    machine = re.search(r'^- Machine: (.+)$', text, re.MULTILINE)
     sections, current = [], None
     for line in text.split('\n'):
         if line.startswith('## '):
@@ -101,6 +102,9 @@ def parse_sections(text: str) -> list:
     for name, lines in sections:
         if date and not any(line.startswith('Measured ') for line in lines[:4]):
             lines[1:1] = ['', f'Measured {date.group(1)} UTC.']
+        for i, line in enumerate(lines[:4]):   # the machine of a file that named one
+            if line.startswith('Measured ') and ' on ' not in line and machine:
+                lines[i] = f'{line[:-1]} on {machine.group(1)}.'
         while lines and not lines[-1].strip():
             lines.pop()
         lines.append('')
@@ -131,7 +135,7 @@ def write_markdown(report: Report, path: pathlib.Path, failures: list,
              '`--only NAME ...` reruns some benchmarks and keeps the other sections. Every',
              'section says when it was measured; every ratio compares two figures measured',
              'in the same run.', '',
-             f'- Machine: {_machine()}', ''] + body
+             ] + body
     if failures:
         lines += ['## Failed benchmarks', ''] + [f'- `{name}`: {err}' for name, err in failures]
         lines.append('')

@@ -157,13 +157,14 @@ def test_run_all_only_replaces_the_sections_it_ran(benchlib_on_path, tmp_path):
     names = [line[3:] for line in text.split('\n') if line.startswith('## ')]
     assert names == ['kept', 'rerun', 'added']
     kept = text[text.index('## kept'):text.index('## rerun')]
-    assert 'Measured 2026-01-02 03:04 UTC.' in kept and 'old kept row' in kept
+    assert 'Measured 2026-01-02 03:04 UTC on old.' in kept and 'old kept row' in kept
     rerun = text[text.index('## rerun'):text.index('## added')]
     assert 'old rerun row' not in rerun and '| new figure | 2 s | base: 4 s | 0.5 |' in rerun
     assert 'Measured 2026-01-02' not in rerun and 'Measured ' in rerun
     added = text[text.index('## added'):]
     assert '- a note' in added and '| 1 | 2 |' in added
-    assert '- Date:' not in text
+    assert '- Date:' not in text and '- Machine:' not in text
+    assert f'UTC on {run_all._machine()}.' in rerun
     # written again from the same run, the file does not change (the dates stay per section)
     run_all.write_markdown(Report(), path, [], keep_others=True)
     assert path.read_text(encoding='utf-8').split('## ', 1)[1] == text.split('## ', 1)[1]
