@@ -389,16 +389,21 @@ class OperatorLoopController:
         and winding the fresh integral to give command_pa (the node's start from
         the safe 0 Pa once an applier follows: -(p_dead + F(0))) would carry a
         false deficit into the first step. It starts as a fresh loop at rest.
+        The reference model M and F's prefilter start at the angle's Z, so that
+        a start far from the reference (a grasp's release, then the reference)
+        approaches it as a step does.
         """
         u = require_finite('command', command_pa, 'Pa')
         y = require_finite('angle', angle_rad, 'rad')
         r = check_reference(self.params, reference_rad)
-        z_r = self.z_pa(r)
-        self._model_pa = None
-        self._z_ff = z_r
-        e = z_r - self.z_pa(y)
+        z_y = self.z_pa(y)
+        # M and F's prefilter start where the plant is (error 0): from there the loop
+        # approaches the reference through M as after a step, not as from a jump of it.
+        self._model_pa = z_y
+        self._model_queue = [z_y] * self._model_delay
+        self._z_ff = z_y
         if not (self._last_reference is None and self._holds_integral(r)):
-            self.tracker.track(u - self.p_dead_pa - self.base_pa(z_r), e)
+            self.tracker.track(u - self.p_dead_pa - self.base_pa(z_y), 0.0)
         self.last_command_pa = u
 
     def _holds_integral(self, reference_rad: float) -> bool:

@@ -288,3 +288,23 @@ def test_pi_loop_stability_at_the_corners_of_the_set():
     assert pi_loop_spectral_radius(0.0, 2.0, 0.1, 1.0, fast, 0.0, 1) == pytest.approx(
         abs(np.roots([1.0, -1.0, 0.2])).max(), abs=0.01)
 
+
+
+def test_a_start_far_below_the_reference_approaches_it_through_m():
+    """Check that track() far from the reference starts M at the angle: no error at once.
+
+    As after a grasp's release: 0 Pa at 0.3 rad, reference 3 rad. M then waits
+    its delay before the error (and the integral) begins, as after a step;
+    without M's start at the angle the whole Z(3 rad) - Z(0.3 rad) would be
+    integrated from the first sample.
+    """
+    ctrl = OperatorLoopController(PARAMS)
+    for _ in range(5):
+        ctrl.update(1.0, 1.0)
+    ctrl.track(0.0, 0.3, 3.0)
+    held = ctrl.tracker.integral
+    for _ in range(ctrl._model_delay):
+        ctrl.update(0.3, 3.0)
+        assert ctrl.tracker.integral == pytest.approx(held, abs=1e-9)
+    ctrl.update(0.3, 3.0)
+    assert ctrl.tracker.integral > held   # then M moves and the error begins
