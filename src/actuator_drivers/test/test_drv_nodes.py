@@ -17,6 +17,7 @@
 import cv2
 import numpy as np
 import pytest
+import testkit
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage, Image
@@ -46,13 +47,16 @@ def test_camera_node_replays_a_folder_stamped_bgr8_and_counts_a_broken_file(
     node = CameraNode(context=context, parameter_overrides=overrides(
         device=str(tmp_path), frame_rate_hz=50.0, width_px=30, height_px=20,
         frame_id='bench_camera'))
-    executor.add_node(node)
     helper = node  # one node both publishes and listens: enough for the message contents
     frames = []
     # Every frame, as a recorder keeps them (IMAGE_SUB_QOS keeps the newest only: a loaded
     # machine's late spin would drop one of the three).
     helper.create_subscription(Image, IMAGE, frames.append,
                                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    # The replay's timer runs only once the node spins: first the publisher must know its
+    # subscriber (a frame sent before the match is gone; a loaded run lost the first).
+    assert testkit.wait_for(lambda: node.count_subscribers(IMAGE) >= 1, 10.0)
+    executor.add_node(node)
     assert spin_until(lambda: node.driver.ended, 20.0)
     assert spin_until(lambda: len(frames) == 3, 5.0), len(frames)
     assert node.driver.counters.frames == 3 and node.driver.counters.skipped == 1
