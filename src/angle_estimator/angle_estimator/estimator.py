@@ -17,7 +17,7 @@
 The blue root marker and the red tip marker are found (method 'hsv' or
 'paper'), the geometry gate (gate.py) decides which blobs of those colours
 can be the markers, and the angle follows from their centres by eq. (23)
-(`geometry.bending_angle_rad`).
+(`geometry.scalar_bending_angle`).
 
 The 'hsv' method first looks where each marker is expected (tracking: a
 window around the previous root, and around the tip moved on by its last

@@ -20,7 +20,7 @@ geometry and the actuator's speed allow it (docs/estimator.md, "Geometry gate"):
 - root (blue): within `root_tolerance_px` of the calibrated root; the nearest wins.
 - tip (red): |theta| <= `max_angle_rad`; on the locus of tip positions of a
   constant-curvature arc of length L0 from the root along the base axis
-  (`geometry.locus_residual_px`, eqs. 22-23) within `locus_tolerance_px`;
+  (`geometry.scalar_locus_residual`, eqs. 22-23) within `locus_tolerance_px`;
   within `max_rate_rad_s` * dt + `rate_margin_rad` of the last accepted
   angle (dt from the frame stamps).
 - both: an area within a factor `max_area_ratio` of the reference (the
@@ -318,7 +318,7 @@ def body_contrast(image: np.ndarray, root_px, tip_px, base_axis_rad: float,
 
     The constant-curvature arc leaving `root_px` along the base axis and
     ending at `tip_px` (its angle from eq. (23), its length from the chord,
-    `geometry.chord_length_ratio`) is sampled at 30..90 % of its length;
+    `geometry.scalar_chord_length_ratio`) is sampled at 30..90 % of its length;
     each sample's grey level (mean of the channels) is compared with the two
     points `offset_px` to either side (along the arc's normal). The median
     over the samples of the mean absolute difference is large when the

@@ -26,19 +26,10 @@ from the straight tip position: x = chord.b (lateral), y = L0 - chord.a
 """
 
 import math
-from typing import NamedTuple
-
 import numpy as np
 
 #: default base axis: the actuator points UP in the image
 DEFAULT_BASE_AXIS_RAD = -math.pi / 2
-
-
-class ChordComponents(NamedTuple):
-    """Chord root -> tip in the actuator frame [px]: along the axis and lateral."""
-
-    along_px: float
-    lateral_px: float
 
 
 def axis_vectors(base_axis_rad: float):
@@ -46,29 +37,6 @@ def axis_vectors(base_axis_rad: float):
     a = np.array([math.cos(base_axis_rad), math.sin(base_axis_rad)])
     b = np.array([-math.sin(base_axis_rad), math.cos(base_axis_rad)])
     return a, b
-
-
-def chord_components(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
-    """(chord.a, chord.b) [px] of the chord root -> tip; vectorised over leading axes."""
-    root = np.asarray(root_px, dtype=float)
-    tip = np.asarray(tip_px, dtype=float)
-    d = tip - root
-    c, s = math.cos(base_axis_rad), math.sin(base_axis_rad)
-    along = d[..., 0] * c + d[..., 1] * s
-    lateral = -d[..., 0] * s + d[..., 1] * c
-    return ChordComponents(along, lateral)
-
-
-def bending_angle_rad(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
-    """Bending angle theta [rad] from the root and tip centres [px], eq. (23).
-
-    theta = 2 * atan2(chord.b, chord.a): the paper's
-    2 * acos((L0 - y) / sqrt(x^2 + (L0 - y)^2)) with a signed lateral offset,
-    so it is valid for either bending direction, in (-2 pi, 2 pi], and needs
-    no L0. Positive theta bends towards +b. Vectorised.
-    """
-    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
-    return 2.0 * np.arctan2(lateral, along)
 
 
 def arc_tip_px(root_px, angle_rad, length_px: float,
@@ -88,37 +56,14 @@ def arc_tip_px(root_px, angle_rad, length_px: float,
     return root + along[..., None] * a + lateral[..., None] * b
 
 
-def chord_length_ratio(angle_rad):
-    """|chord| / L0 of an arc bent by theta: 2 sin(theta / 2) / theta (1 at theta = 0)."""
-    theta = np.asarray(angle_rad, dtype=float)
-    half = theta / 2.0
-    return np.sinc(half / math.pi)
-
-
-def locus_residual_px(root_px, tip_px, length_px: float,
-                      base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
-    """(theta [rad], residual [px]) of a tip candidate against the arc model's locus.
-
-    theta is eq. (23) of the candidate; on an arc of length L0 whose end makes
-    that theta the chord is L0 * 2 sin(theta/2) / theta long (eq. (22) with
-    R = L0 / theta: |chord| = 2 R sin(theta/2)). The residual is the
-    candidate's chord length minus that: 0 on the locus of tips the model
-    allows, and its absolute value bounds the candidate's distance from the
-    locus point of the same theta (both lie on the chord's ray). Vectorised.
-    """
-    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
-    theta = 2.0 * np.arctan2(lateral, along)
-    return theta, np.hypot(along, lateral) - length_px * chord_length_ratio(theta)
-
-
 def scalar_chord(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
-    """(chord.a, chord.b) [px] of one root -> tip pair, as floats (`chord_components`).
+    """Return (chord.a, chord.b) [px] of one root -> tip pair, as floats.
 
-    The functions `scalar_*` below are the vectorised ones for a single
-    candidate, written with `math`: the estimator calls them a few times per
-    frame, where a frame meets cold caches (docs/latency.md, "What a pause
-    costs") and a dozen numpy calls on 0-d arrays cost ten times the
-    arithmetic. test_est_geometry checks each against its vectorised twin.
+    The functions `scalar_*` work on one candidate, written with `math`: the
+    estimator calls them a few times per frame, where a frame meets cold
+    caches (docs/latency.md, "What a pause costs") and a dozen numpy calls on
+    0-d arrays cost ten times the arithmetic. test_est_geometry checks each
+    against a vectorised numpy reference of the same formula.
     """
     dx, dy = float(tip_px[0]) - float(root_px[0]), float(tip_px[1]) - float(root_px[1])
     c, s = math.cos(base_axis_rad), math.sin(base_axis_rad)
@@ -126,21 +71,35 @@ def scalar_chord(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
 
 
 def scalar_chord_length_ratio(angle_rad: float) -> float:
-    """`chord_length_ratio` of one angle: 2 sin(theta / 2) / theta (1 at theta = 0)."""
+    """Return |chord| / L0 of an arc bent by theta: 2 sin(theta / 2) / theta (1 at theta = 0)."""
     half = 0.5 * angle_rad
     return math.sin(half) / half if half != 0.0 else 1.0
 
 
 def scalar_locus_residual(root_px, tip_px, length_px: float,
                           base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
-    """`locus_residual_px` of one candidate: (theta [rad], residual [px]) as floats."""
+    """Return (theta [rad], residual [px]) of a tip candidate against the arc model's locus.
+
+    theta is eq. (23) of the candidate; on an arc of length L0 whose end makes
+    that theta the chord is L0 * 2 sin(theta/2) / theta long (eq. (22) with
+    R = L0 / theta: |chord| = 2 R sin(theta/2)). The residual is the
+    candidate's chord length minus that: 0 on the locus of tips the model
+    allows, and its absolute value bounds the candidate's distance from the
+    locus point of the same theta (both lie on the chord's ray).
+    """
     along, lateral = scalar_chord(root_px, tip_px, base_axis_rad)
     theta = 2.0 * math.atan2(lateral, along)
     return theta, math.hypot(along, lateral) - length_px * scalar_chord_length_ratio(theta)
 
 
 def scalar_bending_angle(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD) -> float:
-    """`bending_angle_rad` of one root -> tip pair [rad]."""
+    """Return the bending angle theta [rad] from the root and tip centres [px], eq. (23).
+
+    theta = 2 * atan2(chord.b, chord.a): the paper's
+    2 * acos((L0 - y) / sqrt(x^2 + (L0 - y)^2)) with a signed lateral offset,
+    so it is valid for either bending direction, in (-2 pi, 2 pi], and needs
+    no L0. Positive theta bends towards +b.
+    """
     along, lateral = scalar_chord(root_px, tip_px, base_axis_rad)
     return 2.0 * math.atan2(lateral, along)
 

@@ -34,16 +34,22 @@ AXES = [-math.pi / 2, 0.0, 0.7, math.pi]
 ANGLES = np.array([-5.9, -5.5, -3.0, -1.0, -0.2, 0.0, 0.3, 1.0, 2.5, math.pi, 4.0, 5.5, 5.9])
 
 
+def locus_residuals(tips, beta=geometry.DEFAULT_BASE_AXIS_RAD):
+    """Return (theta, residual) arrays of geometry.scalar_locus_residual over the tips."""
+    pairs = [geometry.scalar_locus_residual(ROOT, tip, L0, beta) for tip in np.atleast_2d(tips)]
+    return np.array([t for t, _ in pairs]), np.array([r for _, r in pairs])
+
+
 @pytest.mark.parametrize('beta', AXES)
 def test_locus_residual_is_zero_on_arcs_and_the_radial_offset_off_them(beta):
     tips = geometry.arc_tip_px(ROOT, ANGLES, L0, beta)
-    theta, residual = geometry.locus_residual_px(ROOT, tips, L0, beta)
+    theta, residual = locus_residuals(tips, beta)
     np.testing.assert_allclose(theta, ANGLES, atol=1e-9)
     np.testing.assert_allclose(residual, 0.0, atol=1e-9)
     # Moved along the chord's ray by d: same theta, residual d.
     chord = tips - np.asarray(ROOT)
     unit = chord / np.linalg.norm(chord, axis=1)[:, None]
-    theta2, residual2 = geometry.locus_residual_px(ROOT, tips + 7.0 * unit, L0, beta)
+    theta2, residual2 = locus_residuals(tips + 7.0 * unit, beta)
     np.testing.assert_allclose(theta2, ANGLES, atol=1e-9)
     np.testing.assert_allclose(residual2, 7.0, atol=1e-9)
 
@@ -54,7 +60,7 @@ def test_locus_residual_agrees_with_eq22_r_theta_equals_l0():
     tips = geometry.arc_tip_px(ROOT, bent, L0)
     radius = np.array([geometry.scalar_radius_of_curvature(ROOT, tip) for tip in tips])
     np.testing.assert_allclose(radius * bent, L0, rtol=1e-9)
-    _, residual = geometry.locus_residual_px(ROOT, (420.0, 300.0), L0)
+    _, residual = geometry.scalar_locus_residual(ROOT, (420.0, 300.0), L0)
     assert abs(residual) > 30.0
 
 

@@ -18,11 +18,38 @@ import numpy as np
 import pytest
 
 from angle_estimator import geometry
-from angle_estimator.geometry import DEFAULT_BASE_AXIS_RAD, chord_components
+from angle_estimator.geometry import DEFAULT_BASE_AXIS_RAD
 
 
-# References: the paper's eqs. (22)-(23) in its (x, y) of Figure 11, and the vectorised
-# radius of curvature the scalar one is checked against.
+# References: the paper's eqs. (22)-(23) in its (x, y) of Figure 11, and vectorised numpy
+# forms of the chord, angle, chord-length ratio, locus residual and radius of curvature
+# that the package's scalar functions are checked against.
+
+def chord_components(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """Return (chord.a, chord.b) [px] of the chord root -> tip; vectorised over leading axes."""
+    d = np.asarray(tip_px, dtype=float) - np.asarray(root_px, dtype=float)
+    c, s = math.cos(base_axis_rad), math.sin(base_axis_rad)
+    return d[..., 0] * c + d[..., 1] * s, -d[..., 0] * s + d[..., 1] * c
+
+
+def bending_angle_rad(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """Return theta = 2 atan2(chord.b, chord.a) [rad], eq. (23) signed; vectorised."""
+    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
+    return 2.0 * np.arctan2(lateral, along)
+
+
+def chord_length_ratio(angle_rad):
+    """Return |chord| / L0 = 2 sin(theta / 2) / theta (1 at 0); vectorised."""
+    return np.sinc(np.asarray(angle_rad, dtype=float) / (2.0 * math.pi))
+
+
+def locus_residual_px(root_px, tip_px, length_px: float,
+                      base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
+    """Return (theta [rad], |chord| - L0 * chord_length_ratio(theta) [px]); vectorised."""
+    along, lateral = chord_components(root_px, tip_px, base_axis_rad)
+    theta = 2.0 * np.arctan2(lateral, along)
+    return theta, np.hypot(along, lateral) - length_px * chord_length_ratio(theta)
+
 
 def radius_of_curvature_px(root_px, tip_px, base_axis_rad: float = DEFAULT_BASE_AXIS_RAD):
     """Signed radius of curvature R [px] of the arc through root and tip, eq. (22) corrected.
@@ -68,7 +95,7 @@ AXES = [-math.pi / 2, 0.0, 0.7, math.pi]
 def test_angle_of_an_ideal_arc_is_recovered_both_signs_up_to_2pi(beta):
     root = (300.0, 400.0)
     tips = geometry.arc_tip_px(root, ANGLES, 250.0, beta)
-    np.testing.assert_allclose(geometry.bending_angle_rad(root, tips, beta), ANGLES,
+    np.testing.assert_allclose(bending_angle_rad(root, tips, beta), ANGLES,
                                atol=1e-9)
 
 
@@ -86,7 +113,7 @@ def test_straight_actuator_has_infinite_radius_and_zero_angle():
     root = (10.0, 100.0)
     tip = geometry.arc_tip_px(root, 0.0, 80.0)
     np.testing.assert_allclose(tip, (10.0, 20.0), atol=1e-12)  # default axis: up
-    assert geometry.bending_angle_rad(root, tip) == pytest.approx(0.0, abs=1e-12)
+    assert bending_angle_rad(root, tip) == pytest.approx(0.0, abs=1e-12)
     assert abs(radius_of_curvature_px(root, tip)) > 1e12  # cos(-pi/2) is not 0 in floats
     assert math.isinf(radius_of_curvature_px(root, (90.0, 100.0), 0.0))
 
@@ -118,7 +145,7 @@ def test_printed_eq22_without_the_y_is_wrong():
 def test_chord_length_ratio_matches_the_arc():
     tips = geometry.arc_tip_px((0.0, 0.0), ANGLES, 100.0)
     np.testing.assert_allclose(np.hypot(tips[:, 0], tips[:, 1]) / 100.0,
-                               geometry.chord_length_ratio(ANGLES), atol=1e-12)
+                               chord_length_ratio(ANGLES), atol=1e-12)
 
 
 @pytest.mark.parametrize('beta', AXES)
@@ -148,12 +175,12 @@ def test_the_scalar_functions_equal_their_vectorised_twins(beta):
         + list(rng.uniform(-100, 740, (200, 2))) + [root, (300.0, 150.0), (550.0, 400.0)]
     for tip in tips:
         tip = (float(tip[0]), float(tip[1]))
-        theta, residual = geometry.locus_residual_px(root, tip, 250.0, beta)
+        theta, residual = locus_residual_px(root, tip, 250.0, beta)
         s_theta, s_residual = geometry.scalar_locus_residual(root, tip, 250.0, beta)
         assert s_theta == pytest.approx(float(theta), abs=1e-12)
         assert s_residual == pytest.approx(float(residual), abs=1e-9)
         assert geometry.scalar_bending_angle(root, tip, beta) == pytest.approx(
-            float(geometry.bending_angle_rad(root, tip, beta)), abs=1e-12)
+            float(bending_angle_rad(root, tip, beta)), abs=1e-12)
         expected = float(radius_of_curvature_px(root, tip, beta))
         got = geometry.scalar_radius_of_curvature(root, tip, beta)
         if math.isnan(expected):
@@ -162,7 +189,7 @@ def test_the_scalar_functions_equal_their_vectorised_twins(beta):
             assert got == pytest.approx(expected, rel=1e-12)
     for theta in ANGLES:
         assert geometry.scalar_chord_length_ratio(float(theta)) == pytest.approx(
-            float(geometry.chord_length_ratio(theta)), abs=1e-15)
+            float(chord_length_ratio(theta)), abs=1e-15)
     assert math.isnan(geometry.scalar_radius_of_curvature(root, root, beta))
 
 
