@@ -45,12 +45,13 @@ def test_camera_node_replays_a_folder_stamped_bgr8_and_counts_a_broken_file(
         cv2.imwrite(str(tmp_path / f'f{index}.png'), image)
     (tmp_path / 'f1b.png').write_bytes(b'broken')  # between f1 and f2 in natural order
     node = CameraNode(context=context, parameter_overrides=overrides(
-        device=str(tmp_path), frame_rate_hz=50.0, width_px=30, height_px=20,
+        device=str(tmp_path), frame_rate_hz=10.0, width_px=30, height_px=20,
         frame_id='bench_camera'))
     helper = node  # one node both publishes and listens: enough for the message contents
     frames = []
     # Every frame, as a recorder keeps them (IMAGE_SUB_QOS keeps the newest only: a loaded
-    # machine's late spin would drop one of the three).
+    # machine's late spin would drop one of the three; so would a publisher whose newest
+    # frame replaces one not yet delivered: 10 Hz leaves 0.1 s for each).
     helper.create_subscription(Image, IMAGE, frames.append,
                                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     # The replay's timer runs only once the node spins: first the publisher must know its

@@ -77,7 +77,10 @@ def test_plant_process_publishes_images_and_falls_to_zero_when_commands_stop(ros
         for _ in range(10):  # a last few commands, then silence
             command.publish(Float64(data=9000.0))
             executor.spin_once(timeout_sec=0.02)
-        last_s, held_pa = time.monotonic(), samples[-1][2]
+        # The pressure held: the newest tick whose pressure has arrived (the angle of the
+        # newest may come first).
+        last_s, held_pa = time.monotonic(), next(s[2] for s in reversed(samples)
+                                                 if s[2] is not None)
         assert spin_until(lambda: samples[-1][2] is not None and samples[-1][2] < 0.01 * held_pa
                           and abs(samples[-1][1]) < 0.01, 30.0)
         after = [s for s in samples if s[0] > last_s and s[2] is not None]
