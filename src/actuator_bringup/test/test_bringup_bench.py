@@ -244,5 +244,7 @@ def test_experiment_dry_run_rehearses_the_bench_graph(tmp_path):
     # 0.5 s apart or more (a lost frame only widens a gap). Counting them against the
     # estimates instead depends on when the estimator came up (CI, loaded: 12 frames and
     # 23 estimates, the estimator's first frames later than the recorder's).
+    # A loaded machine can capture one frame up to a period late and the next on time.
     gaps = [later - earlier for earlier, later in zip(stamps, stamps[1:])]
-    assert min(gaps) >= 4.5 * 0.1, gaps
+    assert min(gaps) >= 4.0 * 0.1, gaps
+    assert sorted(gaps)[len(gaps) // 2] >= 4.9 * 0.1, gaps   # the median: every 5th frame
