@@ -135,6 +135,8 @@ def test_wire_follows_the_calibration_clamps_times_out_and_zeroes_on_sigint(
                                             for p in graph.measured), 5.0), graph.measured[-3:]
 
         # Commands stop: 0 Pa on the wire after command_timeout_s, re-sends until then.
+        first_command_s = time.monotonic()
+        held = f'SET {expected_counts(8e3)}'
         assert graph.command_until(8e3, wire_shows(firmware, expected_counts(8e3)))
         last_command_s = graph.last_command_s
         assert graph.spin_until(wire_shows(firmware, 0, after_s=last_command_s), 10.0)
@@ -144,8 +146,12 @@ def test_wire_follows_the_calibration_clamps_times_out_and_zeroes_on_sigint(
         print(f'command timeout {TIMEOUT_S} s: 0 Pa on the wire {reaction_s:.3f} s after the '
               'last command')
         assert TIMEOUT_S - 0.05 <= reaction_s <= TIMEOUT_S + 1.0
-        between = [line for t, line in firmware.timed() if last_command_s <= t < zero_s]
-        assert set(between) <= {f'SET {expected_counts(8e3)}'}  # only re-sends
+        # Until the new command lands, the previous set point may still be re-sent (a
+        # best-effort command can be late on a loaded machine); from its first line on the
+        # wire to the 0 Pa, only re-sends of it.
+        held_s = min(t for t, line in firmware.timed() if t >= first_command_s and line == held)
+        between = [line for t, line in firmware.timed() if held_s <= t < zero_s]
+        assert between and set(between) == {held}, between
 
         # Resume, then SIGINT: the last line on the wire is 0 Pa.
         assert graph.command_until(11e3, wire_shows(firmware, expected_counts(11e3)))
