@@ -32,7 +32,9 @@ the twin's lie on the ideal grid, so one sample's difference reads as one
 period plus that jitter (CI, loaded: 0.109 s for 0.1 s); the jitter allowed
 is the run's own p90 - median frame -> command latency, at least 10 ms, plus how much later
 than usual (its median) a true-angle sample reached the recorder in this run, the longest
-such delay: a loaded machine delays samples, and the allowance grows with it. On the large
+such delay: a loaded machine delays samples, and the allowance grows with it, as it does
+with the loop's own stalls during the step (gaps in its commands or true angles longer than
+1.5 times their median gap, which delay the loop by as much). On the large
 steps the band is 2 % of the step, and a DDS overshoot of about 2 % (the
 latency jitter the headless loop's constant latency does not have: p90
 18-35 ms against a 12-19 ms median) crosses the band edge and moves the
@@ -87,6 +89,26 @@ def timer_jitter_s(frame_stamps_s) -> float:
     stamps = np.sort(np.asarray(frame_stamps_s, dtype=float))
     residual = (stamps - stamps[0]) - PERIOD_S * np.round((stamps - stamps[0]) / PERIOD_S)
     return float(residual.max() - residual.min()) if stamps.size else 0.0
+
+
+def stall_s(times_s, start_s: float, end_s: float) -> float:
+    """Return how long a recorded stream of this run stood still in [start_s, end_s] [s].
+
+    The sum, over gaps between consecutive messages longer than 1.5 times the stream's
+    median gap (over the whole run), of their excess over that median: a loaded machine
+    that starves a process of the loop for that long delays the loop's settling by as much.
+    """
+    import numpy as np
+    t = np.sort(np.asarray(times_s, dtype=float))
+    usual = float(np.median(np.diff(t))) if t.size > 2 else PERIOD_S
+    gaps = np.diff(t[(t >= start_s) & (t <= end_s)])
+    return float(np.sum(gaps[gaps > 1.5 * usual] - usual))
+
+
+def test_stall_s_counts_the_excess_of_the_long_gaps_inside_the_window():
+    times = [0.1 * k for k in range(50)] + [5.3, 5.4, 5.5]   # 0.4 s gap after 4.9
+    assert stall_s(times, 4.0, 6.0) == pytest.approx(0.3)
+    assert stall_s(times, 0.0, 4.0) == 0.0 and stall_s(times, 5.3, 6.0) == 0.0
 
 
 @pytest.fixture(scope='module')
@@ -197,11 +219,17 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
             continue
         assert math.isfinite(dds.settling_time_s) and math.isfinite(headless.settling_time_s)
         difference = abs(dds.settling_time_s - headless.settling_time_s)
+        window = (dds.start_s, dds.start_s + max(dds.settling_time_s, headless.settling_time_s)
+                  + PERIOD_S)
+        stalled_s = max(stall_s(signals.get(topic)[0], *window)
+                        for topic in (analysis.PRESSURE_CMD, analysis.ANGLE_TRUE))
         # The default loop ends each step on its integral's slow approach, which crosses
         # the band edge at a shallow slope: the estimator's noise and the latency jitter
         # the twin lacks move that crossing by up to a few samples (measured 0.22 s on
         # 0.5 -> 1 rad); three camera periods still catch a twin that is a different loop.
-        assert difference <= 3 * PERIOD_S + jitter_s, (dds, headless, timing)
+        # A loaded machine that stalled the loop during the step delays it by the stall.
+        assert difference <= 3 * PERIOD_S + jitter_s + stalled_s, (dds, headless, timing,
+                                                                   stalled_s)
         small += dds.band_rad >= 0.04 * abs(dds.to_rad - dds.from_rad)
     assert small == 3                             # 0 -> 0.5, 0.5 -> 1, 1 -> 0.5
     # The runner wrote the same comparison next to the bag.
