@@ -205,6 +205,27 @@ def _wait_until_ready(driver, procs, graph, env: dict) -> None:
                 f'{driver.subscribers(ANGLE_REF)})')
 
 
+def _rest_before_step(driver, procs, graph, env: dict) -> None:
+    """Hold reference 0 until the loop has run PRE_STEP_S without a break.
+
+    A controller that froze meanwhile (its commands not seen applied, on a loaded
+    machine) or holds its first command again would start the first step from another
+    state than a loop at rest: the wait starts again once it runs, within READY_TIMEOUT_S.
+    """
+    deadline = time.monotonic() + READY_TIMEOUT_S
+    start = time.monotonic()
+    while time.monotonic() - start < PRE_STEP_S:
+        driver.spin_for(0.05)
+        if all(driver.loop_running(n) for n in graph.controlling):
+            continue
+        if time.monotonic() > deadline:
+            raise ExperimentError(
+                f'the control loop did not run {PRE_STEP_S:g} s without a break within '
+                f'{READY_TIMEOUT_S:.0f} s: {"; ".join(not_ready(graph, driver))}')
+        _wait_until_ready(driver, procs, graph, env)
+        start = time.monotonic()
+
+
 def _check_hardware(driver) -> None:
     faults = driver.faults()
     if faults:
@@ -275,11 +296,12 @@ def run_scenario(scenario, out_dir: Path, env: dict, storage: str = 'mcap',
                                            run_dir / 'recorder.log')
         for node, argv in graph.nodes.items():
             procs[node] = ManagedProcess(node, argv, child_env, run_dir / f'{node}.log')
-        driver = RunnerNode(env, namespace, graph.received, graph.publishers, graph.watched)
+        driver = RunnerNode(env, namespace, graph.received, graph.publishers, graph.watched,
+                            graph.controlling)
         _wait_until_ready(driver, list(procs.values()), graph, env)
         log(f'[{scenario.name}] all nodes up; reference in {PRE_STEP_S:g} s, then '
             f'{plan.duration_s:g} s')
-        driver.spin_for(PRE_STEP_S)
+        _rest_before_step(driver, list(procs.values()), graph, env)
         publish_plan(driver, plan, lambda: (_check_running(list(procs.values()),
                                                            'died during the run'),
                                             _check_crosstalk(driver, env),

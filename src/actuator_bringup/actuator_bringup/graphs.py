@@ -82,6 +82,9 @@ class Graph:
       the step and during the run (the hardware drivers; the plant).
     commanded: nodes that apply the pressure: their /diagnostics must count
       commands received (`commands` > 0) before the step.
+    controlling: nodes that run the control loop: their /diagnostics must say it runs
+      (commands applied, the first command no longer held) before the time at rest
+      that precedes the step, and all through it.
     """
 
     mode: str
@@ -94,6 +97,7 @@ class Graph:
     publishers: dict
     watched: tuple = ()
     commanded: tuple = ()
+    controlling: tuple = ()
 
 
 #: The process of `--composed` runs: estimator and controller in one (its nodes keep their names).
@@ -231,7 +235,7 @@ def sim_graph(scenario, tmp: Path, bag_dir: Path, storage: str = 'mcap',
         recorder=sim_record_command(scenario, bag_dir, storage, namespace),
         recorded=recorded, awaited=_awaited(recorded, scenario.record_images),
         received=(topics.ANGLE, topics.PRESSURE_CMD), publishers=dict(SIM_PUBLISHERS),
-        watched=('plant',), commanded=('plant',))
+        watched=('plant',), commanded=('plant',), controlling=('controller',))
 
 
 def bench_commands(scenario, tmp: Path, bench: BenchOptions, namespace: str = '',
@@ -277,15 +281,16 @@ def bench_graph(scenario, tmp: Path, bag_dir: Path, bench: BenchOptions,
         awaited=_awaited([t for t in recorded if t != topics.PRESSURE_MEASURED],
                          scenario.record_images),
         received=(topics.ANGLE, topics.PRESSURE_CMD, topics.PRESSURE_OUT),
-        publishers=dict(BENCH_PUBLISHERS), watched=('camera', 'regulator'))
+        publishers=dict(BENCH_PUBLISHERS), watched=('camera', 'regulator'),
+        controlling=('controller',))
 
 
 def not_ready(graph: Graph, driver) -> list:
     """List what keeps the run from starting, one line each ([] = ready).
 
     driver: the runner's node (runner_node.RunnerNode) or anything with its
-    received, reference_matched(), recorder_has(), unreported(), faults() and
-    reported_number().
+    received, reference_matched(), recorder_has(), unreported(), faults(),
+    reported_number() and loop_running().
     """
     lines = []
     silent = [t for t, n in driver.received.items() if n == 0]
@@ -303,6 +308,10 @@ def not_ready(graph: Graph, driver) -> list:
     uncommanded = [n for n in graph.commanded if not driver.reported_number(n, 'commands') > 0]
     if uncommanded:
         lines.append(f'no command has reached {", ".join(uncommanded)} yet (its /diagnostics)')
+    idle = [n for n in graph.controlling if not driver.loop_running(n)]
+    if idle:
+        lines.append(f'control loop of {", ".join(idle)} not running yet (commands not '
+                     'applied, or its first command still held; its /diagnostics)')
     return lines
 
 

@@ -81,11 +81,15 @@ class RunnerNode:
     received: Float64 topics whose messages it counts (`received[topic]`);
     publishers: topic -> the one node expected to publish it (cross-talk);
     watched: nodes whose latest /diagnostics status it keeps
-    (`statuses[node] = (level, message)`, `reported[node] = {key: value}`).
+    (`statuses[node] = (level, message)`, `reported[node] = {key: value}`) and judges
+    (`unreported()`, `faults()`);
+    controlling: nodes that run the control loop, whose latest status it keeps too, for
+    `loop_running()` only.
     """
 
     def __init__(self, env: dict, namespace: str = '',
-                 received=(topics.ANGLE, topics.PRESSURE_CMD), publishers=None, watched=()):
+                 received=(topics.ANGLE, topics.PRESSURE_CMD), publishers=None, watched=(),
+                 controlling=()):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
@@ -109,8 +113,9 @@ class RunnerNode:
         for topic in received:
             self.node.create_subscription(Float64, topic, self._counter(topic), STATE_SUB_QOS)
         self._namespace, self._watched = namespace, tuple(watched)
+        self._kept = self._watched + tuple(n for n in controlling if n not in self._watched)
         self.statuses, self.reported = {}, {}
-        if self._watched:
+        if self._kept:
             from diagnostic_msgs.msg import DiagnosticArray
 
             from actuator_ros_utils.qos import DIAGNOSTICS_QOS
@@ -119,7 +124,7 @@ class RunnerNode:
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
-            owner = status_owner(status.name, self._namespace, self._watched)
+            owner = status_owner(status.name, self._namespace, self._kept)
             if owner is not None:
                 level = status.level  # a `byte` field: bytes of length 1 in rclpy
                 self.statuses[owner] = (level[0] if isinstance(level, bytes) else int(level),
@@ -140,7 +145,18 @@ class RunnerNode:
     def faults(self) -> list:
         """'node: message' for every watched node whose latest status is ERROR (or worse)."""
         return [f'{node}: {message}' for node, (level, message) in sorted(self.statuses.items())
-                if level >= ERROR_LEVEL]
+                if level >= ERROR_LEVEL and node in self._watched]
+
+    def loop_running(self, node: str) -> bool:
+        """Tell whether the controller `node` last reported its loop running.
+
+        Its commands applied (not frozen) and its first command after a start no longer
+        held (operator_controller's /diagnostics keys `commands_applied`,
+        `first_command_held`).
+        """
+        values = self.reported.get(node, {})
+        return (values.get('commands_applied') == 'true'
+                and values.get('first_command_held') == 'false')
 
     @property
     def angles(self) -> int:

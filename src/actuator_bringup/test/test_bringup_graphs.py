@@ -216,13 +216,57 @@ def test_runner_node_sees_a_driver_report_error(ros_context, wait):
         driver.close()
 
 
+@pytest.mark.node
+def test_runner_node_reads_the_controller_loop_without_judging_it(ros_context, wait):
+    """loop_running() follows the controller's keys; its level is no driver fault."""
+    import os
+
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from actuator_bringup.runner_node import RunnerNode
+    from actuator_ros_utils.qos import DIAGNOSTICS_QOS
+    context, executor, spin_until = ros_context
+    driver = RunnerNode(dict(os.environ), '/rig', watched=('plant',),
+                        controlling=('controller',))
+    try:
+        helper = rclpy.create_node('fake_controller', context=context)
+        executor.add_node(helper)
+        pub = helper.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, DIAGNOSTICS_QOS)
+
+        def seen(applied, held):
+            pub.publish(DiagnosticArray(status=[DiagnosticStatus(
+                name='/rig/controller: control loop', level=DiagnosticStatus.ERROR,
+                message='watchdog', values=[KeyValue(key='commands_applied', value=applied),
+                                            KeyValue(key='first_command_held', value=held)])]))
+            spin_until(lambda: False, 0.05)
+            driver.spin_for(0.05)
+            values = driver.reported.get('controller', {})
+            return (values.get('commands_applied'), values.get('first_command_held')) == (
+                applied, held)
+        assert not driver.loop_running('controller')            # nothing reported yet
+        assert wait(lambda: seen('true', 'true'), 15.0)
+        assert not driver.loop_running('controller')            # its first command held
+        assert wait(lambda: seen('false', 'false'), 15.0)
+        assert not driver.loop_running('controller')            # frozen
+        assert wait(lambda: seen('true', 'false'), 15.0)
+        assert driver.loop_running('controller')
+        assert driver.faults() == [] and driver.unreported() == ['plant']
+    finally:
+        driver.close()
+
+
 class FakeDriver:
     """What not_ready reads of the runner's node, set by hand."""
 
     def __init__(self, **changes):
         self.received = {topics.ANGLE: 5, topics.PRESSURE_CMD: 5}
         self.matched, self.recorded, self.numbers = True, True, {('plant', 'commands'): 3.0}
+        self.running = {'controller'}
         self.__dict__.update(changes)
+
+    def loop_running(self, node):
+        return node in self.running
 
     def reference_matched(self):
         return self.matched
@@ -255,6 +299,24 @@ def test_the_plant_must_have_received_commands_before_the_step(tmp_path):
     silent = FakeDriver(received={topics.ANGLE: 3, topics.PRESSURE_CMD: 0})
     assert not_ready(graph, silent) == [f'no message yet on {topics.PRESSURE_CMD}']
     assert len(not_ready(graph, FakeDriver(matched=False, recorded=False))) == 2
+
+
+def test_the_controller_must_report_its_loop_running_before_the_rest_before_the_step(
+        tmp_path):
+    """A controller that is frozen or still holds its first command keeps the run waiting.
+
+    On a loaded machine the plant's pressure reports can lag so far that the controller
+    freezes once at its start; a step started meanwhile starts from another state.
+    """
+    from actuator_bringup.graphs import not_ready
+    graph = sim_graph(load_scenario('paper'), tmp_path, tmp_path / 'bag')
+    assert graph.controlling == ('controller',)
+    assert not_ready(graph, FakeDriver(running=set())) == [
+        'control loop of controller not running yet (commands not applied, or its first '
+        'command still held; its /diagnostics)']
+    options = BenchOptions(dry_run=True, video=str(tmp_path / 'v.avi'), frame_rate_hz=10.0)
+    assert bench_graph(load_scenario('paper'), tmp_path, tmp_path / 'bag2',
+                       options).controlling == ('controller',)
 
 
 def _ros_args(argv):

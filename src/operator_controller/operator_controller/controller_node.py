@@ -232,6 +232,14 @@ class ControllerNode(Node):
                                    'applied pressure')
         return verdict
 
+    def _report_now(self) -> None:
+        """Publish /diagnostics at once: the loop froze, resumed, or held or released a start.
+
+        Whoever waits for the loop to run (an experiment's runner before its first step)
+        sees the change within the DDS latency, not up to one diagnostics period later.
+        """
+        self.diagnostics.publish()
+
     def _on_angle(self, msg: Float64):
         if self._grasp_mode is not None:
             self._grasp_mode.angle(msg.data)   # paired with its frame's pressure first
@@ -260,6 +268,8 @@ class ControllerNode(Node):
             # Frozen: nobody applies the commands, so stepping would only wind up.
             self._probation = None
             self._publish(SAFE_PRESSURE_PA)
+            if applied == LOST:
+                self._report_now()
             return
         if applied == STEP and verdict != RESUME and self._probation is not None \
                 and self._on_probation(y, now_s):
@@ -291,7 +301,10 @@ class ControllerNode(Node):
         if (verdict != STEP_VERDICT or applied == BACK) and self.applied.reporting():
             # A start: hold this first command until an applier is known to apply it.
             self._probation = [command_pa, None]
-        self._publish(command_pa)
+            self._publish(command_pa)
+            self._report_now()
+        else:
+            self._publish(command_pa)
         sup.step_done()
         self.rest.add(t_s, self._reference, self._last_command, y)
 
@@ -307,6 +320,7 @@ class ControllerNode(Node):
             if now_s - since_s >= self.applied.settle_s:
                 self._controller.track(command_pa, y, self._reference)
                 self._probation = None
+                self._report_now()
                 return False
         else:
             since_s = None
@@ -371,6 +385,7 @@ class ControllerNode(Node):
                       rejected_references=self.rejected_references, **sup.values(),
                       **timing.values(self._values['sample_period_s']),
                       **self.applied.values(self._now_s()),
+                      first_command_held=self._probation is not None,
                       **robustness_values(self.rest, self._controller))
         if self._grasp_mode is not None:
             values.update(self._grasp_mode.values())
