@@ -97,7 +97,11 @@ SPECS = (
     _spec('onset_fraction', 'operator: see onset_threshold_rad', '1', 0.0, 0.99),
     _spec('loop_gain_exponent', 'operator: C\'s gains x (calibrated slope)^exponent after two '
           'rest levels', '1', 0.0, 3.0),
-    _spec('hold_integral_at_zero', 'operator: the integral holds while the reference is 0'),
+    _spec('hold_integral_at_zero', 'operator: at reference 0 the integral holds while the '
+          'angle is within zero_band_rad of 0'),
+    _spec('zero_band_rad', 'operator: at reference 0 the integral runs only while the angle '
+          'is above this band (3 sigma of the angle noise), bringing the angle into it',
+          'rad', 0.0, 0.5),
     _spec('linearised_feedforward_time_constant_s', 'linearised_pi: first-order prefilter of '
           'Z(r) in its feed-forward (0 = none)', 's', 0.0, 5.0),
     _spec('design_model', 'operator, linearised_pi: static model whose effective pressure Z the '

@@ -56,8 +56,11 @@ docs/controller.md, section 0.3):
   (scheduled_design); after two rest pairs the gains are also scaled by the
   calibrated slope. The angle cannot move before the command reaches it, so
   n never under-states the dead time;
-* the integral holds while the reference is 0 (the angle, clipped at 0,
-  gives a one-sided error there).
+* at reference 0 the integral holds while the angle is within zero_band_rad
+  of 0 (the angle, clipped at 0 in the dead zone, gives a one-sided error
+  there, and noise alone would wind the integral down); above the band it
+  runs, so the loop brings the angle into the band: to the dead zone's edge
+  for a plant whose dead zone lies below p_dead + F(0).
 """
 
 import math
@@ -257,12 +260,13 @@ class OperatorLoopController:
             limit = high if raw > high else low
             tracker.reset(tracker.integral + (limit - frozen))   # du/dx = 1
             command = limit
-        elif self._holds_integral(r):
+        elif self._holds_integral(r) and y <= self.params.zero_band_rad:
             command = frozen   # at reference 0 the error is one-sided (module doc)
         else:
             tracker.step(e)
             command = raw
-            self._watch_rest(r, z_r, e, command)
+            if r != 0.0 or not self._holds_integral(r):
+                self._watch_rest(r, z_r, e, command)
         self.last_command_pa = command
         return command
 
@@ -407,7 +411,10 @@ class OperatorLoopController:
         self.last_command_pa = u
 
     def _holds_integral(self, reference_rad: float) -> bool:
-        """Tell whether the integral holds at this reference (0, with hold_integral_at_zero)."""
+        """Tell whether the integral may hold at this reference (0, hold_integral_at_zero).
+
+        In update() it holds there only while the angle is inside zero_band_rad.
+        """
         return reference_rad == 0.0 and self.SCHEDULED and self.params.hold_integral_at_zero
 
 

@@ -101,7 +101,7 @@ _NUMBERS = ('K', 'k_ratio', 'kp', 'ki', 'pi_kp', 'pi_ki', 'sample_period_s', 'p_
             'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki',
             'linearised_feedforward_gain', 'dead_time_exponent', 'dead_time_kp_exponent',
             'reference_model_delay_offset_samples', 'onset_threshold_rad', 'onset_fraction',
-            'loop_gain_exponent', 'linearised_feedforward_time_constant_s')
+            'loop_gain_exponent', 'linearised_feedforward_time_constant_s', 'zero_band_rad')
 
 
 @dataclass(frozen=True)
@@ -130,8 +130,11 @@ class ControllerParameters:
         max(threshold, fraction x step)) and the scheduling of C's gains and
         M's delay on it and on the calibrated slope
         (operator_loop.scheduled_design).
-    hold_integral_at_zero: the operator loop's integral holds while the
-        reference is 0 (the clipped angle's error is one-sided there).
+    hold_integral_at_zero, zero_band_rad [rad]: at reference 0 the operator
+        loop's integral holds while the angle is within zero_band_rad of 0 (the
+        clipped angle's error is one-sided there: noise alone would wind it down);
+        above the band it runs, so the loop brings the angle into the band
+        (default 0.015 rad: 3 sigma of the declared angle noise).
     linearised_feedforward_time_constant_s [s]: the linearised-PI baseline's
         own prefilter of Z(r) (the value it was tuned with).
     actuator: the NOMINAL model (its dead_zone_pa is compensated); default
@@ -191,6 +194,7 @@ class ControllerParameters:
     onset_fraction: float = 0.0625
     loop_gain_exponent: float = 0.28125
     hold_integral_at_zero: bool = True
+    zero_band_rad: float = 0.015
     linearised_feedforward_time_constant_s: float = 0.1
 
     def __post_init__(self):
@@ -238,6 +242,9 @@ class ControllerParameters:
         if not self.onset_threshold_rad > 0.0 or not 0.0 <= self.onset_fraction < 1.0:
             raise ValueError(f'need onset_threshold_rad > 0 and 0 <= onset_fraction < 1, got '
                              f'{self.onset_threshold_rad!r} and {self.onset_fraction!r}')
+        if not 0.0 <= self.zero_band_rad <= 0.5:
+            raise ValueError(f'zero_band_rad must be in [0, 0.5] rad, got '
+                             f'{self.zero_band_rad!r}')
         if int(self.rest_samples) != self.rest_samples or self.rest_samples < 0:
             raise ValueError(f'rest_samples must be an integer >= 0 (0: no feed-forward '
                              f'calibration), got {self.rest_samples!r}')

@@ -250,6 +250,59 @@ def test_a_resume_at_reference_0_carries_no_deficit_into_the_first_step():
     assert baseline.update(0.0, 0.0) == pytest.approx(0.0, abs=1e-6)
 
 
+def _at_reference_0(dead_zone_pa, samples, params=PARAMS, seed=3):
+    """Run the loop at reference 0 on a static eq. (10) plant with a lagged pressure.
+
+    Return (angles, commands); the angle carries the declared 0.005 rad noise.
+    """
+    from actuator_model import angle_from_pressure
+    plant = TABLE1.replace(dead_zone_pa=dead_zone_pa)
+    ctrl, rng = OperatorLoopController(params), np.random.default_rng(seed)
+    pressure, angles, commands = 0.0, [], []
+    for _ in range(samples):
+        y = float(angle_from_pressure(pressure, plant)) + 0.005 * rng.standard_normal()
+        u = ctrl.update(y, 0.0)
+        pressure += 0.6 * (u - pressure)        # the regulator's lag over one sample
+        angles.append(y)
+        commands.append(u)
+    return np.array(angles), np.array(commands)
+
+
+def test_at_reference_0_the_loop_brings_the_angle_into_the_zero_band():
+    """A plant whose dead zone lies below p_dead + F(0) is brought to 0 rad, not held bent.
+
+    At reference 0 the loop commands p_dead + F(0) (3.1 kPa by default); with the
+    integral held whatever the angle, a 1 kPa dead zone bent the actuator to about
+    0.38 rad at 0 rad. Above zero_band_rad the integral runs on the one-sided error
+    and stops inside the band: at the dead zone's edge, not at 0 Pa.
+    """
+    band = PARAMS.zero_band_rad
+    assert band == pytest.approx(3 * 0.005)
+    angles, commands = _at_reference_0(1000.0, 60)
+    assert angles[5] > 0.2                       # bent by the feed-forward at first
+    assert np.abs(angles[-20:]).max() < band + 3 * 0.005
+    assert 1000.0 <= commands[-1] < 1000.0 + pressure_from_angle(band, TABLE1)
+    held, _ = _at_reference_0(1000.0, 60, PARAMS.replace(zero_band_rad=0.5))
+    assert held[-20:].mean() > 0.3                # the former behaviour: held bent
+
+
+def test_at_reference_0_noise_alone_never_winds_the_integral():
+    """A plant in its dead zone shows only noise: the command stays near p_dead + F(0).
+
+    The proportional part follows the noise (kp Z(y) for y > 0, tens of Pa); the
+    integral moves only at an excursion beyond the 3 sigma band, one step of ki T Z(y)
+    each (about 15 Pa). With the integral running on the clipped noise instead (band 0)
+    the command falls steadily: by 0.43 kPa over these 20 s.
+    """
+    rest = 2000.0 + PARAMS.feedforward_offset_pa
+    angles, commands = _at_reference_0(4000.0, 200)
+    assert np.abs(angles).max() < 0.025           # noise only, up to 5 sigma
+    assert commands.max() <= rest + 1e-9 and commands.min() > rest - 100.0
+    assert abs(commands[-50:].mean() - rest) < 40.0
+    _a, wound = _at_reference_0(4000.0, 200, PARAMS.replace(zero_band_rad=0.0))
+    assert wound[-1] < rest - 300.0
+
+
 def test_stand_in_design_model_changes_only_z():
     """design_model hooke_fit: the same loop with Z of the Hooke stand-in (models.py)."""
     stand_in = PARAMS.replace(design_model='hooke_fit')
