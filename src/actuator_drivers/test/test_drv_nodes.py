@@ -17,9 +17,7 @@
 import cv2
 import numpy as np
 import pytest
-import testkit
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Float64
@@ -38,44 +36,43 @@ def overrides(**values):
 
 
 def test_camera_node_replays_a_folder_stamped_bgr8_and_counts_a_broken_file(
-        ros_context, tmp_path):
+        ros_context, tmp_path, monkeypatch):
     context, executor, spin_until = ros_context
     for index in range(3):
         image = np.zeros((40, 60, 3), np.uint8)
         image[:, :, 2] = 50 * (index + 1)  # red channel in BGR
         cv2.imwrite(str(tmp_path / f'f{index}.png'), image)
     (tmp_path / 'f1b.png').write_bytes(b'broken')  # between f1 and f2 in natural order
+    # What the node publishes, taken where it publishes: its capture thread starts with the
+    # node, and over DDS a frame sent before a subscriber matched, or one a reader starved
+    # for two periods has not acknowledged when the depth-2 reliable writer (IMAGE_PUB_QOS)
+    # replaces it, is lost (two loaded fresh-clone runs received 2 of the 3): the
+    # transport's business, not the node's. Over DDS the frames that arrive must be those.
+    published, publish = [], CameraNode._publish
+
+    def spy(self, image, stamp):
+        published.append((int(image[0, 0, 2]), stamp.nanoseconds))
+        return publish(self, image, stamp)
+    monkeypatch.setattr(CameraNode, '_publish', spy)
     node = CameraNode(context=context, parameter_overrides=overrides(
         device=str(tmp_path), frame_rate_hz=10.0, width_px=30, height_px=20,
         frame_id='bench_camera'))
-    helper = node  # one node both publishes and listens: enough for the message contents
-    received = []
-    # What the node publishes, taken at its publisher: over DDS a keep-last reliable writer
-    # (IMAGE_PUB_QOS, depth 2) may replace a frame a reader starved for two periods has not
-    # acknowledged yet (a loaded fresh-clone run received 2 of the 3), which is the
-    # transport's business, not the node's. Over DDS the frames that arrive must be those.
-    published, publish = [], node._pub.publish
-    node._pub.publish = lambda data: (published.append(deserialize_message(data, Image)),
-                                      publish(data))
-    helper.create_subscription(Image, IMAGE, received.append,
-                               QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-    # The replay's timer runs only once the node spins: first the publisher must know its
-    # subscriber (a frame sent before the match is gone; a loaded run lost the first).
-    assert testkit.wait_for(lambda: node.count_subscribers(IMAGE) >= 1, 10.0)
+    received = []   # one node both publishes and listens: enough for the message contents
+    node.create_subscription(Image, IMAGE, received.append,
+                             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     executor.add_node(node)
     assert spin_until(lambda: node.driver.ended, 20.0)
-    assert spin_until(lambda: len(received) == 3, 2.0) or received, 'no frame over DDS'
-    assert [bytes(f.data) for f in received] == [
-        bytes(f.data) for f in published if any(bytes(f.data) == bytes(r.data) for r in received)]
-    frames = published
-    assert len(frames) == 3
     assert node.driver.counters.frames == 3 and node.driver.counters.skipped == 1
-    reds = [np.frombuffer(f.data, np.uint8).reshape(20, 30, 3)[0, 0, 2] for f in frames]
-    assert reds == [50, 100, 150]
-    assert all(f.encoding == 'bgr8' and f.step == 90 and f.header.frame_id == 'bench_camera'
-               for f in frames)
-    stamps = [f.header.stamp.sec * 10**9 + f.header.stamp.nanosec for f in frames]
+    assert [red for red, _ in published] == [50, 100, 150]
+    stamps = [stamp for _, stamp in published]
     assert stamps == sorted(stamps) and stamps[0] > 0
+    spin_until(lambda: len(received) == 3, 2.0)
+    assert received, 'no frame over DDS'
+    reds = [int(np.frombuffer(f.data, np.uint8).reshape(20, 30, 3)[0, 0, 2]) for f in received]
+    assert [(r, f.header.stamp.sec * 10**9 + f.header.stamp.nanosec)
+            for r, f in zip(reds, received)] == [p for p in published if p[0] in reds]
+    assert all(f.encoding == 'bgr8' and f.step == 90 and f.header.frame_id == 'bench_camera'
+               for f in received)
     level, _, values = node._fill()
     assert level == 'WARN' and values['skipped frames'] == 1
 

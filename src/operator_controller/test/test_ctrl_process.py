@@ -229,17 +229,26 @@ def test_absurd_angles_never_hold_a_command(ros_context):
     wire = _Wire(*ros_context)
     proc = wire.start('-p', 'reference:=3.0')
     try:
-        wire.feed(lambda k: 0.5, lambda: len(wire.commands) >= 3, 20.0)
-        assert wire.pressures()[-1] > 1000.0
+        # The loop runs once the controller sees this subscriber matched: until then it
+        # sends 0 Pa (commands not applied), on a loaded machine for more than 3 samples.
+        good, _ = wire.feed(lambda k: 0.5,
+                            lambda: wire.commands and wire.pressures()[-1] > 1000.0, 20.0)
+        assert wire.pressures()[-1] > 1000.0, wire.pressures()
         held = len(wire.commands)
+        # One command answers each angle (none comes before the first): the answers to the
+        # last plausible angles may still be on their way on a loaded machine.
+        in_flight = max(good - held, 0)
         last_good_s = time.monotonic()
         absurd = (1e307, -1e307, -1e10)
         sent, _ = wire.feed(lambda k: absurd[k % 3], lambda: wire.pressures()[-1] == 0.0, 10.0)
         delay_s = wire.commands[-1][0] - last_good_s
         print(f'last plausible angle -> 0 Pa on the wire after {delay_s * 1e3:.0f} ms '
               f'({sent} absurd angles meanwhile)')
-        # Nothing but the watchdog's 0 Pa answered them: no held, no absurd command.
-        assert wire.pressures()[held:] == [0.0]
+        # Nothing but the watchdog's 0 Pa answered them: no held, no absurd command; before
+        # it only the answers to plausible angles that were on their way.
+        tail = wire.pressures()[held:]
+        assert tail[-1:] == [0.0] and len(tail) - 1 <= in_flight, (tail, in_flight)
+        assert all(p > 1000.0 for p in tail[:-1]), tail
         assert sent >= 3 and delay_s < 5.0
         assert wire.spin_until(lambda: int(wire.status.get('angles_rejected_implausible', 0))
                                >= 3, 5.0), wire.status
