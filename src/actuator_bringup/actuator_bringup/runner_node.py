@@ -71,6 +71,15 @@ def status_owner(status_name: str, namespace: str, watched) -> str | None:
     return None
 
 
+def reports_loop_running(values: dict) -> bool:
+    """Tell whether a controller's /diagnostics values say its loop runs.
+
+    Commands applied (not frozen) and no first command held after a start.
+    """
+    return (values.get('commands_applied') == 'true'
+            and values.get('first_command_held') == 'false')
+
+
 #: DiagnosticStatus.ERROR (diagnostic_msgs): the level at which a driver has failed.
 ERROR_LEVEL = 2
 
@@ -154,9 +163,7 @@ class RunnerNode:
         held (operator_controller's /diagnostics keys `commands_applied`,
         `first_command_held`).
         """
-        values = self.reported.get(node, {})
-        return (values.get('commands_applied') == 'true'
-                and values.get('first_command_held') == 'false')
+        return reports_loop_running(self.reported.get(node, {}))
 
     @property
     def angles(self) -> int:

@@ -256,6 +256,15 @@ def test_runner_node_reads_the_controller_loop_without_judging_it(ros_context, w
         driver.close()
 
 
+def test_only_applied_commands_with_no_held_start_read_as_a_running_loop():
+    from actuator_bringup.runner_node import reports_loop_running
+    assert reports_loop_running({'commands_applied': 'true', 'first_command_held': 'false'})
+    for values in ({}, {'commands_applied': 'true'}, {'first_command_held': 'false'},
+                   {'commands_applied': 'false', 'first_command_held': 'false'},
+                   {'commands_applied': 'true', 'first_command_held': 'true'}):
+        assert not reports_loop_running(values), values
+
+
 class FakeDriver:
     """What not_ready reads of the runner's node, set by hand."""
 

@@ -298,13 +298,13 @@ class ControllerNode(Node):
                                     f'{SAFE_PRESSURE_PA:g} Pa', throttle_duration_sec=THROTTLE_S)
             self._go_safe()
             return
-        if (verdict != STEP_VERDICT or applied == BACK) and self.applied.reporting():
+        start = (verdict != STEP_VERDICT or applied == BACK) and self.applied.reporting()
+        if start:
             # A start: hold this first command until an applier is known to apply it.
             self._probation = [command_pa, None]
-            self._publish(command_pa)
+        self._publish(command_pa)
+        if start:
             self._report_now()
-        else:
-            self._publish(command_pa)
         sup.step_done()
         self.rest.add(t_s, self._reference, self._last_command, y)
 
