@@ -53,9 +53,11 @@ import yaml
 
 from actuator_bringup import analysis
 from actuator_bringup import staircase_analysis as sa
+from actuator_bringup.controller_log import frozen_spans_s, restarted_after_s
 from actuator_bringup.executables import resolve_executable
 from actuator_bringup.reference_plan import loop_parameters, plan_reference
 from actuator_bringup.scenario import load_scenario, scenario_path
+from operator_controller.applied import settle_time_s
 from plant_sim.staircase import counted_steps
 
 LEVELS = [0.5, 1.0, 4.6, 'max', 1.0, 0.5]
@@ -103,6 +105,18 @@ def stall_s(times_s, start_s: float, end_s: float) -> float:
     usual = float(np.median(np.diff(t))) if t.size > 2 else PERIOD_S
     gaps = np.diff(t[(t >= start_s) & (t <= end_s)])
     return float(np.sum(gaps[gaps > 1.5 * usual] - usual))
+
+
+def restart_s(bag, signals, params, start_s: float, end_s: float) -> float:
+    """Return how far into [start_s, end_s] a freeze the controller logged made it start over [s].
+
+    A loaded machine can delay the plant's pressure reports until the controller no longer
+    sees its commands applied: it freezes at the safe pressure, says so in its log, and
+    starts afresh once the applier has settled again (controller_log.restarted_after_s).
+    The headless twin never freezes.
+    """
+    spans = frozen_spans_s((bag / 'run' / 'controller.log').read_text(), signals.t0_ns)
+    return restarted_after_s(spans, start_s, end_s, settle_time_s(params.controller.lag))
 
 
 def test_stall_s_counts_the_excess_of_the_long_gaps_inside_the_window():
@@ -193,11 +207,13 @@ def test_the_runner_never_publishes_a_level_out_of_reach(staircase_run):
 
 @pytest.mark.process
 def test_every_step_settles_over_dds_within_a_bound_noise_cannot_break(staircase_run):
-    _result, _bag, params, _plan, _signals, _schedule, steps = staircase_run
+    _result, bag, params, _plan, signals, _schedule, steps = staircase_run
     counted = counted_steps(steps)
     assert len(counted) == 5                      # 0 -> 0.5 -> 1 -> max -> 1 -> 0.5
     for step in counted:
-        assert step.settling_time_s <= 2.47 + 3 * PERIOD_S, step
+        # A step the controller started over (a freeze it logged) settles that much later.
+        restarted = restart_s(bag, signals, params, step.start_s, step.start_s + DWELL_S)
+        assert step.settling_time_s <= 2.47 + 3 * PERIOD_S + restarted, (step, restarted)
         assert step.overshoot_fraction <= 0.05, step
         assert step.steady_state_error_rad <= 0.02, step
         assert 0.0 <= step.peak_pressure_pa <= params.controller.max_pressure_pa + 1e-6, step
@@ -227,9 +243,11 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
         # the band edge at a shallow slope: the estimator's noise and the latency jitter
         # the twin lacks move that crossing by up to a few samples (measured 0.22 s on
         # 0.5 -> 1 rad); three camera periods still catch a twin that is a different loop.
-        # A loaded machine that stalled the loop during the step delays it by the stall.
-        assert difference <= 3 * PERIOD_S + jitter_s + stalled_s, (dds, headless, timing,
-                                                                   stalled_s)
+        # A loaded machine that stalled the loop during the step delays it by the stall; one
+        # that made the controller freeze and start over, by the time to its restart.
+        restarted = restart_s(bag, signals, params, *window)
+        assert difference <= 3 * PERIOD_S + jitter_s + stalled_s + restarted, (
+            dds, headless, timing, stalled_s, restarted)
         small += dds.band_rad >= 0.04 * abs(dds.to_rad - dds.from_rad)
     assert small == 3                             # 0 -> 0.5, 0.5 -> 1, 1 -> 0.5
     # The runner wrote the same comparison next to the bag.

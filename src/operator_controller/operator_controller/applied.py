@@ -75,8 +75,23 @@ TOLERANCE_FRACTION = 0.1
 MIN_STALE_S = 0.5
 
 APPLIED, NOT_APPLIED = 'applied', 'not_applied'
+#: How the controller node's log lines of a freeze and of its end begin (a run's record is
+#: read against them: actuator_bringup.controller_log).
+FROZEN_LOG = 'pressure commands not applied'
+RESUMED_LOG = 'pressure commands applied again'
 #: Results of AppliedMonitor.check.
 STEP, LOST, WAITING, BACK = 'step', 'lost', 'waiting', 'back'
+
+
+
+def settle_time_s(lag) -> float:
+    """Return how long an applier takes to settle at a command, the actuator with it [s].
+
+    lag: the controller's nominal lag (parameters.LagModel): tube delay, five
+    regulator time constants and the bending's 4 / (zeta omega_n).
+    """
+    return (lag.tube_delay_s + 5.0 * lag.regulator_time_constant_s
+            + 4.0 / (lag.damping_ratio * lag.natural_frequency_rad_s))
 
 
 class AppliedMonitor:

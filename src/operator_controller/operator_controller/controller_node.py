@@ -45,7 +45,8 @@ from actuator_ros_utils import topics
 from actuator_ros_utils.qos import (REFERENCE_LATCHED_SUB_QOS, REFERENCE_SUB_QOS,
                                    STATE_PUB_QOS, STATE_SUB_QOS)
 
-from .applied import BACK, LOST, STEP, AppliedMonitor
+from .applied import (BACK, FROZEN_LOG, LOST, RESUMED_LOG, STEP, AppliedMonitor,
+                      settle_time_s)
 from .controller import check_reference, make_controller, state_values
 from .grasp import GRASP_MODE, MODE_SPECS
 from .grasp_mode import GraspMode, grasp_update_refused
@@ -71,14 +72,11 @@ APPLIED_TOPICS = (topics.PRESSURE_TRUE, topics.PRESSURE_OUT, topics.PRESSURE_MEA
 def applied_monitor(params, period_s: float) -> AppliedMonitor:
     """Return the AppliedMonitor for the nominal lag of `params` and the sample period [s].
 
-    Settled: tube delay, five regulator time constants and the bending's
-    4 / (zeta omega_n); stale: three sample periods (plant/pressure comes with
-    the frames) and at least MIN_STALE_S.
+    Settled: applied.settle_time_s of the nominal lag; stale: three sample periods
+    (plant/pressure comes with the frames) and at least MIN_STALE_S.
     """
     lag = params.lag
-    settle_s = (lag.tube_delay_s + 5.0 * lag.regulator_time_constant_s
-                + 4.0 / (lag.damping_ratio * lag.natural_frequency_rad_s))
-    return AppliedMonitor(lag.regulator_time_constant_s, lag.tube_delay_s, settle_s,
+    return AppliedMonitor(lag.regulator_time_constant_s, lag.tube_delay_s, settle_time_s(lag),
                           stale_s=3.0 * period_s, immediate_topics=(topics.PRESSURE_OUT,))
 
 
@@ -224,12 +222,11 @@ class ControllerNode(Node):
         verdict = monitor.check(now_s)
         if verdict == LOST:
             self.get_logger().warning(
-                f'pressure commands not applied ({monitor.reason}): control frozen (no '
+                f'{FROZEN_LOG} ({monitor.reason}): control frozen (no '
                 f'integration, no estimation), command set to the safe pressure '
                 f'{SAFE_PRESSURE_PA:g} Pa until an applier follows again')
         elif verdict == BACK:
-            self.get_logger().info('pressure commands applied again: control resumed from the '
-                                   'applied pressure')
+            self.get_logger().info(f'{RESUMED_LOG}: control resumed from the applied pressure')
         return verdict
 
     def _report_now(self) -> None:
