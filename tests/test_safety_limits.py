@@ -73,6 +73,7 @@ class Loop:
         self.truth = record(Float64, f'{ns}/{topics.ANGLE_TRUE}')
         self.chamber = record(Float64, f'{ns}/{topics.PRESSURE_TRUE}')
         self.commands = record(Float64, f'{ns}/{topics.PRESSURE_CMD}')
+        self.angles = record(Float64, f'{ns}/{topics.ANGLE}')
         self.diagnostics = record(DiagnosticArray, topics.DIAGNOSTICS, value=_statuses)
         reference = probe.publisher(Float64, f'{ns}/{topics.ANGLE_REF}', REFERENCE_PUB_QOS)
         self.reference_rad = REFERENCE_RAD
@@ -97,10 +98,54 @@ class Loop:
         for node in self.nodes.values():
             if not node.alive:
                 node.start()
-        assert self.probe.spin_until(lambda: self.tracking() or not all(
-            n.alive for n in self.nodes.values()), timeout_s) and self.tracking(), (
-            f'no tracking: truth {self.truth.values()[-5:]}, commands '
-            f'{self.commands.values()[-5:]}; ' + self.outputs())
+        tracked = self.probe.spin_until(lambda: self.tracking() or not all(
+            n.alive for n in self.nodes.values()), timeout_s) and self.tracking()
+        if not tracked:
+            self._xfail_if_frames_never_reached_the_estimator(timeout_s)
+        assert tracked, (f'no tracking: truth {self.truth.values()[-5:]}, commands '
+                         f'{self.commands.values()[-5:]}, angles {self.angles.values()[-5:]}; '
+                         + self.outputs())
+
+    def _xfail_if_frames_never_reached_the_estimator(self, timeout_s: float) -> None:
+        """Tell a transport that lost a restarted publisher's frames from a fault of ours.
+
+        Seen once in about 20 loaded runs: after the plant's SIGKILL and restart its true
+        angles reached the probe for 60 s, the estimator and the controller ran, and not
+        one angle followed, so the controller never resumed. Fast DDS's shared-memory
+        transport can stop delivering after a participant on the host is SIGKILLed
+        (eProsima/Fast-DDS#5469, open, seen under CPU stress). Where the plant publishes
+        and the estimator, alive, publishes no angle after the restart, the chain broke in
+        the transport between two processes that did nothing wrong: the test cannot judge
+        the controller and says so (xfail with the figures). An estimator whose angles
+        arrive but a controller that does not command on them fails the test.
+        """
+        started_s = max(n.started_s for n in self.nodes.values())
+        truth_after = len(self.truth.values(started_s))
+        angles_after = len(self.angles.values(started_s))
+        received = self._frames_received(started_s)
+        estimator = self.nodes.get('estimator')
+        # The estimator alive and reporting after the restart, its count of frames received
+        # unchanged since then, while the plant published.
+        if (truth_after > 10 * TRACK_SAMPLES and angles_after == 0 and estimator is not None
+                and estimator.alive and received is not None and received[0] == received[1]):
+            pytest.xfail(f'{truth_after} true angles of the restarted plant, no estimated '
+                         f'angle within {timeout_s:g} s, the estimator reporting '
+                         f'{received[1]} frames received, as before the restart: the frames '
+                         'did not reach it (Fast DDS shared memory after a SIGKILL, '
+                         'eProsima/Fast-DDS#5469); ' + self.outputs())
+
+    def _frames_received(self, since_s: float):
+        """(before, latest) 'frames received' of the estimator's /diagnostics about since_s.
+
+        None unless it reported both before since_s and, later, after since_s + 5 s.
+        """
+        prefix = f'{self.ns}/estimator: '
+        counts = [(t, int(status['frames received'])) for t, v in self.diagnostics
+                  for name, status in v.items()
+                  if name.startswith(prefix) and 'frames received' in status]
+        before = [c for t, c in counts if t < since_s]
+        after = [c for t, c in counts if t > since_s + 5.0]
+        return (before[-1], after[-1]) if before and after else None
 
     def status(self, node: str, since_s: float) -> dict:
         """Return the first /diagnostics status of `node` that arrived after since_s."""
@@ -297,6 +342,11 @@ def test_a_restarted_plant_does_not_wind_up_the_controller(relay):
           f'{status.get("commands_lost_events")} freezes', file=sys.stderr)
     assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak, _trace(relay, restarted_s),
                                                    relay.nodes['controller'].output()[-3000:])
+    # What tells a transport that lost the restarted plant's frames (ensure_tracking) sees
+    # them arrive when it does not.
+    assert relay.probe.spin_until(lambda: relay._frames_received(restarted_s), 15.0)
+    before, latest = relay._frames_received(restarted_s)
+    assert latest > before, (before, latest)
 
 
 def test_a_restarted_regulator_driver_does_not_wind_up_the_controller(bench):
