@@ -619,7 +619,7 @@ def test_the_estimator_killed_the_controller_sends_0_pa_within_its_watchdog(loop
     loop.ensure_tracking()
     with loop.long_plant_timeout():
         held_pa = loop.chamber.last()
-        loop.nodes['estimator'].send(signal.SIGKILL)
+        killed_s = loop.nodes['estimator'].send(signal.SIGKILL)
         assert loop.probe.spin_until(lambda: loop.commands.last() == 0.0 and loop.chamber.last()
                                      < 0.01 * held_pa, 10.0), loop.commands.values()[-5:]
         loop.probe.spin_for(0.5)          # anything the controller sends after its 0 Pa
@@ -627,9 +627,15 @@ def test_the_estimator_killed_the_controller_sends_0_pa_within_its_watchdog(loop
         zero_s = loop.commands.first_time(lambda p: p == 0.0, last_angle_s)
         _falling, empty_s = loop.chamber_times(last_angle_s, held_pa)
         status = loop.plant_status_after(empty_s)
-    # At most the answer to the last angle, then one 0 Pa, then nothing: no held command.
+    # At most the answer to the last angle, then one 0 Pa, then nothing: no held command. The
+    # probe subscribes best effort: on a loaded machine it can miss the estimator's last
+    # angles (seen: two answers after the last it received), those sent between it and the
+    # kill, one per camera period, which the controller answered too. A held command would
+    # be sent on every tick until the watchdog's 0.5 s.
     after = loop.commands.values(last_angle_s)
-    assert after[-1] == 0.0 and after.count(0.0) == 1 and len(after) <= 2, after
+    missed = max(0, math.floor((killed_s - last_angle_s) * PLANT_DEFAULTS['camera_rate_hz']))
+    assert after[-1] == 0.0 and after.count(0.0) == 1 and len(after) <= 2 + missed, (
+        after, missed)
     assert status['command_timed_out'] == 'false', status
     watchdog_s = CONTROLLER_DEFAULTS['watchdog_timeout_s']
     delay_s, empty_s = zero_s - last_angle_s, empty_s - last_angle_s

@@ -68,6 +68,11 @@ from actuator_ros_utils.topics import ANGLE_REF
 
 READY_TIMEOUT_S = 30.0
 REFERENCE_REPEAT_S = 0.5
+#: After a change the reference goes out again CHANGE_REPEATS times, CHANGE_REPEAT_S apart:
+#: the controller subscribes best effort (REP 2003), and a step whose first message a
+#: loaded machine drops would otherwise reach it only with the next REFERENCE_REPEAT_S.
+CHANGE_REPEAT_S = 0.05
+CHANGE_REPEATS = 3
 PRE_STEP_S = 0.5          # recorded before the step, so the plots show the rest state
 #: The main job; on a bench one step (a staircase to the maximum is for a rig you know).
 DEFAULT_SCENARIO, DEFAULT_BENCH_SCENARIO = 'staircase', 'paper'
@@ -251,17 +256,24 @@ def publish_plan(driver, plan, check=lambda: None, clock=time.monotonic) -> None
     """Publish plan.value(t) from t = 0 (now) to plan.duration_s.
 
     It is published at every change of the value (a staircase's step times, a ramp's
-    RAMP_PUBLISH_S ticks) and at least every REFERENCE_REPEAT_S; `check()` runs between
-    publications (it raises to stop the run).
+    RAMP_PUBLISH_S ticks), CHANGE_REPEATS more times CHANGE_REPEAT_S apart after each
+    change, and at least every REFERENCE_REPEAT_S; `check()` runs between publications
+    (it raises to stop the run).
     """
     start = clock()
+    value, changed_s = None, 0.0
     while True:
         now = clock() - start
         if now >= plan.duration_s:
             return
-        driver.publish_reference(plan.value(now))
+        current = plan.value(now)
+        if current != value:
+            value, changed_s = current, now
+        driver.publish_reference(current)
         check()
         wake = min(now + REFERENCE_REPEAT_S, plan.next_change_s(now), plan.duration_s)
+        if now < changed_s + (CHANGE_REPEATS - 0.5) * CHANGE_REPEAT_S:
+            wake = min(wake, now + CHANGE_REPEAT_S)
         driver.spin_for(max(0.0, wake - (clock() - start)))
 
 

@@ -375,3 +375,37 @@ def test_composed_bench_graph_drops_the_node_name_remaps(tmp_path):
     assert files[0] == str(package_config('angle_estimator', 'estimator.yaml'))
     assert str(package_config('operator_controller', 'baseline_pi.yaml')) in files
     assert graph.stop_stages == (('camera', 'estimator_controller'), ('regulator',))
+
+
+def test_the_runner_sends_each_change_of_the_reference_again_soon_after():
+    """A best-effort controller that lost a step's first message gets it CHANGE_REPEAT_S later."""
+    from actuator_bringup.experiment import (CHANGE_REPEAT_S, CHANGE_REPEATS,
+                                             REFERENCE_REPEAT_S, publish_plan)
+    from actuator_bringup.reference_plan import ReferencePlan
+    from plant_sim.staircase import Schedule
+
+    class Driver:
+        def __init__(self):
+            self.now_s, self.sent = 0.0, []
+
+        def publish_reference(self, value):
+            self.sent.append((round(self.now_s, 6), value))
+
+        def spin_for(self, seconds):
+            self.now_s += seconds
+
+    driver = Driver()
+    plan = ReferencePlan('staircase', 4.0, 0.5, None,
+                         schedule=Schedule((0.0, 2.0), (0.5, 1.0), 0.0, 4.0))
+    publish_plan(driver, plan, clock=lambda: driver.now_s)
+    for step_s, level in ((0.0, 0.5), (2.0, 1.0)):
+        burst = [(round(step_s + k * CHANGE_REPEAT_S, 6), level)
+                 for k in range(CHANGE_REPEATS + 1)]
+        at = driver.sent.index(burst[0])
+        assert driver.sent[at:at + CHANGE_REPEATS + 1] == burst
+    # Between the bursts, every REFERENCE_REPEAT_S; never a level before its step.
+    gaps = [b[0] - a[0] for a, b in zip(driver.sent, driver.sent[1:])]
+    assert max(gaps) <= REFERENCE_REPEAT_S + 1e-9
+    assert all(v == (0.5 if t < 2.0 else 1.0) for t, v in driver.sent)
+    # Per level: its burst, then 0.65, 1.15, 1.65 s after the step (the next is the change).
+    assert len(driver.sent) == 2 * (CHANGE_REPEATS + 1) + 2 * 3

@@ -119,6 +119,32 @@ def restart_s(bag, signals, params, start_s: float, end_s: float) -> float:
     return restarted_after_s(spans, start_s, end_s, settle_time_s(params.controller.lag))
 
 
+def command_onset_s(times_s, commands_pa, start_s: float, threshold_pa: float = 300.0):
+    """Return when the commands first moved by more than threshold_pa after start_s [s].
+
+    Against the last command before start_s: the first sample in which the loop answered
+    the step (at rest the command moves by a few Pa with the estimator's noise; the
+    first answer to a 0.5 rad step by about 1 kPa). inf if it never moved.
+    """
+    import numpy as np
+    t = np.asarray(times_s, dtype=float)
+    u = np.asarray(commands_pa, dtype=float)
+    before = np.flatnonzero(t < start_s)
+    if before.size == 0:
+        return math.inf
+    moved = np.flatnonzero((t >= start_s) & (np.abs(u - u[before[-1]]) > threshold_pa))
+    return float(t[moved[0]]) if moved.size else math.inf
+
+
+def test_command_onset_s_is_the_first_sample_that_moved_past_the_threshold():
+    times = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
+    commands = [2000.0, 2004.0, 2002.0, 2100.0, 3300.0, 4000.0]
+    assert command_onset_s(times, commands, 0.15) == pytest.approx(0.4)
+    assert command_onset_s(times, commands, 0.15, threshold_pa=50.0) == pytest.approx(0.3)
+    assert command_onset_s(times, [2000.0] * 6, 0.15) == math.inf
+    assert command_onset_s(times, commands, -1.0) == math.inf    # nothing before the step
+
+
 def test_stall_s_counts_the_excess_of_the_long_gaps_inside_the_window():
     times = [0.1 * k for k in range(50)] + [5.3, 5.4, 5.5]   # 0.4 s gap after 4.9
     assert stall_s(times, 4.0, 6.0) == pytest.approx(0.3)
@@ -226,7 +252,9 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
     timing = sa.loop_timing(signals, PERIOD_S, stamps)
     assert timing.latency_source == 'image stamps'
     assert 0.0 < timing.latency_s < PERIOD_S and timing.noise_std_rad < 0.02
-    _res, twin = sa.headless_twin(params, schedule, timing, plan.reach.top_rad)
+    twin_result, twin = sa.headless_twin(params, schedule, timing, plan.reach.top_rad)
+    twin_t = twin_result.time_s - (sa.PRE_ROLL_S - timing.phase_s)     # on the run's axis
+    cmd_t, cmd = signals.get(analysis.PRESSURE_CMD)
     jitter_s = max(timing.latency_p90_s - timing.latency_s, 0.01) + arrival_jitter_s(
         signals, stamps)
     small = 0
@@ -246,8 +274,15 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
         # A loaded machine that stalled the loop during the step delays it by the stall; one
         # that made the controller freeze and start over, by the time to its restart.
         restarted = restart_s(bag, signals, params, *window)
-        assert difference <= 3 * PERIOD_S + jitter_s + stalled_s + restarted, (
-            dds, headless, timing, stalled_s, restarted)
+        # A loop that answered the step later than its twin by more than a camera period got
+        # the reference late (the runner's publication to a best-effort subscription on a
+        # loaded machine; the runner sends each change again 0.05 s apart): by that much.
+        onsets = (command_onset_s(cmd_t, cmd, dds.start_s),
+                  command_onset_s(twin_t, twin_result.command_pa, dds.start_s))
+        assert all(map(math.isfinite, onsets)), (dds, onsets)
+        late_s = max(0.0, onsets[0] - onsets[1] - PERIOD_S)
+        assert difference <= 3 * PERIOD_S + jitter_s + stalled_s + restarted + late_s, (
+            dds, headless, timing, stalled_s, restarted, late_s)
         small += dds.band_rad >= 0.04 * abs(dds.to_rad - dds.from_rad)
     assert small == 3                             # 0 -> 0.5, 0.5 -> 1, 1 -> 0.5
     # The runner wrote the same comparison next to the bag.
