@@ -85,6 +85,20 @@ def _load(path: pathlib.Path):
 MODEL_FIGURES = BENCHMARKS / 'figures' / 'model_figures.py'
 
 
+def test_every_parameter_the_tuner_searches_is_one_the_controller_has():
+    """A search space naming a parameter that was removed stops the tuner at its start."""
+    from dataclasses import fields
+
+    from operator_controller import ControllerParameters
+    tune = _load(BENCHMARKS / 'tune_robust.py')
+    names = {f.name for f in fields(ControllerParameters)}
+    for mode, space in tune.SPACES.items():
+        base = ControllerParameters(mode=mode) if mode != 'operator' else ControllerParameters()
+        for name, low, high, step, _integer in space:
+            assert name in names, (mode, name)
+            assert low <= getattr(base, name) <= high and step > 0, (mode, name)
+
+
 def test_model_figures_writes_pngs(tmp_path, capsys):
     model_figures = _load(MODEL_FIGURES)
     assert model_figures.main(['--out', str(tmp_path / 'figs'), '--table']) == 0
