@@ -59,7 +59,7 @@ SPACES = {
                  ('rest_band_pa', 20.0, 300.0, 40.0, False),
                  ('rest_samples', 2, 12, 2, True),
                  ('dead_time_exponent', 0.0, 2.0, 0.25, False),
-                 ('dead_time_kp_exponent', -1.0, 2.0, 0.25, False),
+                 ('dead_time_kp_exponent', 0.0, 2.0, 0.25, False),
                  ('reference_model_delay_offset_samples', -1, 3, 1, True),
                  ('onset_fraction', 0.02, 0.5, 0.05, False),
                  ('loop_gain_exponent', 0.0, 1.5, 0.25, False)],

@@ -86,7 +86,7 @@ MODEL_FIGURES = BENCHMARKS / 'figures' / 'model_figures.py'
 
 
 def test_every_parameter_the_tuner_searches_is_one_the_controller_has():
-    """A search space naming a parameter that was removed stops the tuner at its start."""
+    """A search space naming a removed parameter, or bounds it refuses, stops the tuner."""
     from dataclasses import fields
 
     from operator_controller import ControllerParameters
@@ -97,6 +97,8 @@ def test_every_parameter_the_tuner_searches_is_one_the_controller_has():
         for name, low, high, step, _integer in space:
             assert name in names, (mode, name)
             assert low <= getattr(base, name) <= high and step > 0, (mode, name)
+            for bound in (low, high):      # the search reaches its bounds
+                base.replace(**{name: bound})
 
 
 def test_model_figures_writes_pngs(tmp_path, capsys):
