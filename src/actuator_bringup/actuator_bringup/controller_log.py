@@ -27,7 +27,7 @@ the system clock, the clock the recorder stamps the bag's messages with, so
 import math
 import re
 
-from operator_controller.applied import FROZEN_LOG, RESUMED_LOG
+from operator_controller.applied import FROZEN_LOG, RESUMED_LOG, settle_time_s
 
 #: One line of rcutils' default console format: [LEVEL] [seconds] [logger]: message.
 LOG_LINE = re.compile(r'^\[(?P<level>[A-Z]+)\] \[(?P<stamp>\d+(?:\.\d*)?)\] '
@@ -71,3 +71,13 @@ def restarted_after_s(spans, start_s: float, end_s: float, restart_s: float = 0.
     restarts = [resumed + restart_s for frozen, resumed in spans
                 if frozen <= end_s and resumed + restart_s >= start_s]
     return max(restarts) - start_s if restarts else 0.0
+
+
+def restarted_in_log_s(log_text: str, t0_ns: int, lag, start_s: float, end_s: float) -> float:
+    """Return restarted_after_s for the freezes in a controller's log [s].
+
+    lag: the controller's nominal lag (its parameters' `lag`), whose applied.settle_time_s
+    is how long it holds its first command after a resume.
+    """
+    return restarted_after_s(frozen_spans_s(log_text, t0_ns), start_s, end_s,
+                             settle_time_s(lag))

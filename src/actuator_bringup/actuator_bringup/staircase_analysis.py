@@ -205,6 +205,15 @@ def robust_std(values) -> float:
     return float(1.4826 * np.median(np.abs(values - np.median(values))))
 
 
+def twin_offset_s(timing: LoopTiming) -> float:
+    """Return the offset of the twin's time h on the run's axis t = h - offset [s].
+
+    PRE_ROLL_S at reference 0 before the run's t = 0, less the camera phase, so that the
+    twin's samples at k period fall on the run's frames.
+    """
+    return PRE_ROLL_S - timing.phase_s
+
+
 def headless_twin(params: LoopParameters, schedule, timing: LoopTiming,
                   max_reachable_rad: float = math.inf, seed: int = TWIN_SEED):
     """(ClosedLoopResult, [StepResult]) of the headless loop standing in for a recorded run.
@@ -221,7 +230,7 @@ def headless_twin(params: LoopParameters, schedule, timing: LoopTiming,
     from plant_sim.dynamics import PlantSimulator
     from plant_sim.staircase import step_table
     period = timing.period_s
-    offset = PRE_ROLL_S - timing.phase_s
+    offset = twin_offset_s(timing)
     latency = 0.0 if math.isnan(timing.latency_s) else timing.latency_s
     plant = PlantSimulator(replace(params.plant, noise_std_rad=timing.noise_std_rad, seed=seed))
     controller = make_controller(params.controller.replace(sample_period_s=period))
@@ -266,7 +275,7 @@ def lipschitz_twin(params: LoopParameters, plan, timing: LoopTiming, controller_
         tuple(plan.value(t) for t in np.arange(0.0, plan.duration_s, 0.05)), 0.0,
         plan.duration_s)
     result, _steps = headless_twin(params, schedule, timing)
-    offset = PRE_ROLL_S - timing.phase_s
+    offset = twin_offset_s(timing)
     keep = result.time_s >= offset
     t = result.time_s[keep] - offset
     series = {analysis.ANGLE_TRUE: (t, result.angle_true_rad[keep]),

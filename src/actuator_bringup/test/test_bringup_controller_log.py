@@ -62,3 +62,15 @@ def test_a_step_starts_over_at_the_last_restart_a_freeze_overlapping_it_causes()
     assert restarted_after_s(spans, 2.2, 2.9, 0.8) == pytest.approx(0.1)   # 1.5 + 0.8 = 2.3
     assert restarted_after_s([(5.0, math.inf)], 4.0, 6.0) == math.inf
     assert restarted_after_s([], 0.0, 10.0, 0.8) == 0.0
+
+
+def test_a_log_gives_its_restart_with_the_settling_of_the_controllers_lag():
+    from operator_controller import ControllerParameters
+    from operator_controller.applied import settle_time_s
+
+    from actuator_bringup.controller_log import restarted_in_log_s
+    lag = ControllerParameters().lag
+    # The second freeze resumes 2.203 s after t0; a step from 1.0 s starts over there.
+    assert restarted_in_log_s(LOG, T0_NS, lag, 1.0, 5.0) == pytest.approx(
+        2.203412772 + settle_time_s(lag) - 1.0)
+    assert restarted_in_log_s('', T0_NS, lag, 1.0, 5.0) == 0.0

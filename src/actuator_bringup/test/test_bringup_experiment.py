@@ -46,9 +46,8 @@ from actuator_bringup.experiment import unique_dir
 from actuator_bringup.scenario import load_scenario, scenario_path
 from actuator_bringup import analysis
 from actuator_bringup import staircase_analysis as sa
-from actuator_bringup.controller_log import frozen_spans_s, restarted_after_s
+from actuator_bringup.controller_log import frozen_spans_s, restarted_in_log_s
 from actuator_bringup.reference_plan import loop_parameters
-from operator_controller.applied import settle_time_s
 from plant_sim.uncertainty import JITTER_RANGE_S
 
 EXPERIMENT = ('actuator_bringup', 'experiment')
@@ -302,10 +301,10 @@ def test_composed_run_tracks_3_rad_with_estimator_and_controller_in_one_process(
     # starts afresh once the applier has settled. The step then starts over, and the 4 s
     # run (the 3 rad step takes 2.52 s headless) may end before it settles: the loop must
     # have resumed, and the step's bounds are held on a run that never froze.
-    spans = frozen_spans_s((bag / 'run' / 'estimator_controller.log').read_text(),
-                           signals.t0_ns)
+    log_text = (bag / 'run' / 'estimator_controller.log').read_text()
     lag = loop_parameters(load_scenario(str(scenario_path('paper')))).controller.lag
-    restarted = restarted_after_s(spans, 0.0, math.inf, settle_time_s(lag))
+    restarted = restarted_in_log_s(log_text, signals.t0_ns, lag, 0.0, math.inf)
+    spans = frozen_spans_s(log_text, signals.t0_ns)
     if restarted > 0.0:
         assert math.isfinite(restarted), spans
         print(f'the controller froze during the step ({spans}) and started over '

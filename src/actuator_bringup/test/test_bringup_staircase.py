@@ -53,11 +53,10 @@ import yaml
 
 from actuator_bringup import analysis
 from actuator_bringup import staircase_analysis as sa
-from actuator_bringup.controller_log import frozen_spans_s, restarted_after_s
+from actuator_bringup.controller_log import restarted_in_log_s
 from actuator_bringup.executables import resolve_executable
 from actuator_bringup.reference_plan import loop_parameters, plan_reference
 from actuator_bringup.scenario import load_scenario, scenario_path
-from operator_controller.applied import settle_time_s
 from plant_sim.staircase import counted_steps
 
 LEVELS = [0.5, 1.0, 4.6, 'max', 1.0, 0.5]
@@ -112,11 +111,11 @@ def restart_s(bag, signals, params, start_s: float, end_s: float) -> float:
 
     A loaded machine can delay the plant's pressure reports until the controller no longer
     sees its commands applied: it freezes at the safe pressure, says so in its log, and
-    starts afresh once the applier has settled again (controller_log.restarted_after_s).
+    starts afresh once the applier has settled again (controller_log.restarted_in_log_s).
     The headless twin never freezes.
     """
-    spans = frozen_spans_s((bag / 'run' / 'controller.log').read_text(), signals.t0_ns)
-    return restarted_after_s(spans, start_s, end_s, settle_time_s(params.controller.lag))
+    return restarted_in_log_s((bag / 'run' / 'controller.log').read_text(), signals.t0_ns,
+                              params.controller.lag, start_s, end_s)
 
 
 def command_onset_s(times_s, commands_pa, start_s: float, threshold_pa: float = 300.0):
@@ -253,7 +252,7 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
     assert timing.latency_source == 'image stamps'
     assert 0.0 < timing.latency_s < PERIOD_S and timing.noise_std_rad < 0.02
     twin_result, twin = sa.headless_twin(params, schedule, timing, plan.reach.top_rad)
-    twin_t = twin_result.time_s - (sa.PRE_ROLL_S - timing.phase_s)     # on the run's axis
+    twin_t = twin_result.time_s - sa.twin_offset_s(timing)     # on the run's axis
     cmd_t, cmd = signals.get(analysis.PRESSURE_CMD)
     jitter_s = max(timing.latency_p90_s - timing.latency_s, 0.01) + arrival_jitter_s(
         signals, stamps)
