@@ -63,6 +63,7 @@ from actuator_bringup.graphs import sim_record_command as record_command  # noqa
 from actuator_bringup.isolation import (IsolationError, check_domain_id,
                                         experiment_environment, normalize_namespace,
                                         select_domain)
+from actuator_bringup.at_rest import REST_MAX_S, REST_TOLERANCE_PA, REST_WINDOW_S
 from actuator_bringup.scenario import ScenarioError, available_scenarios, load_scenario
 from actuator_ros_utils.topics import ANGLE_REF
 
@@ -73,7 +74,8 @@ REFERENCE_REPEAT_S = 0.5
 #: loaded machine drops would otherwise reach it only with the next REFERENCE_REPEAT_S.
 CHANGE_REPEAT_S = 0.05
 CHANGE_REPEATS = 3
-PRE_STEP_S = 0.5          # recorded before the step, so the plots show the rest state
+#: The least rest before the step (the plots show it), and the window of at_rest's rule.
+PRE_STEP_S = REST_WINDOW_S
 #: The main job; on a bench one step (a staircase to the maximum is for a rig you know).
 DEFAULT_SCENARIO, DEFAULT_BENCH_SCENARIO = 'staircase', 'paper'
 #: The video a dry run writes into its run directory when none is given (truth beside it).
@@ -210,16 +212,27 @@ def _wait_until_ready(driver, procs, graph, env: dict) -> None:
                 f'{driver.subscribers(ANGLE_REF)})')
 
 
-def _rest_before_step(driver, procs, graph, env: dict) -> None:
-    """Hold reference 0 until the loop has run PRE_STEP_S without a break.
+def _rest_before_step(driver, procs, graph, env: dict, log=print) -> None:
+    """Hold reference 0 until the loop has run PRE_STEP_S without a break, and is at rest.
 
     A controller that froze meanwhile (its commands not seen applied, on a loaded
     machine) or holds its first command again would start the first step from another
     state than a loop at rest: the wait starts again once it runs, within READY_TIMEOUT_S.
+    At rest: its commands of the last at_rest.REST_WINDOW_S moved by at most
+    at_rest.REST_TOLERANCE_PA; after REST_MAX_S of a running loop the step comes anyway,
+    and the log says how far the commands still moved.
     """
     deadline = time.monotonic() + READY_TIMEOUT_S
     start = time.monotonic()
-    while time.monotonic() - start < PRE_STEP_S:
+    while True:
+        running_s = time.monotonic() - start
+        if running_s >= PRE_STEP_S and driver.commands_at_rest():
+            return
+        if running_s >= REST_MAX_S:
+            log(f'the commands at reference 0 still moved by {driver.commands_span_pa():.0f} Pa '
+                f'over {REST_WINDOW_S:g} s after {REST_MAX_S:g} s (at rest: '
+                f'{REST_TOLERANCE_PA:g} Pa): the first step starts anyway')
+            return
         driver.spin_for(0.05)
         if all(driver.loop_running(n) for n in graph.controlling):
             continue
@@ -311,9 +324,9 @@ def run_scenario(scenario, out_dir: Path, env: dict, storage: str = 'mcap',
         driver = RunnerNode(env, namespace, graph.received, graph.publishers, graph.watched,
                             graph.controlling)
         _wait_until_ready(driver, list(procs.values()), graph, env)
-        log(f'[{scenario.name}] all nodes up; reference in {PRE_STEP_S:g} s, then '
-            f'{plan.duration_s:g} s')
-        _rest_before_step(driver, list(procs.values()), graph, env)
+        log(f'[{scenario.name}] all nodes up; reference once the loop is at rest (at least '
+            f'{PRE_STEP_S:g} s, at most {REST_MAX_S:g} s), then {plan.duration_s:g} s')
+        _rest_before_step(driver, list(procs.values()), graph, env, log)
         publish_plan(driver, plan, lambda: (_check_running(list(procs.values()),
                                                            'died during the run'),
                                             _check_crosstalk(driver, env),

@@ -46,6 +46,7 @@ from __future__ import annotations
 import os
 import time
 
+from actuator_bringup.at_rest import RestMonitor
 from actuator_bringup.graphs import RUNNER_NODE, SIM_PUBLISHERS
 from actuator_ros_utils import topics
 
@@ -119,6 +120,7 @@ class RunnerNode:
         self.ref_pub = self.node.create_publisher(Float64, topics.ANGLE_REF, REFERENCE_PUB_QOS)
         self.publishers_expected = dict(SIM_PUBLISHERS if publishers is None else publishers)
         self.received = {topic: 0 for topic in received}
+        self.rest = RestMonitor()   # the commands received, while they are counted
         for topic in received:
             self.node.create_subscription(Float64, topic, self._counter(topic), STATE_SUB_QOS)
         self._namespace, self._watched = namespace, tuple(watched)
@@ -176,9 +178,19 @@ class RunnerNode:
         return self.received.get(topics.PRESSURE_CMD, 0)
 
     def _counter(self, topic):
-        def count(_msg):
+        def count(msg):
             self.received[topic] += 1
+            if topic == topics.PRESSURE_CMD:
+                self.rest.add(time.monotonic(), msg.data)
         return count
+
+    def commands_at_rest(self) -> bool:
+        """Tell whether the commands of the last at_rest.REST_WINDOW_S stood still."""
+        return self.rest.at_rest(time.monotonic())
+
+    def commands_span_pa(self) -> float:
+        """How far the commands of the last at_rest.REST_WINDOW_S spread [Pa] (inf: unknown)."""
+        return self.rest.span_pa(time.monotonic())
 
     def spin_for(self, seconds: float) -> None:
         deadline = time.monotonic() + seconds

@@ -53,10 +53,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from actuator_bringup import analysis
+from actuator_bringup.at_rest import REST_MAX_S
 from actuator_bringup.reference_plan import LoopParameters
 
-#: Rest before the twin's first step [s]: the run's controller has been at reference 0 too.
-PRE_ROLL_S = 1.0
+#: Rest before the twin's first step [s]: the run's controller has been at reference 0 until
+#: at rest (the runner's rule, at_rest), or for at most as long; after this the twin is at
+#: rest too, so both start the first step from the same state.
+PRE_ROLL_S = REST_MAX_S
 #: Seed of the twin's measurement noise.
 TWIN_SEED = 1
 
@@ -212,6 +215,21 @@ def twin_offset_s(timing: LoopTiming) -> float:
     twin's samples at k period fall on the run's frames.
     """
     return PRE_ROLL_S - timing.phase_s
+
+
+def latency_spread_s(timing: LoopTiming, count: int = 9) -> list:
+    """Frame -> command latencies spanning the run's own spread, `count` of them, evenly [s].
+
+    From the median less its distance to the 90th percentile (at least 0) to the 90th
+    percentile: the twins of these latencies show what the run's latency jitter alone can do
+    to the loop (the default loop's first step settles in 0.73 s at a 20 ms latency and
+    1.30 s at 25 ms, docs/experiments.md). Only the median if either is unknown.
+    """
+    median, p90 = timing.latency_s, timing.latency_p90_s
+    if not (math.isfinite(median) and math.isfinite(p90)) or count < 2:
+        return [0.0 if math.isnan(median) else median]
+    spread = max(p90 - median, 0.0)
+    return [float(v) for v in np.linspace(max(median - spread, 0.0), median + spread, count)]
 
 
 def headless_twin(params: LoopParameters, schedule, timing: LoopTiming,

@@ -109,6 +109,19 @@ def test_loop_timing_of_a_recording():
     assert with_stamps.latency_s == pytest.approx(LATENCY_S + 0.002, abs=1e-9)
 
 
+def test_the_latency_spread_is_the_runs_own_around_its_median():
+    signals, _params, _plan, _res = recorded(load_scenario('staircase'))
+    timing = sa.loop_timing(signals, PERIOD_S)
+    from dataclasses import replace
+    jittery = replace(timing, latency_s=0.020, latency_p90_s=0.031)
+    spread = sa.latency_spread_s(jittery)
+    assert len(spread) == 9 and spread[4] == pytest.approx(0.020)
+    assert spread[0] == pytest.approx(0.009) and spread[-1] == pytest.approx(0.031)
+    assert sa.latency_spread_s(replace(jittery, latency_s=0.005))[0] == 0.0   # never < 0
+    assert sa.latency_spread_s(replace(jittery, latency_p90_s=math.nan)) == [0.020]
+    assert sa.latency_spread_s(replace(jittery, latency_s=math.nan)) == [0.0]
+
+
 @pytest.mark.parametrize('name', ['staircase', 'staircase_stand_in', 'staircase_pi'])
 def test_the_twin_reproduces_the_recorded_table(name):
     signals, params, plan, _res = recorded(load_scenario(name))
@@ -122,8 +135,9 @@ def test_the_twin_reproduces_the_recorded_table(name):
         if a.to_rad == a.from_rad:
             assert math.isnan(a.settling_time_s) and math.isnan(b.settling_time_s)
             continue
-        # The same loop on the same camera phase: equal up to the few rest samples the
-        # two runs spend at reference 0 before the first step (1.063 s against 0.963 s).
+        # The same loop on the same camera phase: equal up to the rest the two runs spend at
+        # reference 0 before the first step (1.063 s against the twin's 4.963 s: at this
+        # latency the first step is the same from either).
         assert b.settling_time_s == pytest.approx(a.settling_time_s, abs=0.01)
         assert b.overshoot_fraction == pytest.approx(a.overshoot_fraction, abs=0.005)
         assert b.peak_pressure_pa == pytest.approx(a.peak_pressure_pa, rel=0.01)

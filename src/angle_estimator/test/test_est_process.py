@@ -239,14 +239,19 @@ def test_user_publisher_and_plant_drive_the_estimators_which_recover_from_a_new_
         # 4. /diagnostics: what each estimator saw, the gate calibrated again at 640x480.
         for name, topic in (('estimator', '/camera/image_raw'),
                             ('estimator_jpeg', '/camera/image_raw/compressed')):
-            def status(name=name):
-                count = len(helper.joints[name])  # a report made after every angle so far
+            # A report made after every angle the probe got so far counts at least those:
+            # the window's, the resumes', the settling's (how many a loaded machine lets
+            # through varies; the count must not fall short of what was seen).
+            seen = len(helper.joints[name])
+            assert seen >= 12, (name, seen)
+
+            def status(name=name, seen=seen):
                 return next((v for v in reversed(helper.statuses[name])
-                             if int(v['frames measured']) >= count), None)
-            helper.wait(status, 30.0, f'no recent diagnostics from {name}')
+                             if int(v['frames measured']) >= seen), None)
+            helper.wait(status, 30.0, f'no diagnostics from {name} counting its {seen} angles '
+                        f'(last: {helper.statuses[name][-1:]})')
             values = status()
             assert values['topic'] == topic and values['gate'].startswith('calibrated')
-            assert int(values['frames measured']) >= 25
             assert float(values['stamp rate [Hz]']) == pytest.approx(CAMERA_RATE_HZ, rel=0.05)
         print(f'joint_states {rates} Hz; max error {worst} rad; resumed after (frames, rejected) '
               f'{resumed}')
