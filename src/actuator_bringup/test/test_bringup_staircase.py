@@ -106,7 +106,10 @@ def stall_s(times_s, start_s: float, end_s: float) -> float:
     import numpy as np
     t = np.sort(np.asarray(times_s, dtype=float))
     usual = float(np.median(np.diff(t))) if t.size > 2 else PERIOD_S
-    gaps = np.diff(t[(t >= start_s) & (t <= end_s)])
+    # From the last message at or before start_s: a gap the window starts in counts too
+    # (the loop got the step's first frames late, and back to back).
+    first = max(int(np.searchsorted(t, start_s, side='right')) - 1, 0)
+    gaps = np.diff(t[first:int(np.searchsorted(t, end_s, side='right'))])
     return float(np.sum(gaps[gaps > 1.5 * usual] - usual))
 
 
@@ -152,6 +155,8 @@ def test_stall_s_counts_the_excess_of_the_long_gaps_inside_the_window():
     times = [0.1 * k for k in range(50)] + [5.3, 5.4, 5.5]   # 0.4 s gap after 4.9
     assert stall_s(times, 4.0, 6.0) == pytest.approx(0.3)
     assert stall_s(times, 0.0, 4.0) == 0.0 and stall_s(times, 5.3, 6.0) == 0.0
+    assert stall_s(times, 5.0, 6.0) == pytest.approx(0.3)    # the window starts in the gap
+    assert stall_s(times, 4.0, 5.0) == 0.0                   # and ends before its end
 
 
 @pytest.fixture(scope='module')
