@@ -196,6 +196,23 @@ def loop_timing(signals, period_s: float, frame_stamps_s=None) -> LoopTiming:
         robust_std(errors), int(errors.size))
 
 
+def stall_s(times_s, start_s: float, end_s: float, period_s: float = 0.1) -> float:
+    """Return how long a recorded stream of this run stood still in [start_s, end_s] [s].
+
+    The sum, over gaps between consecutive messages longer than 1.5 times the stream's
+    median gap (over the whole run; period_s with fewer than three messages), of their
+    excess over that median: a loaded machine that starves a process of the loop for that
+    long delays the loop's settling by as much.
+    """
+    t = np.sort(np.asarray(times_s, dtype=float))
+    usual = float(np.median(np.diff(t))) if t.size > 2 else period_s
+    # From the last message at or before start_s: a gap the window starts in counts too
+    # (the loop got the step's first frames late, and back to back).
+    first = max(int(np.searchsorted(t, start_s, side='right')) - 1, 0)
+    gaps = np.diff(t[first:int(np.searchsorted(t, end_s, side='right'))])
+    return float(np.sum(gaps[gaps > 1.5 * usual] - usual))
+
+
 def robust_std(values) -> float:
     """Return 1.4826 x the median absolute deviation of `values`.
 

@@ -96,23 +96,6 @@ def timer_jitter_s(frame_stamps_s) -> float:
     return float(residual.max() - residual.min()) if stamps.size else 0.0
 
 
-def stall_s(times_s, start_s: float, end_s: float) -> float:
-    """Return how long a recorded stream of this run stood still in [start_s, end_s] [s].
-
-    The sum, over gaps between consecutive messages longer than 1.5 times the stream's
-    median gap (over the whole run), of their excess over that median: a loaded machine
-    that starves a process of the loop for that long delays the loop's settling by as much.
-    """
-    import numpy as np
-    t = np.sort(np.asarray(times_s, dtype=float))
-    usual = float(np.median(np.diff(t))) if t.size > 2 else PERIOD_S
-    # From the last message at or before start_s: a gap the window starts in counts too
-    # (the loop got the step's first frames late, and back to back).
-    first = max(int(np.searchsorted(t, start_s, side='right')) - 1, 0)
-    gaps = np.diff(t[first:int(np.searchsorted(t, end_s, side='right'))])
-    return float(np.sum(gaps[gaps > 1.5 * usual] - usual))
-
-
 def restart_s(bag, signals, params, start_s: float, end_s: float) -> float:
     """Return how far into [start_s, end_s] a freeze the controller logged made it start over [s].
 
@@ -153,10 +136,10 @@ def test_command_onset_s_is_the_first_sample_that_moved_past_the_threshold():
 
 def test_stall_s_counts_the_excess_of_the_long_gaps_inside_the_window():
     times = [0.1 * k for k in range(50)] + [5.3, 5.4, 5.5]   # 0.4 s gap after 4.9
-    assert stall_s(times, 4.0, 6.0) == pytest.approx(0.3)
-    assert stall_s(times, 0.0, 4.0) == 0.0 and stall_s(times, 5.3, 6.0) == 0.0
-    assert stall_s(times, 5.0, 6.0) == pytest.approx(0.3)    # the window starts in the gap
-    assert stall_s(times, 4.0, 5.0) == 0.0                   # and ends before its end
+    assert sa.stall_s(times, 4.0, 6.0) == pytest.approx(0.3)
+    assert sa.stall_s(times, 0.0, 4.0) == 0.0 and sa.stall_s(times, 5.3, 6.0) == 0.0
+    assert sa.stall_s(times, 5.0, 6.0) == pytest.approx(0.3)    # the window starts in the gap
+    assert sa.stall_s(times, 4.0, 5.0) == 0.0                   # and ends before its end
 
 
 @pytest.fixture(scope='module')
@@ -250,7 +233,7 @@ def test_every_step_settles_over_dds_within_a_bound_noise_cannot_break(staircase
         restarted = restart_s(bag, signals, params, step.start_s, step.start_s + DWELL_S)
         settled_s = step.settling_time_s if math.isfinite(step.settling_time_s) else DWELL_S
         window = (step.start_s, step.start_s + min(settled_s, DWELL_S) + PERIOD_S)
-        stalled_s = max(stall_s(signals.get(topic)[0], *window)
+        stalled_s = max(sa.stall_s(signals.get(topic)[0], *window)
                         for topic in (analysis.PRESSURE_CMD, analysis.ANGLE_TRUE))
         assert step.settling_time_s <= 2.47 + 3 * PERIOD_S + restarted + stalled_s, (
             step, restarted, stalled_s)
@@ -299,7 +282,7 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
         # How far DDS settled outside what its twins did over the run's latency spread.
         difference = max(min(settled) - dds.settling_time_s, dds.settling_time_s - max(settled))
         window = (dds.start_s, dds.start_s + max(dds.settling_time_s, *settled) + PERIOD_S)
-        stalled_s = max(stall_s(signals.get(topic)[0], *window)
+        stalled_s = max(sa.stall_s(signals.get(topic)[0], *window)
                         for topic in (analysis.PRESSURE_CMD, analysis.ANGLE_TRUE))
         # The default loop ends each step on its integral's slow approach, which crosses
         # the band edge at a shallow slope: the estimator's noise and the latency jitter
