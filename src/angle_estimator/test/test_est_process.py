@@ -23,9 +23,11 @@ the plant's image size changes at run time and back, and both resume within
 3 frames; /diagnostics reports what each estimator saw.
 """
 
+import bisect
 import pathlib
 import statistics
 import subprocess
+import time
 
 import pytest
 import rclpy
@@ -88,7 +90,8 @@ class Helper:
         for name, topic in ESTIMATORS.items():
             sub(JointState, topic, lambda m, joints=self.joints[name]: joints.append(
                 (m.header.stamp.sec * NS + m.header.stamp.nanosec, m.position[0])), PROBE_DEPTH)
-        sub(Float64, 'plant/angle_true', lambda m: self.truth.append(m.data), PROBE_DEPTH)
+        sub(Float64, 'plant/angle_true', self._on_truth, PROBE_DEPTH)
+        self.truth_arrivals = []       # system time [ns] at which each truth[k] arrived
         # Every frame the plant sends, read from its CDR bytes: (stamp [ns], width [px]).
         sub(Image, 'camera/image_raw', self._on_frame, 50, raw=True)  # 50 frames: 46 MB at most
         sub(DiagnosticArray, '/diagnostics', self._on_diagnostics, PROBE_DEPTH)
@@ -97,6 +100,22 @@ class Helper:
         for name, topic in (('estimator', 'angle_estimator/rejected_frames'),
                             ('estimator_jpeg', 'jpeg/rejected_frames')):
             sub(UInt64, topic, lambda m, r=self.rejected[name]: r.append(m.data), PROBE_DEPTH)
+
+    def _on_truth(self, msg):
+        self.truth.append(msg.data)
+        self.truth_arrivals.append(time.time_ns())
+
+    def truth_of_frame(self, stamp_ns: int) -> float:
+        """Return the true angle the plant published with the frame stamped stamp_ns [rad].
+
+        The plant publishes it right after that frame, stamped on the same (system) clock:
+        the first one to arrive after the stamp. A loaded machine can delay the test's own
+        commands (every 0.1 s, sent only while it spins) past the plant's command timeout,
+        so the angle can dip meanwhile:
+        each frame is judged against its own truth, not the latest.
+        """
+        k = bisect.bisect_right(self.truth_arrivals, stamp_ns)
+        return self.truth[min(k, len(self.truth) - 1)]
 
     def _on_frame(self, buffer):
         frame = decode_image(buffer)
@@ -126,13 +145,16 @@ class Helper:
 
 
 def _resumed_within(helper, name, width_px, since_frame):
-    """(frames of the new size up to the first one measured, its angle) after `since_frame`."""
+    """(frames of the new size up to the first one measured, its angle, its stamp [ns]).
+
+    After `since_frame`; (None, None, None) if none was measured yet.
+    """
     new = sorted(stamp for stamp, width in helper.frames[since_frame:] if width == width_px)
     measured = dict(helper.joints[name])
     for k, stamp in enumerate(new):
         if stamp in measured:
-            return k + 1, measured[stamp]
-    return None, None
+            return k + 1, measured[stamp], stamp
+    return None, None, None
 
 
 def _start(argv, log_path):
@@ -209,7 +231,7 @@ def test_user_publisher_and_plant_drive_the_estimators_which_recover_from_a_new_
             rates[name] = 1.0 / statistics.median(
                 (b[0] - a[0]) / NS for a, b in zip(measured, measured[1:]))
             assert rates[name] == pytest.approx(CAMERA_RATE_HZ, rel=0.05)
-            errors = [abs(a - truth) for _, a in measured]
+            errors = [abs(a - helper.truth_of_frame(s)) for s, a in measured]
             assert max(errors) <= ACCURACY_RAD, (name, errors)
             worst[name] = max(errors)
 
@@ -227,13 +249,13 @@ def test_user_publisher_and_plant_drive_the_estimators_which_recover_from_a_new_
                         f'no {width} px frames from the plant')
             for name in ESTIMATORS:
                 spin_until(lambda: _resumed_within(helper, name, width, since)[0], 30.0)
-                frames, angle = _resumed_within(helper, name, width, since)
+                frames, angle, stamp = _resumed_within(helper, name, width, since)
                 assert frames is not None, f'{name}, {width}x{height}: no angle'
                 rejected = (helper.rejected[name][-1] if helper.rejected[name] else 0) \
                     - rejected_before[name]
                 assert rejected <= RESUME_WITHIN_FRAMES - 1, \
                     f'{name}, {width}x{height}: {rejected} frames rejected before resuming'
-                assert angle == pytest.approx(helper.truth[-1], abs=ACCURACY_RAD)
+                assert angle == pytest.approx(helper.truth_of_frame(stamp), abs=ACCURACY_RAD)
                 resumed[(name, width)] = (frames, rejected)
 
         # 4. /diagnostics: what each estimator saw, the gate calibrated again at 640x480.
