@@ -58,6 +58,7 @@ FORCE_LIMIT_N = 0.5e-3
 #: A set point above the force limit: the grasp holds the limit.
 ABOVE_LIMIT_N = 0.7e-3
 CONTACT_RAD = 2.0
+REPEAT_S = 0.2      # the probe's requests go out again this often [s]
 #: The controller node in grasp mode, either way it can be started.
 GRASP = ('operator_controller', 'grasp')
 CONTROLLER_IN_GRASP_MODE = ('operator_controller', 'controller', '-p', 'mode:=grasp')
@@ -128,12 +129,39 @@ class _Graph:
             Float64, f'{namespace}/actuator/grip_force_ref', STATE_PUB_QOS)
         self.grasp = self.node.create_publisher(Bool, f'{namespace}/actuator/grasp',
                                                 STATE_PUB_QOS)
+        # What the probe asks for, sent again every REPEAT_S as a user's command stream is:
+        # the controller subscribes best effort (REP 2003), and a loaded machine can drop
+        # the one message of a request (seen: no contact within 15 s).
+        self.wanted, self._grasp_asked_s = {}, math.inf
+        self.node.create_timer(REPEAT_S, self._send_wanted)
         self.processes, self.logs = {}, {}
         for name, argv in _commands(namespace, controller).items():
             self.logs[name] = open(tmp_path / f'{name}.log', 'w+')
             self.processes[name] = subprocess.Popen(
                 argv, stdout=self.logs[name], stderr=subprocess.STDOUT,
                 stdin=subprocess.DEVNULL, env=dict(os.environ))
+
+    def send(self, force_n=None, reference_rad=None, grasp=None):
+        """Ask for a force [N], an angle reference [rad] and/or a grasp; kept and repeated."""
+        for key, value in (('force', force_n), ('reference', reference_rad), ('grasp', grasp)):
+            if value is not None:
+                self.wanted[key] = value
+        if grasp is not None:
+            self._grasp_asked_s = time.monotonic()
+        self._send_wanted()
+
+    def _send_wanted(self):
+        # A grasp ends when its contact is lost: a grasp request goes out again only until
+        # the contact it asked for was made, or it would ask for a new grasp after that.
+        if self.wanted.get('grasp') is True and any(
+                v > 0.5 for t, v in self.record.contact if t >= self._grasp_asked_s):
+            del self.wanted['grasp']
+        if 'force' in self.wanted:
+            self.force_ref.publish(Float64(data=float(self.wanted['force'])))
+        if 'reference' in self.wanted:
+            self.reference.publish(Float64(data=float(self.wanted['reference'])))
+        if 'grasp' in self.wanted:
+            self.grasp.publish(Bool(data=bool(self.wanted['grasp'])))
 
     def ready(self):
         record = self.record
@@ -145,9 +173,7 @@ class _Graph:
     def grip(self, force_n):
         """Grasp towards the contact angle + 1 rad; return once the true force is held."""
         self.ready()
-        self.force_ref.publish(Float64(data=force_n))
-        self.reference.publish(Float64(data=CONTACT_RAD + 1.0))
-        self.grasp.publish(Bool(data=True))
+        self.send(force_n=force_n, reference_rad=CONTACT_RAD + 1.0, grasp=True)
         true = self.record.true
         assert self.spin_until(lambda: true and abs(true[-1][1] - force_n) < 0.05 * force_n,
                                20.0), true[-3:]
@@ -176,9 +202,7 @@ def test_grasp_over_dds(ros_context, tmp_path):
     record = graph.record
     try:
         graph.ready()
-        graph.force_ref.publish(Float64(data=FORCE_STEPS_N[0]))
-        graph.reference.publish(Float64(data=CONTACT_RAD + 1.0))
-        graph.grasp.publish(Bool(data=True))
+        graph.send(force_n=FORCE_STEPS_N[0], reference_rad=CONTACT_RAD + 1.0, grasp=True)
         start = time.monotonic()
         assert graph.spin_until(lambda: any(v > 0.5 for _, v in record.contact), 15.0), \
             'no contact'
@@ -188,11 +212,10 @@ def test_grasp_over_dds(ros_context, tmp_path):
         graph.hold(contact_s + HOLD_S - time.monotonic())
         for force in (*FORCE_STEPS_N[1:], ABOVE_LIMIT_N):
             step_times.append(time.monotonic())
-            graph.force_ref.publish(Float64(data=force))
+            graph.send(force_n=force)
             graph.hold(HOLD_S)
         release_s = time.monotonic()
-        graph.reference.publish(Float64(data=0.0))
-        graph.grasp.publish(Bool(data=False))
+        graph.send(reference_rad=0.0, grasp=False)
         graph.hold(2.0)
         assert all(p.poll() is None for p in graph.processes.values())
     finally:
