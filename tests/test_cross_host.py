@@ -355,8 +355,7 @@ def test_closed_loop_over_three_hosts_tracks_and_records_everything(three_hosts,
     # commands or true angles), is reported, not judged. The settling moves by the stall.
     timing = sa.loop_timing(signals, 0.1)
     end_s = metrics.settling_time_s if math.isfinite(metrics.settling_time_s) else DURATION_S
-    stalled_s = max(sa.stall_s(signals.get(topic)[0], 0.0, end_s + 0.1)
-                    for topic in (analysis.PRESSURE_CMD, analysis.ANGLE_TRUE))
+    stalled_s = sa.loop_stall_s(signals, 0.0, end_s + 0.1)
     if timing.latency_p90_s - timing.latency_s <= JITTER_RANGE_S[1] and stalled_s == 0.0:
         assert metrics.overshoot_fraction < 0.05, (detail, timing)
     else:

@@ -54,9 +54,6 @@ class RestMonitor:
         while len(self._samples) > 2 and self._samples[1][0] <= time_s - self.window_s:
             self._samples.popleft()
 
-    def clear(self) -> None:
-        self._samples.clear()
-
     def span_pa(self, now_s: float) -> float:
         """Return max - min of the commands since now_s - window_s [Pa].
 

@@ -234,6 +234,12 @@ def twin_offset_s(timing: LoopTiming) -> float:
     return PRE_ROLL_S - timing.phase_s
 
 
+def loop_stall_s(signals, start_s: float, end_s: float) -> float:
+    """Return the longer stall_s of the run's commands and true angles in [start_s, end_s] [s]."""
+    return max(stall_s(signals.get(topic)[0], start_s, end_s)
+               for topic in (analysis.PRESSURE_CMD, analysis.ANGLE_TRUE))
+
+
 def latency_spread_s(timing: LoopTiming, count: int = 9) -> list:
     """Frame -> command latencies spanning the run's own spread, `count` of them, evenly [s].
 

@@ -318,8 +318,7 @@ def test_composed_run_tracks_3_rad_with_estimator_and_controller_in_one_process(
     # 3 rad step, 0.0 % headless); the bound is held where this run stayed inside it.
     # So does a stall of the loop during the step (a gap in its commands or true angles).
     timing = sa.loop_timing(signals, 0.1)
-    stalled_s = max(sa.stall_s(signals.get(topic)[0], 0.0, metrics['settling_time_s'] + 0.1)
-                    for topic in (analysis.PRESSURE_CMD, analysis.ANGLE_TRUE))
+    stalled_s = sa.loop_stall_s(signals, 0.0, metrics['settling_time_s'] + 0.1)
     if timing.latency_p90_s - timing.latency_s <= JITTER_RANGE_S[1] and stalled_s == 0.0:
         assert metrics['overshoot_fraction'] < 0.05, (metrics, timing)
     else:

@@ -233,8 +233,7 @@ def test_every_step_settles_over_dds_within_a_bound_noise_cannot_break(staircase
         restarted = restart_s(bag, signals, params, step.start_s, step.start_s + DWELL_S)
         settled_s = step.settling_time_s if math.isfinite(step.settling_time_s) else DWELL_S
         window = (step.start_s, step.start_s + min(settled_s, DWELL_S) + PERIOD_S)
-        stalled_s = max(sa.stall_s(signals.get(topic)[0], *window)
-                        for topic in (analysis.PRESSURE_CMD, analysis.ANGLE_TRUE))
+        stalled_s = sa.loop_stall_s(signals, *window)
         assert step.settling_time_s <= 2.47 + 3 * PERIOD_S + restarted + stalled_s, (
             step, restarted, stalled_s)
         assert step.steady_state_error_rad <= 0.02, step
@@ -282,8 +281,7 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
         # How far DDS settled outside what its twins did over the run's latency spread.
         difference = max(min(settled) - dds.settling_time_s, dds.settling_time_s - max(settled))
         window = (dds.start_s, dds.start_s + max(dds.settling_time_s, *settled) + PERIOD_S)
-        stalled_s = max(sa.stall_s(signals.get(topic)[0], *window)
-                        for topic in (analysis.PRESSURE_CMD, analysis.ANGLE_TRUE))
+        stalled_s = sa.loop_stall_s(signals, *window)
         # The default loop ends each step on its integral's slow approach, which crosses
         # the band edge at a shallow slope: the estimator's noise and the latency jitter
         # the twins lack move that crossing by up to a few samples (measured 0.22 s on
