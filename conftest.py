@@ -116,6 +116,11 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker('node') and not item.get_closest_marker('process'):
             item.add_marker(pytest.mark.process)
+    # Modules with process tests first (stable: each module keeps its order): xdist's
+    # loadscope hands out whole modules in this order, so the long ones start first and the
+    # short pure ones fill the workers' tails instead of one long module ending the run.
+    slow = {item.path for item in items if item.get_closest_marker('process')}
+    items.sort(key=lambda item: item.path not in slow)
 
 
 @pytest.hookimpl(wrapper=True)

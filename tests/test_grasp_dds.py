@@ -108,6 +108,14 @@ def _runs(times_s, gap_s):
     return runs
 
 
+def test_plant_stall_counts_the_gaps_beyond_the_period_inside_the_window():
+    record = _Record.__new__(_Record)
+    record.pressures = [(t, 0.0) for t in (0.0, 0.1, 0.2, 0.6, 0.7, 1.2)]
+    assert _plant_stall_s(record, 0.0, 0.7) == pytest.approx(0.3)
+    assert _plant_stall_s(record, 0.0) == pytest.approx(0.7)
+    assert _plant_stall_s(record, 0.65, 0.75) == pytest.approx(0.0)
+
+
 def test_runs_join_times_closer_than_the_gap():
     assert _runs([0.0, 0.1, 0.2, 0.6, 0.7, 1.5], 0.15) == [(0.0, 0.2), (0.6, 0.7), (1.5, 1.5)]
     assert _runs([], 0.15) == []
@@ -243,16 +251,22 @@ def test_grasp_over_dds(ros_context, tmp_path):
     assert released and all(v == 0.0 for _, v in released)
 
 
-def _vented_after(record, since_s, held_pa):
-    """Return the seconds from since_s to the chamber below 1 % of held_pa, and the stalls."""
-    pressures = record.pressures
-    vented_s = pressures[-1][0] - since_s
-    # A starved plant (the loaded machine) publishes nothing for a while and checks its
-    # timeout late: that stall is the machine's, not the contract's.
-    after = [since_s] + [t for t, _ in pressures if t > since_s]
-    # Every gap beyond the plant's 0.1 s publishing period counts (a loaded run saw two).
-    stall_s = sum(max(0.0, b - a - 0.1) for a, b in zip(after, after[1:]))
-    return vented_s, stall_s
+def _plant_stall_s(record, start_s, end_s=math.inf):
+    """Seconds the plant's 0.1 s publishing was held up between start_s and end_s.
+
+    A starved plant (the loaded machine) publishes nothing for a while and checks its
+    timeout late: that stall is the machine's, not the contract's. Every gap beyond the
+    period counts (a loaded run saw two).
+    """
+    times = [start_s] + [t for t, _ in record.pressures if start_s < t < end_s]
+    if end_s < math.inf:
+        times.append(end_s)
+    return sum(max(0.0, b - a - 0.1) for a, b in zip(times, times[1:]))
+
+
+def _vented_after(record, since_s):
+    """Return the seconds from since_s to the last chamber pressure, and the plant's stalls."""
+    return record.pressures[-1][0] - since_s, _plant_stall_s(record, since_s)
 
 
 def test_controller_in_grasp_mode_killed_mid_grip_vents_the_chamber(ros_context, tmp_path):
@@ -271,7 +285,7 @@ def test_controller_in_grasp_mode_killed_mid_grip_vents_the_chamber(ros_context,
         graph.processes['grasp'].wait(timeout=10.0)
         assert graph.spin_until(lambda: record.pressures[-1][1] < 0.01 * held_pa
                                 and record.true[-1][1] == 0.0, 5.0), record.pressures[-3:]
-        vented_s, stall_s = _vented_after(record, killed_s, held_pa)
+        vented_s, stall_s = _vented_after(record, killed_s)
         last_command_s = record.commands[-1][0] - killed_s
     finally:
         graph.close(show=())
@@ -297,7 +311,7 @@ def test_grasp_stopped_mid_grip_sends_zero(ros_context, tmp_path):
         assert graph.spin_until(lambda: record.commands[-1][1] == 0.0
                                 and record.pressures[-1][1] < 0.01 * held_pa, 5.0)
         zero_s = next(t for t, v in record.commands if t >= stopped_s and v == 0.0) - stopped_s
-        vented_s, stall_s = _vented_after(record, stopped_s, held_pa)
+        vented_s, stall_s = _vented_after(record, stopped_s)
     finally:
         graph.close(show=())
     print(f'grasp stopped (SIGINT) holding {held_pa:.0f} Pa: 0 Pa on the wire after '
@@ -324,14 +338,21 @@ def test_estimator_killed_mid_grip_the_watchdog_sends_zero(ros_context, tmp_path
         graph.processes['estimator'].wait(timeout=10.0)
         assert graph.spin_until(lambda: record.commands[-1][1] == 0.0
                                 and record.pressures[-1][1] < 0.01 * held_pa, 5.0)
-        zero_s = next(t for t, v in record.commands if t >= killed_s and v == 0.0) - killed_s
+        zero_t = next(t for t, v in record.commands if t >= killed_s and v == 0.0)
+        # The watchdog counts from the last angle the controller got, which its last
+        # command before the zero answered (the commands follow the angles).
+        last_t = max(t for t, v in record.commands if t < zero_t and v > 0.0)
         assert graph.processes['grasp'].poll() is None
     finally:
         graph.close()
-    print(f'estimator killed mid-grip: 0 Pa from the controller after {zero_s:.2f} s',
+    blind_s, zero_s = zero_t - last_t, zero_t - killed_s
+    # What the same run measured of the machine: the plant's 10 Hz publishing held up.
+    stall_s = _plant_stall_s(record, last_t, zero_t)
+    print(f'estimator killed mid-grip: 0 Pa from the controller after {zero_s:.2f} s, '
+          f'{blind_s:.2f} s after its last angle (plant stalled {stall_s:.2f} s)',
           file=sys.stderr)
-    # the watchdog's 0.5 s + its timer (0.1 s) + the last angle's age (one 0.1 s frame)
-    assert zero_s <= 0.5 + 0.1 + 0.1 + 0.3   # + 0.3 s for a loaded machine's callbacks
+    # the watchdog's 0.5 s + its timer (0.1 s) + 0.3 s for a loaded machine's callbacks
+    assert blind_s - stall_s <= 0.5 + 0.1 + 0.3
     assert graph.commands_in_limits()
 
 

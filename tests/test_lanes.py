@@ -66,19 +66,31 @@ def test_an_unmarked_test_may_run_other_tools(guarded):
     assert subprocess.run(['true'], timeout=30).returncode == 0
 
 
+class _Item:
+    """What conftest's collection hook reads of a pytest item."""
+
+    def __init__(self, path, *names):
+        self.path, self.marks = path, set(names)
+
+    def get_closest_marker(self, name):
+        return name if name in self.marks else None
+
+    def add_marker(self, mark):
+        self.marks.add(mark.name)
+
+
 def test_node_tests_are_process_tests():
-    class Item:
-        def __init__(self, *names):
-            self.marks = set(names)
-
-        def get_closest_marker(self, name):
-            return name if name in self.marks else None
-
-        def add_marker(self, mark):
-            self.marks.add(mark.name)
-    node, pure = Item('node'), Item()
+    node, pure = _Item('a.py', 'node'), _Item('b.py')
     conftest.pytest_collection_modifyitems(None, [node, pure])
     assert node.marks == {'node', 'process'} and pure.marks == set()
+
+
+def test_modules_with_process_tests_go_first_each_in_its_own_order():
+    items = [_Item('pure.py'), _Item('mixed.py'), _Item('mixed.py', 'process'),
+             _Item('pure.py'), _Item('nodes.py', 'node'), _Item('mixed.py')]
+    order = list(items)
+    conftest.pytest_collection_modifyitems(None, items)
+    assert [order.index(item) for item in items] == [1, 2, 4, 5, 0, 3]
 
 
 def test_the_guard_is_on_in_an_unmarked_test():
