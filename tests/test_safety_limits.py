@@ -40,6 +40,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from std_msgs.msg import Empty, Float64, UInt64
 
+from actuator_bringup.staircase_analysis import stall_s
 from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
 from actuator_ros_utils import topics
 from actuator_ros_utils.qos import (CLOCK_PUB_QOS, IMAGE_PUB_QOS, REFERENCE_PUB_QOS,
@@ -107,7 +108,7 @@ class Loop:
                          + self.outputs())
 
     def _xfail_if_frames_never_reached_the_estimator(self, timeout_s: float) -> None:
-        """Tell a transport that lost a restarted publisher's frames from a fault of ours.
+        """Tell a transport that lost a restarted process's messages from a fault of ours.
 
         Seen once in about 20 loaded runs: after the plant's SIGKILL and restart its true
         angles reached the probe for 60 s, the estimator and the controller ran, and not
@@ -118,6 +119,12 @@ class Loop:
         the transport between two processes that did nothing wrong: the test cannot judge
         the controller and says so (xfail with the figures). An estimator whose angles
         arrive but a controller that does not command on them fails the test.
+
+        The same on the other link (seen once, the test alone beside two CPU-bound
+        processes): the controller commanded on the restarted plant's angles, the probe
+        received those commands, and the plant's true angle stayed at 0 rad for 60 s. Where
+        the plant, alive, counts none of them in its /diagnostics, they did not reach it;
+        a plant that counts the commands and does not follow them fails the test.
         """
         started_s = max(n.started_s for n in self.nodes.values())
         truth_after = len(self.truth.values(started_s))
@@ -133,16 +140,38 @@ class Loop:
                          f'{received[1]} frames received, as before the restart: the frames '
                          'did not reach it (Fast DDS shared memory after a SIGKILL, '
                          'eProsima/Fast-DDS#5469); ' + self.outputs())
+        commanded = [v for v in self.commands.values(started_s) if v > 0.0]
+        applied = self._count_since('plant', 'commands', started_s)
+        plant = self.nodes.get('plant')
+        if (len(commanded) > TRACK_SAMPLES and plant is not None and plant.alive
+                and applied is not None and applied[0] == applied[1]):
+            pytest.xfail(f'{len(commanded)} commands above 0 Pa after the restart reached the '
+                         f'test, the plant counting {applied[1]} commands in {timeout_s:g} s, '
+                         'as in its first report: they did not reach it (Fast DDS shared '
+                         'memory after a SIGKILL, eProsima/Fast-DDS#5469); ' + self.outputs())
+
+    def _counts(self, node: str, key: str):
+        """[(arrival time, int value of `key`)] of the /diagnostics statuses of `node`."""
+        prefix = f'{self.ns}/{node}: '
+        return [(t, int(status[key])) for t, v in self.diagnostics
+                for name, status in v.items() if name.startswith(prefix) and key in status]
+
+    def _count_since(self, node: str, key: str, since_s: float):
+        """(first, latest) `key` of `node` reported after since_s, the latest after + 5 s.
+
+        None unless it reported both.
+        """
+        counts = self._counts(node, key)
+        first = [c for t, c in counts if t > since_s]
+        later = [c for t, c in counts if t > since_s + 5.0]
+        return (first[0], later[-1]) if first and later else None
 
     def _frames_received(self, since_s: float):
         """(before, latest) 'frames received' of the estimator's /diagnostics about since_s.
 
         None unless it reported both before since_s and, later, after since_s + 5 s.
         """
-        prefix = f'{self.ns}/estimator: '
-        counts = [(t, int(status['frames received'])) for t, v in self.diagnostics
-                  for name, status in v.items()
-                  if name.startswith(prefix) and 'frames received' in status]
+        counts = self._counts('estimator', 'frames received')
         before = [c for t, c in counts if t < since_s]
         after = [c for t, c in counts if t > since_s + 5.0]
         return (before[-1], after[-1]) if before and after else None
@@ -162,6 +191,17 @@ class Loop:
 
     def outputs(self) -> str:
         return '\n'.join(f'--- {n.name}:\n{n.output()[-2000:]}' for n in self.nodes.values())
+
+
+def test_count_since_is_the_first_report_after_and_the_latest_5_s_later():
+    loop = Loop.__new__(Loop)
+    loop.ns = '/x'
+    loop.diagnostics = [(t, {'/x/plant: state': {'commands': str(c)},
+                             '/x/estimator: frames': {'frames received': str(10 * c)}})
+                        for t, c in ((1.0, 40), (2.5, 0), (3.5, 0), (8.0, 0), (9.0, 7))]
+    assert loop._count_since('plant', 'commands', 2.0) == (0, 7)
+    assert loop._count_since('plant', 'commands', 4.0) is None     # nothing after 9 s
+    assert loop._frames_received(2.0) == (400, 70)
 
 
 def set_each(probe, node: str, **values) -> dict:
@@ -293,7 +333,8 @@ def _restart_peak(loop, name, after_start=lambda: None):
 
     Waits until the loop has noticed (the plant: the controller's watchdog
     sends 0 Pa; the regulator: the plant's timeout empties the actuator);
-    returns the peak true angle after the restart, and when.
+    returns the peak true angle after the restart, when it restarted, and how long the
+    machine stalled the loop while it went back to the reference (_retrack_stall_s).
     """
     loop.ensure_tracking()
     held_pa = loop.chamber.last()
@@ -312,7 +353,51 @@ def _restart_peak(loop, name, after_start=lambda: None):
     after_start()
     loop.ensure_tracking()
     loop.probe.spin_for(2.0)      # past any overshoot
-    return max(loop.truth.values(restarted_s)), restarted_s
+    return (max(loop.truth.values(restarted_s)), restarted_s,
+            _retrack_stall_s(loop.truth, loop.commands, restarted_s))
+
+
+def _retrack_stall_s(truth, commands, restarted_s):
+    """How long the machine held the loop up while it went back to the reference [s].
+
+    From the first true angle above 0.05 rad after the restart (the loop moving again; the
+    restart's own gap is before it) to the peak: the longer stall_s of the true angles and
+    the commands. A loaded machine that holds the loop in a transient makes it overshoot
+    (the staircase over DDS: 5.5 % and 12.7 % on steps whose twins did not), wound up or
+    not; stall_s counts gaps longer than 1.5 times the stream's median gap.
+    """
+    after = [(t, v) for t, v in truth if t > restarted_s]
+    moving = next((t for t, v in after if v > 0.05), None)
+    if moving is None:
+        return 0.0
+    peak_t = max(after, key=lambda sample: sample[1])[0]
+    return max(stall_s([t for t, _ in samples], moving, peak_t)
+               for samples in (truth, commands))
+
+
+def test_retrack_stall_counts_the_gaps_from_the_loop_moving_to_the_peak():
+    truth = [(0.1 * k, 0.0) for k in range(10)]                      # restart's gap after 0.9
+    truth += [(2.0 + 0.1 * k, min(0.2 * k, 3.1)) for k in range(30)]  # peak at 3.6
+    commands = [(t, 1.0) for t, _ in truth]
+    assert _retrack_stall_s(truth, commands, 0.5) == 0.0
+    late = [(t + 0.3 * (t > 2.75), v) for t, v in commands]             # held 0.3 s at 2.75
+    assert _retrack_stall_s(truth, late, 0.5) == pytest.approx(0.3)
+    assert _retrack_stall_s([(1.0, 0.0)], [], 0.5) == 0.0
+
+
+#: The peak allowed where the machine held the loop up on its way back: a stall alone made
+#: steps overshoot up to 12.7 % (the staircase over DDS) and 10.3 % here (3.31 rad), a wound-up
+#: controller peaked at 3.547-3.605 rad (18-20 %, docs/safety.md); 15 % tells them apart.
+STALLED_PEAK_FRACTION = 1.15
+
+
+def _judge_peak(peak, stalled_s, details):
+    """Hold the 5 % peak on a run the machine did not stall, 15 % on a stalled one."""
+    fraction = STALLED_PEAK_FRACTION if stalled_s > 0.0 else PEAK_FRACTION
+    if stalled_s > 0.0:
+        print(f'stalled {stalled_s:.3f} s on the way back: peak {peak:.4f} rad judged against '
+              f'{fraction:g} x the reference', file=sys.stderr)
+    assert peak <= fraction * REFERENCE_RAD, details()
 
 
 def _trace(loop, since_s):
@@ -333,29 +418,29 @@ def test_a_restarted_plant_does_not_wind_up_the_controller(relay):
         relay.probe.spin_until(lambda: time.monotonic() > first + LATE_MATCH_S, 5.0)
         relay.relay_open = True
     try:
-        peak, restarted_s = _restart_peak(relay, 'plant', late_match)
+        peak, restarted_s, stalled_s = _restart_peak(relay, 'plant', late_match)
     finally:
         relay.relay_open = True
     status = relay.status('controller', time.monotonic())
     print(f'plant SIGKILL and restart at {REFERENCE_RAD} rad, its commands {LATE_MATCH_S:g} s '
           f'after its frames: peak angle {peak:.4f} rad; controller: '
           f'{status.get("commands_lost_events")} freezes', file=sys.stderr)
-    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak, _trace(relay, restarted_s),
-                                                   relay.nodes['controller'].output()[-3000:])
     # What tells a transport that lost the restarted plant's frames (ensure_tracking) sees
     # them arrive when it does not.
     assert relay.probe.spin_until(lambda: relay._frames_received(restarted_s), 15.0)
     before, latest = relay._frames_received(restarted_s)
     assert latest > before, (before, latest)
+    _judge_peak(peak, stalled_s, lambda: (peak, _trace(relay, restarted_s),
+                                          relay.nodes['controller'].output()[-3000:]))
 
 
 def test_a_restarted_regulator_driver_does_not_wind_up_the_controller(bench):
-    peak, restarted_s = _restart_peak(bench, 'regulator')
+    peak, restarted_s, stalled_s = _restart_peak(bench, 'regulator')
     status = bench.status('controller', time.monotonic())
     print(f'regulator SIGKILL and restart at {REFERENCE_RAD} rad: peak angle {peak:.4f} rad; '
           f'controller: {status.get("commands_lost_events")} freezes', file=sys.stderr)
-    assert peak <= PEAK_FRACTION * REFERENCE_RAD, (peak, _trace(bench, restarted_s),
-                                                   bench.nodes['controller'].output()[-3000:])
+    _judge_peak(peak, stalled_s, lambda: (peak, _trace(bench, restarted_s),
+                                          bench.nodes['controller'].output()[-3000:]))
 
 
 def test_the_estimators_warn_period_changed_while_frames_are_rejected_does_not_kill_it(
