@@ -19,6 +19,7 @@ Every executable resolves and runs the way `ros2 run` would start it.
 
 import ast
 import configparser
+import functools
 import json
 import os
 import pathlib
@@ -339,12 +340,14 @@ def _imports(path, module: str) -> set:
     return names
 
 
+@functools.lru_cache(maxsize=1)
 def _import_graph():
     """Return {(root, module): set of imported (root, module)}, test code, and the file map.
 
     Modules are keyed by their tree as well as their name: the package test folders each
     have a `conftest`, and a name resolves to the module of the first tree that has it
-    (package code, then benchmarks, then the test trees).
+    (package code, then benchmarks, then the test trees). Read once for the tests that use it
+    (they only read it).
     """
     modules, files, test_code = {}, {}, set()
     for root, paths, is_test in _python_roots():

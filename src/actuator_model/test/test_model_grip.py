@@ -111,7 +111,12 @@ def _random_discs(count, seed=3):
 def test_closest_point_against_brute_force():
     s_grid = np.linspace(0.0, L, 20001)
     for obj, theta in _random_discs(200):
-        xs, ys = np.array([arc_point_m(s, theta, L) for s in s_grid]).T
+        # The arc in closed form on the whole grid at once (x = (L/theta) sin(theta s/L),
+        # y = (L/theta)(1 - cos(theta s/L))), checked against arc_point_m on a few points.
+        xs = L / theta * np.sin(theta * s_grid / L)
+        ys = L / theta * (1.0 - np.cos(theta * s_grid / L))
+        for k in (0, 7919, 20000):
+            assert (xs[k], ys[k]) == pytest.approx(arc_point_m(s_grid[k], theta, L), abs=1e-15)
         d = np.hypot(xs - obj.centre_along_m, ys - obj.centre_lateral_m)
         s_star = closest_arc_length_m(theta, L, obj)
         x, y = arc_point_m(s_star, theta, L)
