@@ -76,11 +76,13 @@ def test_plant_process_publishes_images_and_falls_to_zero_when_commands_stop(ros
                           or command.publish(Float64(data=9000.0)), 20.0)
         for _ in range(10):  # a last few commands, then silence
             command.publish(Float64(data=9000.0))
+            # The timeout runs from the last command, not from the end of the spin after it
+            # (a loaded machine can spend 10-20 ms in that spin: seen 0.497 s).
+            last_s = time.monotonic()
             executor.spin_once(timeout_sec=0.02)
         # The pressure held: the newest tick whose pressure has arrived (the angle of the
         # newest may come first).
-        last_s, held_pa = time.monotonic(), next(s[2] for s in reversed(samples)
-                                                 if s[2] is not None)
+        held_pa = next(s[2] for s in reversed(samples) if s[2] is not None)
         assert spin_until(lambda: samples[-1][2] is not None and samples[-1][2] < 0.01 * held_pa
                           and abs(samples[-1][1]) < 0.01, 30.0)
         after = [s for s in samples if s[0] > last_s and s[2] is not None]
