@@ -30,7 +30,6 @@ threads); run_node puts them in order.
 import faulthandler
 import sys
 import threading
-import time
 
 import rclpy
 from rclpy.signals import SignalHandlerOptions
@@ -40,8 +39,8 @@ from .parameters import exit_if_help
 from .process_tuning import one_opencv_thread, tune_malloc_for_frames
 from .ros_args import check_ros_arguments, rcl_error_text
 from .stderr_hold import stderr_held
-from .stop_signals import (EXIT_FAILED, EXIT_OK, EXIT_START, STOP_LINGER_S, StopSignals,
-                           end_process, safe_stop)
+from .stop_signals import (EXIT_FAILED, EXIT_OK, EXIT_START, StopSignals, end_process, linger,
+                           safe_stop)
 
 #: The spin loop wakes at least this often to notice a stop [s].
 STOP_POLL_S = 0.1
@@ -85,7 +84,7 @@ def _stop_nodes(nodes, executor, program: str, signals: StopSignals) -> None:
     signals.main_stopping.set()
     stopped = [safe_stop(node, program) for node in nodes]
     if any(stopped):
-        time.sleep(STOP_LINGER_S)  # not spinning: no callback may publish after the safe value
+        linger(nodes)   # not spinning: no callback may publish after the safe value
     signals.executor = None
     if executor is not None:
         executor.shutdown(timeout_sec=1.0)

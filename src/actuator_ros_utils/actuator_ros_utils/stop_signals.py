@@ -18,8 +18,11 @@ The contract, for every node started by `node_main.run_node`:
 
 - a signal ends the spin loop; then, while the context is still valid, each
   node's `on_shutdown()` (if it has one) runs once, e.g. the controller
-  publishes 0 Pa; STOP_LINGER_S later the nodes are destroyed, so that the
-  readers can take what on_shutdown published;
+  publishes 0 Pa; then `linger`: the nodes are destroyed once every reliable
+  reader has acknowledged what their publishers sent (at most STOP_ACK_S; seen
+  on a loaded machine: a fixed 0.2 s was not enough for the 0.0 to reach a
+  reliable reader), and not before STOP_LINGER_S, which a best-effort reader
+  (one that cannot acknowledge) gets to take it;
 - a main thread that has not begun its stop STOP_GRACE_S after the signal
   and has not run the Python handler either (blocked in C code) is stood in
   for by the signal thread: on_shutdown(), the linger, the stacks of every
@@ -52,8 +55,10 @@ STOP_GRACE_S = 0.3
 STOP_BUSY_GRACE_S = 0.7
 #: A process still there this long after SIGINT/SIGTERM is ended by faulthandler [s].
 STOP_DEADLINE_S = 2.0
-#: After on_shutdown, before the node goes [s] (the module docstring says why).
+#: After on_shutdown, before the node goes, at least [s] (the module docstring says why).
 STOP_LINGER_S = 0.2
+#: ... and at most, while a reliable reader has not acknowledged what was published [s].
+STOP_ACK_S = 0.8
 #: Exit codes: 0 stopped by a signal or shut down, 1 failed while running, 2 refused to start.
 EXIT_OK, EXIT_FAILED, EXIT_START = 0, 1, 2
 
@@ -135,7 +140,7 @@ class StopSignals:
         faulthandler.dump_traceback(all_threads=True)
         stopped = [safe_stop(node, self.program) for node in list(self.nodes)]
         if any(stopped):
-            time.sleep(STOP_LINGER_S)
+            linger(list(self.nodes))
         for stream in (sys.stdout, sys.stderr):
             with contextlib.suppress(Exception):
                 stream.flush()
@@ -172,6 +177,28 @@ def end_process(code: int) -> None:
         with contextlib.suppress(Exception):
             stream.flush()
     os._exit(code)
+
+
+def linger(nodes, clock=time.monotonic, sleep=time.sleep) -> float:
+    """After on_shutdown: wait until the readers have what the nodes published [s waited].
+
+    Each publisher's wait_for_all_acked (its reliable readers' acknowledgements), within
+    STOP_ACK_S in all; then the rest of STOP_LINGER_S, for a best-effort reader, which
+    cannot acknowledge. Not spinning: no callback may publish after the safe value.
+    """
+    from rclpy.duration import Duration
+    start = clock()
+    for node in nodes:
+        for publisher in list(getattr(node, 'publishers', ())):
+            left_s = STOP_ACK_S - (clock() - start)
+            if left_s <= 0.0:
+                break
+            with contextlib.suppress(Exception):   # destroyed or no such call: no wait
+                publisher.wait_for_all_acked(Duration(nanoseconds=int(left_s * 1e9)))
+    rest_s = STOP_LINGER_S - (clock() - start)
+    if rest_s > 0.0:
+        sleep(rest_s)
+    return clock() - start
 
 
 _STOP_LOCK = threading.Lock()

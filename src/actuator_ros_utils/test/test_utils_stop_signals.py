@@ -146,7 +146,7 @@ def test_the_signal_thread_stands_in_only_for_a_main_thread_that_does_not_stop(
     assert signals.main_stopping.waits == waits
     assert stood_in == ([True] if stands_in else [])
     assert stop_signals.STOP_GRACE_S < stop_signals.STOP_BUSY_GRACE_S \
-        < stop_signals.STOP_DEADLINE_S - stop_signals.STOP_LINGER_S
+        < stop_signals.STOP_DEADLINE_S - stop_signals.STOP_ACK_S
 
 
 def test_the_python_handler_marks_a_main_thread_that_runs_python(monkeypatch):
@@ -156,3 +156,52 @@ def test_the_python_handler_marks_a_main_thread_that_runs_python(monkeypatch):
     assert not signals.python_ran.is_set()
     signals._handler(signal.SIGTERM, None)
     assert signals.python_ran.is_set() and signals.stop.is_set()
+
+
+class _FakeClock:
+    def __init__(self):
+        self.now_s = 0.0
+
+    def __call__(self):
+        return self.now_s
+
+    def sleep(self, seconds):
+        self.now_s += seconds
+
+
+class _Publisher:
+    """Acknowledged after acked_s of the fake clock, or never (None)."""
+
+    def __init__(self, clock, acked_s):
+        self.clock, self.acked_s, self.timeouts_s = clock, acked_s, []
+
+    def wait_for_all_acked(self, timeout):
+        timeout_s = timeout.nanoseconds * 1e-9
+        self.timeouts_s.append(timeout_s)
+        waited_s = timeout_s if self.acked_s is None else min(self.acked_s, timeout_s)
+        self.clock.sleep(waited_s)
+        return waited_s < timeout_s or self.acked_s is not None
+
+
+def test_linger_waits_for_the_acknowledgements_within_its_bounds():
+    from types import SimpleNamespace
+    clock = _FakeClock()
+    # Acknowledged at once: the best-effort readers' STOP_LINGER_S still passes.
+    node = SimpleNamespace(publishers=[_Publisher(clock, 0.0)])
+    assert stop_signals.linger([node], clock, clock.sleep) == pytest.approx(
+        stop_signals.STOP_LINGER_S)
+    # A reliable reader that takes 0.5 s (a loaded machine): waited for, past the minimum.
+    clock.now_s = 0.0
+    slow = SimpleNamespace(publishers=[_Publisher(clock, 0.5), _Publisher(clock, 0.1)])
+    assert stop_signals.linger([slow], clock, clock.sleep) == pytest.approx(0.6)
+    # One that never acknowledges: at most STOP_ACK_S in all, the others not waited for.
+    clock.now_s = 0.0
+    never, after = _Publisher(clock, None), _Publisher(clock, 0.0)
+    stuck = SimpleNamespace(publishers=[never, after])
+    assert stop_signals.linger([stuck], clock, clock.sleep) == pytest.approx(
+        stop_signals.STOP_ACK_S)
+    assert never.timeouts_s == [pytest.approx(stop_signals.STOP_ACK_S)] and after.timeouts_s == []
+    # A node without publishers (or whose call fails) costs only the minimum.
+    clock.now_s = 0.0
+    assert stop_signals.linger([SimpleNamespace()], clock, clock.sleep) == pytest.approx(
+        stop_signals.STOP_LINGER_S)
