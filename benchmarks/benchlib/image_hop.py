@@ -15,28 +15,51 @@
 """The two ends of an image hop between processes: a paced publisher, a timing subscriber.
 
 Each runs in a child process of its own (rclpy.init with the default context)
-and is given the message type, QoS and what to send or check.
+and is given the message type, QoS and what to send or check. They shake hands on two
+side topics, `<topic>/ready` and `<topic>/done` (std_msgs/Empty, reliable, transient
+local): the publisher starts once the subscriber's reader has matched its writer (a
+volatile reader that matches late misses what came before: seen under load, 2 of 20
+frames), and goes once the subscriber is done (what it sent has arrived or never will).
 """
 
 import time
 
 
+def _handshake_qos():
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def _spin_until(node, condition, timeout_s) -> bool:
+    import rclpy
+    deadline = time.monotonic() + timeout_s
+    while not condition() and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.02)
+    return bool(condition())
+
+
 def publish_paced(node_name, topic, msg_type, qos, count, rate_hz, wait_s, message_for) -> int:
-    """Publish `count` messages at rate_hz once a subscriber is there; how many were sent.
+    """Publish `count` messages at rate_hz once a subscriber is ready; how many were sent.
 
     message_for(i, stamp) returns the i-th message with header.stamp = stamp,
     the time taken before it is built (coding time counts). SIGINT ends the
-    sending early. The node lingers 1 s after the last message so that it
-    reaches the subscriber before the participant goes.
+    sending early. Ready: the subscriber's `<topic>/ready`, sent once its reader matched
+    this writer (at most wait_s); after the last message the node stays until its
+    `<topic>/done` (at most wait_s), so that everything reaches it before the participant
+    goes.
     """
     import rclpy
+    from std_msgs.msg import Empty
     rclpy.init()
     node = rclpy.create_node(node_name)
     pub = node.create_publisher(msg_type, topic, qos)
-    deadline = time.monotonic() + wait_s
-    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-        time.sleep(0.02)
-    time.sleep(0.5)                      # let the subscriber's reader match completely
+    flags = {'ready': False, 'done': False}
+    for flag in flags:
+        node.create_subscription(Empty, f'{topic}/{flag}',
+                                 lambda _m, flag=flag: flags.__setitem__(flag, True),
+                                 _handshake_qos())
+    _spin_until(node, lambda: flags['ready'] and pub.get_subscription_count() > 0, wait_s)
     start = time.monotonic()
     sent = 0
     try:
@@ -46,9 +69,9 @@ def publish_paced(node_name, topic, msg_type, qos, count, rate_hz, wait_s, messa
                 time.sleep(delay)
             pub.publish(message_for(i, node.get_clock().now().to_msg()))
             sent += 1
+        _spin_until(node, lambda: flags['done'], wait_s)
     except KeyboardInterrupt:
         pass
-    time.sleep(1.0)
     node.destroy_node()
     rclpy.try_shutdown()
     return sent
@@ -59,9 +82,11 @@ def receive_latencies(node_name, topic, msg_type, qos, count, timeout_s, ready=N
 
     ready(msg), when given, runs before the arrival time is taken (e.g. the
     decoding of a compressed frame); a message it returns False for is not
-    counted.
+    counted. Says `<topic>/ready` once its reader matched a writer, `<topic>/done` at
+    the end.
     """
     import rclpy
+    from std_msgs.msg import Empty
     rclpy.init()
     node = rclpy.create_node(node_name)
     latencies = []
@@ -72,10 +97,21 @@ def receive_latencies(node_name, topic, msg_type, qos, count, timeout_s, ready=N
         now = node.get_clock().now().nanoseconds
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         latencies.append((now - stamp) * 1e-6)
-    node.create_subscription(msg_type, topic, on_message, qos)
+    sub = node.create_subscription(msg_type, topic, on_message, qos)
+    said = {flag: node.create_publisher(Empty, f'{topic}/{flag}', _handshake_qos())
+            for flag in ('ready', 'done')}
     deadline = time.monotonic() + timeout_s
+    _spin_until(node, lambda: sub.get_publisher_count() > 0, timeout_s)
+    said['ready'].publish(Empty())
     while len(latencies) < count and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
+    said['done'].publish(Empty())
+    said['done'].wait_for_all_acked(_seconds(5.0))
     node.destroy_node()
     rclpy.try_shutdown()
     return latencies
+
+
+def _seconds(value_s):
+    from rclpy.duration import Duration
+    return Duration(nanoseconds=int(value_s * 1e9))
