@@ -90,8 +90,14 @@ def _parameters(node, spin_until, remote, names):
     from rclpy.parameter_client import AsyncParameterClient
     client = AsyncParameterClient(node, remote)
     assert spin_until(client.services_are_ready, 30.0), f'{remote}: no parameter services'
-    future = client.get_parameters(list(names))
-    assert spin_until(future.done, 10.0), f'{remote}: get_parameters timed out'
+    # Asked again every 5 s, up to 30 s: the server can take a request before its reply
+    # writer has matched this client's reader, and that reply is lost (seen once on an idle
+    # machine running the suite on three workers: no reply within 10 s of one request).
+    for _attempt in range(6):
+        future = client.get_parameters(list(names))
+        if spin_until(future.done, 5.0):
+            break
+    assert future.done(), f'{remote}: get_parameters timed out (6 requests in 30 s)'
     return {n: parameter_value_to_python(v) for n, v in zip(names, future.result().values)}
 
 
