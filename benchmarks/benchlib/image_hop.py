@@ -106,12 +106,8 @@ def receive_latencies(node_name, topic, msg_type, qos, count, timeout_s, ready=N
     while len(latencies) < count and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
     said['done'].publish(Empty())
-    said['done'].wait_for_all_acked(_seconds(5.0))
+    from rclpy.duration import Duration
+    said['done'].wait_for_all_acked(Duration(seconds=5.0))
     node.destroy_node()
     rclpy.try_shutdown()
     return latencies
-
-
-def _seconds(value_s):
-    from rclpy.duration import Duration
-    return Duration(nanoseconds=int(value_s * 1e9))

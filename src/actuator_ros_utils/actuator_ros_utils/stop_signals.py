@@ -194,7 +194,7 @@ def linger(nodes, clock=time.monotonic, sleep=time.sleep) -> float:
             if left_s <= 0.0:
                 break
             with contextlib.suppress(Exception):   # destroyed or no such call: no wait
-                publisher.wait_for_all_acked(Duration(nanoseconds=int(left_s * 1e9)))
+                publisher.wait_for_all_acked(Duration(seconds=left_s))
     rest_s = STOP_LINGER_S - (clock() - start)
     if rest_s > 0.0:
         sleep(rest_s)
