@@ -18,6 +18,8 @@ Publishes `level` (Pa) on actuator/pressure_cmd every 20 ms, as a controller wou
 message on `block` makes its callback wait 30 s inside rcl_wait (an executor of its own with
 nothing to do: the GIL is released, no Python signal handler can run meanwhile). SIGINT or
 SIGTERM must still end it within 1 s with 0 Pa sent (docs/safety.md, section 6).
+With --stop-blocks its on_shutdown first waits 30 s in C as well, as a publish blocked in
+the middleware would (ros2/rmw#209): the process must still end within 1 s.
 """
 
 import sys
@@ -33,6 +35,7 @@ from actuator_ros_utils.qos import STATE_PUB_QOS
 
 LEVEL_PA = 5000.0
 BLOCK_S = 30.0
+STOP_BLOCKS = '--stop-blocks' in sys.argv
 
 
 class BlockingNode(Node):
@@ -47,6 +50,8 @@ class BlockingNode(Node):
         inner.spin_once(timeout_sec=BLOCK_S)   # nothing to do: waits in C for BLOCK_S
 
     def on_shutdown(self):
+        if STOP_BLOCKS:
+            self._block(None)
         self._pub.publish(Float64(data=0.0))
 
 

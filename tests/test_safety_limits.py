@@ -42,7 +42,7 @@ from std_msgs.msg import Empty, Float64, UInt64
 
 from actuator_bringup.staircase_analysis import stall_s
 from actuator_model.limits import NOMINAL_RATED_PRESSURE_PA
-from actuator_ros_utils import topics
+from actuator_ros_utils import stop_signals, topics
 from actuator_ros_utils.qos import (CLOCK_PUB_QOS, IMAGE_PUB_QOS, REFERENCE_PUB_QOS,
                                    STATE_PUB_QOS)
 
@@ -688,17 +688,15 @@ def test_the_compressed_topic_is_advertised_only_when_enabled(probe, tmp_path, c
     assert advertised == compressed
 
 
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
-def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(probe, tmp_path,
-                                                                             sig):
-    """Stop a node whose main thread waits in C: the signal thread does it.
+def _signal_a_blocked_node(probe, tmp_path, sig, name, extra=()):
+    """Start tests/blocking_node.py, block its main thread in C, signal it.
 
-    The Python signal handler cannot run while the main thread waits in C
-    (here a callback that waits 30 s in rcl_wait).
+    Returns (node, commands, sent_s, exit_s, zero_s): zero_s is when its 0 Pa arrived
+    (waited for, within 2 s of the exit), or None.
     """
-    ns = f'/safety_blocked_{signal.Signals(sig).name.lower()}'
-    node = NodeProcess('blocking', [sys.executable, str(HERE / 'blocking_node.py'),
-                                    '--ros-args', '-r', f'__ns:={ns}'], tmp_path)
+    ns = f'/safety_{name}'
+    node = NodeProcess(name, [sys.executable, str(HERE / 'blocking_node.py'), *extra,
+                              '--ros-args', '-r', f'__ns:={ns}'], tmp_path)
     with probe.scope():
         commands = probe.record(Float64, f'{ns}/{topics.PRESSURE_CMD}')
         block = probe.publisher(Empty, f'{ns}/block', 10)
@@ -712,14 +710,49 @@ def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(pro
             sent_s = node.send(sig)
             assert probe.spin_until(lambda: not node.alive, 10.0)
             exit_s = time.monotonic() - sent_s
-            probe.spin_for(0.2)
+            probe.spin_until(lambda: commands.first_time(lambda p: p == 0.0, sent_s), 2.0)
         finally:
             stop_all([node])
-    zero_s = commands.first_time(lambda p: p == 0.0, sent_s)
+    return node, commands, sent_s, exit_s, commands.first_time(lambda p: p == 0.0, sent_s)
+
+
+def test_a_stop_whose_safe_value_blocks_in_the_middleware_still_ends_in_time(probe, tmp_path):
+    """Main thread blocked in C, and on_shutdown blocked as well (a publish stuck in rmw).
+
+    The signal thread's stand-in gives up after STOP_STAND_IN_S, says so, and the process
+    ends within STOP_WITHIN_S: the pressure's applier then times out to 0 Pa.
+    """
+    node, _, _, exit_s, zero_s = _signal_a_blocked_node(
+        probe, tmp_path, signal.SIGTERM, 'blocked_stop', ('--stop-blocks',))
+    output = node.output()
+    print(f'SIGTERM, on_shutdown blocked: exit {node.process.returncode} {exit_s:.3f} s after '
+          'the signal', file=sys.stderr)
+    assert exit_s <= STOP_WITHIN_S, output
+    assert node.process.returncode == 1, output
+    assert (f'on_shutdown had not returned {stop_signals.STOP_STAND_IN_S:g} s into the stop'
+            in output), output
+    assert zero_s is None   # it never got out
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(probe, tmp_path,
+                                                                             sig):
+    """Stop a node whose main thread waits in C: the signal thread does it.
+
+    The Python signal handler cannot run while the main thread waits in C
+    (here a callback that waits 30 s in rcl_wait).
+    """
+    node, commands, sent_s, exit_s, zero_s = _signal_a_blocked_node(
+        probe, tmp_path, sig, f'blocked_{signal.Signals(sig).name.lower()}')
     output = node.output()
     print(f'{signal.Signals(sig).name} to a node blocked in C: exit {node.process.returncode} '
           f'{exit_s:.3f} s after the signal, 0 Pa '
           + (f'{zero_s - sent_s:.3f} s' if zero_s else 'never'), file=sys.stderr)
     assert exit_s <= STOP_WITHIN_S, output
-    assert zero_s is not None and commands.last() == 0.0, output
     assert node.process.returncode == 1 and 'safe stop from the signal thread' in output
+    if zero_s is None and 'on_shutdown had not returned' in output:
+        # The publish of 0 Pa itself blocked inside the middleware (ros2/rmw#209; seen once
+        # beside two CPU hogs): the node still ended in time, and the plant's command
+        # timeout (tested in test_plant_node) is what takes the pressure to 0 Pa then.
+        pytest.xfail(f'the 0 Pa publish blocked in the middleware; exit {exit_s:.3f} s')
+    assert zero_s is not None and commands.last() == 0.0, output

@@ -26,7 +26,8 @@ The contract, for every node started by `node_main.run_node`:
 - a main thread that has not begun its stop STOP_GRACE_S after the signal
   and has not run the Python handler either (blocked in C code) is stood in
   for by the signal thread: on_shutdown(), the linger, the stacks of every
-  thread on stderr, exit 1; one that runs Python (slow, e.g. on a loaded
+  thread on stderr, exit 1, all within STOP_STAND_IN_S (a publish that blocks
+  in the middleware is reported and left behind); one that runs Python (slow, e.g. on a loaded
   machine, not blocked) gets until STOP_BUSY_GRACE_S before the same;
 - a process still there STOP_DEADLINE_S after the signal is ended by
   faulthandler's C thread (exit 1);
@@ -59,6 +60,10 @@ STOP_DEADLINE_S = 2.0
 STOP_LINGER_S = 0.2
 #: ... and at most, while a reliable reader has not acknowledged what was published [s].
 STOP_ACK_S = 0.8
+#: The signal thread's stand-in (on_shutdown and its linger) is given this long, then the
+#: process exits whether or not it returned: a publish can block inside the middleware
+#: (ros2/rmw#209; seen once on a loaded machine: more than 1.7 s) [s].
+STOP_STAND_IN_S = 0.5
 #: Exit codes: 0 stopped by a signal or shut down, 1 failed while running, 2 refused to start.
 EXIT_OK, EXIT_FAILED, EXIT_START = 0, 1, 2
 
@@ -138,9 +143,9 @@ class StopSignals:
               'signal (blocked in C code); safe stop from the signal thread; where each '
               'thread waits:', file=sys.stderr, flush=True)
         faulthandler.dump_traceback(all_threads=True)
-        stopped = [safe_stop(node, self.program) for node in list(self.nodes)]
-        if any(stopped):
-            linger(list(self.nodes))
+        report = stand_in(list(self.nodes), self.program)
+        if report:
+            print(report, file=sys.stderr, flush=True)
         for stream in (sys.stdout, sys.stderr):
             with contextlib.suppress(Exception):
                 stream.flush()
@@ -179,26 +184,55 @@ def end_process(code: int) -> None:
     os._exit(code)
 
 
-def linger(nodes, clock=time.monotonic, sleep=time.sleep) -> float:
+def linger(nodes, clock=time.monotonic, sleep=time.sleep, ack_s=STOP_ACK_S) -> float:
     """After on_shutdown: wait until the readers have what the nodes published [s waited].
 
     Each publisher's wait_for_all_acked (its reliable readers' acknowledgements), within
-    STOP_ACK_S in all; then the rest of STOP_LINGER_S, for a best-effort reader, which
+    ack_s in all; then the rest of STOP_LINGER_S, for a best-effort reader, which
     cannot acknowledge. Not spinning: no callback may publish after the safe value.
     """
     from rclpy.duration import Duration
     start = clock()
     for node in nodes:
         for publisher in list(getattr(node, 'publishers', ())):
-            left_s = STOP_ACK_S - (clock() - start)
+            left_s = ack_s - (clock() - start)
             if left_s <= 0.0:
                 break
             with contextlib.suppress(Exception):   # destroyed or no such call: no wait
                 publisher.wait_for_all_acked(Duration(seconds=left_s))
-    rest_s = STOP_LINGER_S - (clock() - start)
+    rest_s = min(STOP_LINGER_S, ack_s) - (clock() - start)
     if rest_s > 0.0:
         sleep(rest_s)
     return clock() - start
+
+
+def stand_in(nodes, program: str, budget_s=STOP_STAND_IN_S, stop=None, wait=None) -> str:
+    """Stand in for the main thread: on_shutdown of each node, then the linger, in budget_s.
+
+    They run in a thread of their own, so that a publish blocked in the middleware
+    cannot keep the process from ending; returns '' when they finished, else what was
+    left undone (for stderr). stop(node) and wait(nodes, ack_s) stand in for safe_stop
+    and linger in tests.
+    """
+    stop = stop or (lambda node: safe_stop(node, program))
+    wait = wait or (lambda waited, ack_s: linger(waited, ack_s=ack_s))
+    start = time.monotonic()
+    stopped = threading.Event()
+
+    def run():
+        ran = [stop(node) for node in nodes]
+        stopped.set()
+        if any(ran):
+            wait(nodes, max(0.0, budget_s - (time.monotonic() - start)))
+
+    worker = threading.Thread(target=run, name='stand-in-stop', daemon=True)
+    worker.start()
+    worker.join(budget_s)
+    if not stopped.is_set():
+        return (f'{program}: on_shutdown had not returned {budget_s:g} s into the stop (a publish '
+                'blocked in the middleware, ros2/rmw#209): exit without it; the pressure '
+                "applier's command timeout takes it to 0 Pa")
+    return ''
 
 
 _STOP_LOCK = threading.Lock()

@@ -147,6 +147,8 @@ def test_the_signal_thread_stands_in_only_for_a_main_thread_that_does_not_stop(
     assert stood_in == ([True] if stands_in else [])
     assert stop_signals.STOP_GRACE_S < stop_signals.STOP_BUSY_GRACE_S \
         < stop_signals.STOP_DEADLINE_S - stop_signals.STOP_ACK_S
+    # The stand-in ends the process before the 1 s a stop is promised in (docs/safety.md).
+    assert stop_signals.STOP_GRACE_S + stop_signals.STOP_STAND_IN_S < 1.0
 
 
 def test_the_python_handler_marks_a_main_thread_that_runs_python(monkeypatch):
@@ -205,3 +207,32 @@ def test_linger_waits_for_the_acknowledgements_within_its_bounds():
     clock.now_s = 0.0
     assert stop_signals.linger([SimpleNamespace()], clock, clock.sleep) == pytest.approx(
         stop_signals.STOP_LINGER_S)
+
+
+def test_the_stand_in_stops_then_lingers_in_what_is_left_of_its_budget():
+    calls = []
+    report = stop_signals.stand_in(
+        ['a', 'b'], 'prog', budget_s=5.0, stop=lambda node: calls.append(node) or node == 'b',
+        wait=lambda nodes, ack_s: calls.append(('linger', nodes, ack_s)))
+    assert report == ''
+    assert calls[:2] == ['a', 'b'] and calls[2][:2] == ('linger', ['a', 'b'])
+    assert 0.0 < calls[2][2] <= 5.0
+
+
+def test_the_stand_in_gives_up_on_an_on_shutdown_blocked_in_the_middleware():
+    release, lingered = threading.Event(), []
+    try:
+        report = stop_signals.stand_in(
+            ['node'], 'prog', budget_s=0.05, stop=lambda node: release.wait(30.0),
+            wait=lambda nodes, ack_s: lingered.append(ack_s))
+    finally:
+        release.set()
+    assert 'prog: on_shutdown had not returned 0.05 s into the stop' in report
+    assert "command timeout takes it to 0 Pa" in report
+
+
+def test_the_stand_in_does_not_linger_when_no_node_had_an_on_shutdown():
+    lingered = []
+    assert stop_signals.stand_in(['node'], 'prog', budget_s=5.0, stop=lambda node: False,
+                                 wait=lambda nodes, ack_s: lingered.append(ack_s)) == ''
+    assert lingered == []
