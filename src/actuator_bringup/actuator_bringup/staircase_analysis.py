@@ -245,8 +245,8 @@ def latency_spread_s(timing: LoopTiming, count: int = 9) -> list:
 
     From the median less its distance to the 90th percentile (at least 0) to the 90th
     percentile: the twins of these latencies show what the run's latency jitter alone can do
-    to the loop (the default loop's first step settles in 0.73 s at a 20 ms latency and
-    1.30 s at 25 ms, docs/experiments.md). Only the median if either is unknown.
+    to the loop (the default loop's first step settles in 0.67 s at a 20 ms latency and
+    1.23 s at 25 ms, docs/experiments.md). Only the median if either is unknown.
     """
     median, p90 = timing.latency_s, timing.latency_p90_s
     if not (math.isfinite(median) and math.isfinite(p90)) or count < 2:
