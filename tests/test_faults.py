@@ -566,6 +566,11 @@ def loop(probe, tmp_path_factory):
         assert 'Traceback' not in node.output(), node.output()
 
 
+def _longest_gap_s(times_s) -> float:
+    """Return the longest interval between consecutive arrival times [s] (0 for fewer than 2)."""
+    return max((b - a for a, b in zip(times_s, times_s[1:])), default=0.0)
+
+
 def _change_size_and_resume(loop, widths, width, height, scale):
     """Set the plant's image size and check the estimates after it; say what happened.
 
@@ -606,8 +611,21 @@ def test_a_new_image_size_at_run_time_angles_resume_within_3_frames_and_the_loop
     finally:
         defaults = {k: PLANT_DEFAULTS[k] for k in ('width_px', 'height_px', 'scale_px_per_m')}
         loop.probe.set_parameters('/plant', **defaults)    # as before, also after a failure
-    # The loop went on: no safe 0 Pa, the true angle in the band all the time.
-    assert 0.0 not in loop.commands.values(window_s)
+    # The loop went on: no safe 0 Pa, the true angle in the band all the time -- unless the
+    # machine held the estimator's angles past the controller's watchdog (what the watchdog
+    # is for); then the loop must come back, and its tracking through the change is not judged.
+    zero_s = loop.commands.first_time(lambda p: p == 0.0, window_s)
+    if zero_s is not None:
+        # The angles' longest gap up to the 0 Pa, the one still open when it came included.
+        gap_s = _longest_gap_s([t for t, _ in loop.angles if window_s < t <= zero_s] + [zero_s])
+        watchdog_s = CONTROLLER_DEFAULTS['watchdog_timeout_s']
+        output = loop.nodes['controller'].output()
+        assert gap_s >= watchdog_s - EARLY_SLACK_S and 'no plausible angle for' in output, (
+            f'0 Pa during the size change with angles at most {gap_s:.3f} s apart; '
+            + loop.stalls(window_s) + '\n' + loop.outputs())
+        loop.ensure_tracking()
+        pytest.xfail(f'angles {gap_s:.3f} s apart during the size change (watchdog '
+                     f'{watchdog_s:g} s; {loop.stalls(window_s)}): tracking through it not judged')
     drift = max(abs(v - REFERENCE_RAD) for v in loop.truth.values(window_s))
     print(f'size change with the loop closed: {"; ".join(report)}; largest deviation from '
           f'the reference {drift:.4f} rad', file=sys.stderr)

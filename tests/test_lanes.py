@@ -112,3 +112,15 @@ def test_stop_process_escalates_to_sigkill_for_a_child_that_ignores_sigterm(tmp_
     assert testkit.wait_for(lambda: 'ready' in testkit.log_tail(proc.log_path), 30.0)
     assert testkit.stop_process(proc, timeout_s=0.5) == -9
     assert testkit.reap() == []
+
+
+def test_stopped_cleanly_accepts_exit_0_and_only_the_deadline_during_teardown():
+    dump = ('Timeout (0:00:02)!\nThread 0x7f (most recent call first):\n'
+            '  File "/x/stop_signals.py", line 190 in end_process\n')
+    assert testkit.stopped_cleanly(0, '')
+    assert testkit.stopped_cleanly(1, 'stopping: command set to the safe pressure\n' + dump)
+    assert not testkit.stopped_cleanly(1, 'ctl: stopped by an error: ValueError\n')
+    stuck = 'Timeout (0:00:02)!\n  File "/x/node_main.py", line 79 in _spin\n'
+    assert not testkit.stopped_cleanly(1, stuck)                        # never got to stop
+    assert not testkit.stopped_cleanly(1, dump + 'Timeout (0:00:02)!\n' + stuck)   # the last
+    assert not testkit.stopped_cleanly(2, dump) and not testkit.stopped_cleanly(None, dump)

@@ -749,10 +749,13 @@ def test_a_node_whose_main_thread_is_blocked_in_c_code_still_stops_with_0_pa(pro
           f'{exit_s:.3f} s after the signal, 0 Pa '
           + (f'{zero_s - sent_s:.3f} s' if zero_s else 'never'), file=sys.stderr)
     assert exit_s <= STOP_WITHIN_S, output
-    assert node.process.returncode == 1 and 'safe stop from the signal thread' in output
+    assert 'safe stop from the signal thread' in output, output
     if zero_s is None and 'on_shutdown had not returned' in output:
         # The publish of 0 Pa itself blocked inside the middleware (ros2/rmw#209; seen once
         # beside two CPU hogs): the node still ended in time, and the plant's command
         # timeout (tested in test_plant_node) is what takes the pressure to 0 Pa then.
+        assert node.process.returncode == 1, output
         pytest.xfail(f'the 0 Pa publish blocked in the middleware; exit {exit_s:.3f} s')
+    # Exit 0: the stand-in's safe stop completed (1 only when on_shutdown did not return).
+    assert node.process.returncode == 0, output
     assert zero_s is not None and commands.last() == 0.0, output

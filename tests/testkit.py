@@ -188,6 +188,20 @@ def stop_all(processes, timeout_s: float = 10.0, interrupt: bool = True) -> list
     return [p.poll() for p in popens]
 
 
+def stopped_cleanly(code, output: str) -> bool:
+    """Tell whether a node stopped by SIGINT/SIGTERM ended as the stop contract allows.
+
+    Exit 0; or exit 1 from the stop deadline (faulthandler's "Timeout" dump,
+    actuator_ros_utils.stop_signals) while the process was already releasing DDS
+    after its safe stop (end_process in that dump): a loaded machine can make that
+    teardown outlast STOP_DEADLINE_S, and the deadline is what ends it then.
+    """
+    if code == 0:
+        return True
+    marker = 'Timeout (0:00:'
+    return code == 1 and marker in output and 'in end_process' in output.rpartition(marker)[2]
+
+
 def reap() -> list:
     """Kill every registered process still running; the argv of each (a test that left one)."""
     left = [p for p in list(_STARTED) if p.poll() is None]

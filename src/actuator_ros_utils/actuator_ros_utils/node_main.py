@@ -143,6 +143,6 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
     finally:
         _stop_nodes(nodes, executor, program, signals)
     if signals.received is not None:
-        end_process(code)
+        end_process(code, signals.received_s)
     faulthandler.cancel_dump_traceback_later()
     return code

@@ -26,11 +26,15 @@ The contract, for every node started by `node_main.run_node`:
 - a main thread that has not begun its stop STOP_GRACE_S after the signal
   and has not run the Python handler either (blocked in C code) is stood in
   for by the signal thread: on_shutdown(), the linger, the stacks of every
-  thread on stderr, exit 1, all within STOP_STAND_IN_S (a publish that blocks
-  in the middleware is reported and left behind); one that runs Python (slow, e.g. on a loaded
-  machine, not blocked) gets until STOP_BUSY_GRACE_S before the same;
+  thread on stderr, all within STOP_STAND_IN_S, then exit 0: the node stopped
+  as asked, with its safe value sent (a loaded machine can hold a main thread
+  that long too); exit 1 if on_shutdown had not returned by then (a publish
+  that blocks in the middleware, reported and left behind); one that runs
+  Python (slow, e.g. on a loaded machine, not blocked) gets until
+  STOP_BUSY_GRACE_S before the same;
 - a process still there STOP_DEADLINE_S after the signal is ended by
-  faulthandler's C thread (exit 1);
+  faulthandler's C thread (exit 1; on a loaded machine also one whose
+  release of DDS after its safe stop took that long);
 - after a stop by a signal the process ends as soon as DDS is released
   (`end_process`), without the interpreter's teardown.
 
@@ -64,6 +68,8 @@ STOP_ACK_S = 0.8
 #: process exits whether or not it returned: a publish can block inside the middleware
 #: (ros2/rmw#209; seen once on a loaded machine: more than 1.7 s) [s].
 STOP_STAND_IN_S = 0.5
+#: end_process exits this long before STOP_DEADLINE_S at the latest, releasing DDS or not [s].
+STOP_EXIT_MARGIN_S = 0.2
 #: Exit codes: 0 stopped by a signal or shut down, 1 failed while running, 2 refused to start.
 EXIT_OK, EXIT_FAILED, EXIT_START = 0, 1, 2
 
@@ -80,7 +86,8 @@ class StopSignals:
     not begun its stop STOP_GRACE_S later (STOP_BUSY_GRACE_S if it ran the
     Python handler: it is not blocked, only slow), that thread does the safe stop
     itself: every node's on_shutdown() (the controller's 0 Pa), the linger,
-    the stacks of every thread and one line on stderr, exit 1. Last of all, a
+    the stacks of every thread and one line on stderr, exit 0 (1 if on_shutdown
+    did not return within STOP_STAND_IN_S). Last of all, a
     process still there STOP_DEADLINE_S after the signal is ended by
     faulthandler's own C thread (exit 1), which needs no GIL at all.
     """
@@ -91,6 +98,7 @@ class StopSignals:
         self.executor = None
         self.nodes = []
         self.received = None
+        self.received_s = None   # when the first signal came [s, time.monotonic]
         self.main_stopping = threading.Event()
         self.python_ran = threading.Event()   # the main thread ran the Python handler
         self._previous = {}
@@ -130,7 +138,7 @@ class StopSignals:
 
     def _stopping(self, signum) -> None:
         if self.received is None:
-            self.received = signum
+            self.received, self.received_s = signum, time.monotonic()
             faulthandler.dump_traceback_later(STOP_DEADLINE_S, exit=True)
         self.stop.set()
         executor = self.executor
@@ -149,7 +157,7 @@ class StopSignals:
         for stream in (sys.stdout, sys.stderr):
             with contextlib.suppress(Exception):
                 stream.flush()
-        os._exit(EXIT_FAILED)
+        os._exit(stand_in_exit_code(report))
 
     def restore(self) -> None:
         """Give the signals and the wake-up fd back as they were before install()."""
@@ -166,22 +174,50 @@ class StopSignals:
         self._write_fd = None
 
 
-def end_process(code: int) -> None:
+def end_process(code: int, received_s=None, clock=time.monotonic, release=None) -> None:
     """After a stop by a signal: release DDS now, then end without the interpreter's teardown.
 
     The participant goes with the default context (announced to the others,
     as in any clean exit); what the interpreter would do after that (module
     teardown, the middleware's static destructors) takes most of a stop's
     time budget and keeps nothing that matters: the safe value was sent and
-    given the linger, logs are flushed here.
+    given the linger, logs are flushed here. received_s: when the signal came
+    (clock's time); the release then gets what is left of STOP_DEADLINE_S less
+    STOP_EXIT_MARGIN_S, and the process ends with `code` without it if it takes
+    longer (a loaded machine: the peers then drop the participant by its lease)
+    instead of being ended by the deadline (exit 1) after a complete safe stop.
+    release stands in for the context's destroy in tests.
     """
-    with contextlib.suppress(Exception):
-        rclpy.get_default_context().destroy()
-    gc.collect()
+    release = release or (lambda: rclpy.get_default_context().destroy())
+    budget_s = None if received_s is None else (
+        STOP_DEADLINE_S - STOP_EXIT_MARGIN_S - (clock() - received_s))
+    if release_within(release, budget_s):
+        gc.collect()
+    else:
+        print(f'releasing DDS took longer than the {max(budget_s, 0.0):.2f} s left before the '
+              'stop deadline: exit without waiting for it', file=sys.stderr, flush=True)
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(Exception):
             stream.flush()
     os._exit(code)
+
+
+def release_within(release, budget_s) -> bool:
+    """Call release() (errors ignored); in a thread of its own if budget_s is given [s].
+
+    True if it returned (within budget_s, if given).
+    """
+    def run():
+        with contextlib.suppress(Exception):
+            release()
+
+    if budget_s is None:
+        run()
+        return True
+    worker = threading.Thread(target=run, name='release-dds', daemon=True)
+    worker.start()
+    worker.join(max(float(budget_s), 0.0))
+    return not worker.is_alive()
 
 
 def linger(nodes, clock=time.monotonic, sleep=time.sleep, ack_s=STOP_ACK_S) -> float:
@@ -204,6 +240,11 @@ def linger(nodes, clock=time.monotonic, sleep=time.sleep, ack_s=STOP_ACK_S) -> f
     if rest_s > 0.0:
         sleep(rest_s)
     return clock() - start
+
+
+def stand_in_exit_code(report: str) -> int:
+    """Return the stand-in's exit code: EXIT_OK after a complete safe stop, else EXIT_FAILED."""
+    return EXIT_FAILED if report else EXIT_OK
 
 
 def stand_in(nodes, program: str, budget_s=STOP_STAND_IN_S, stop=None, wait=None) -> str:

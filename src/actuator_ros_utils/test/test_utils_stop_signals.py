@@ -214,7 +214,7 @@ def test_the_stand_in_stops_then_lingers_in_what_is_left_of_its_budget():
     report = stop_signals.stand_in(
         ['a', 'b'], 'prog', budget_s=5.0, stop=lambda node: calls.append(node) or node == 'b',
         wait=lambda nodes, ack_s: calls.append(('linger', nodes, ack_s)))
-    assert report == ''
+    assert report == '' and stop_signals.stand_in_exit_code(report) == stop_signals.EXIT_OK
     assert calls[:2] == ['a', 'b'] and calls[2][:2] == ('linger', ['a', 'b'])
     assert 0.0 < calls[2][2] <= 5.0
 
@@ -229,6 +229,7 @@ def test_the_stand_in_gives_up_on_an_on_shutdown_blocked_in_the_middleware():
         release.set()
     assert 'prog: on_shutdown had not returned 0.05 s into the stop' in report
     assert "command timeout takes it to 0 Pa" in report
+    assert stop_signals.stand_in_exit_code(report) == stop_signals.EXIT_FAILED
 
 
 def test_the_stand_in_does_not_linger_when_no_node_had_an_on_shutdown():
@@ -236,3 +237,41 @@ def test_the_stand_in_does_not_linger_when_no_node_had_an_on_shutdown():
     assert stop_signals.stand_in(['node'], 'prog', budget_s=5.0, stop=lambda node: False,
                                  wait=lambda nodes, ack_s: lingered.append(ack_s)) == ''
     assert lingered == []
+
+
+def test_release_within_bounds_a_release_that_blocks():
+    done = []
+    assert stop_signals.release_within(lambda: done.append(1), None) and done == [1]
+    assert stop_signals.release_within(lambda: done.append(2), 5.0) and done == [1, 2]
+    release = threading.Event()
+    try:
+        assert not stop_signals.release_within(lambda: release.wait(30.0), 0.05)
+    finally:
+        release.set()
+    assert stop_signals.release_within(lambda: 1 / 0, 5.0)      # an error is no hang
+
+
+@pytest.mark.parametrize('blocks, code', [(False, 0), (True, 0), (True, 1)])
+def test_end_process_exits_with_its_code_when_dds_is_slow_to_go(monkeypatch, capsys, blocks,
+                                                                 code):
+    exits = []
+
+    def fake_exit(value):
+        exits.append(value)
+        raise SystemExit(value)
+
+    monkeypatch.setattr(stop_signals.os, '_exit', fake_exit)
+    release, hold = [], threading.Event()
+    now = [100.0]
+    # The signal came 1.5 s ago: 2.0 - 0.2 - 1.5 = 0.3 s left for the release.
+    with pytest.raises(SystemExit):
+        try:
+            stop_signals.end_process(code, received_s=98.5, clock=lambda: now[0],
+                                     release=lambda: hold.wait(30.0) if blocks
+                                     else release.append(True))
+        finally:
+            hold.set()
+    assert exits == [code]
+    err = capsys.readouterr().err
+    assert ('releasing DDS took longer than the 0.30 s left' in err) == blocks
+    assert release == ([] if blocks else [True])

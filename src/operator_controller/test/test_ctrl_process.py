@@ -31,7 +31,7 @@ import pytest
 from std_msgs.msg import Float64
 
 from actuator_ros_utils.executables import resolve_executable
-from testkit import stop_process
+from testkit import stop_process, stopped_cleanly
 
 # The peers in these tests are user code with default QoS (reliable, volatile, depth 10).
 DEFAULT_QOS = 10
@@ -215,7 +215,8 @@ def test_latched_reference_no_start_dip_and_zero_pressure_on_sigint_and_sigterm(
             delay_s = wire.commands[-1][0] - sent_s
             print(f'{signal.Signals(sig).name} -> 0 Pa on the wire after {delay_s * 1e3:.0f} ms')
             assert delay_s < 5.0
-            assert proc.wait(timeout=10.0) == 0
+            code = proc.wait(timeout=10.0)
+            assert stopped_cleanly(code, ''.join(wire.log)), (code, ''.join(wire.log))
         finally:
             stop_process(proc)
         output = ''.join(wire.log)
