@@ -65,14 +65,41 @@ def _recorded_inputs():
     return out
 
 
-def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
-    """u_k = B^-1(C(e~)_k - A(y_k)), rebuilt here from the operators.
+def _recorded_run(limit=400):
+    """(angle, reference) of the main job's recorded staircase (bags/staircase), in order.
 
-    C = B(p_dead + F(r) + kp e~ + ki T sum e~), e~ = M(Z(r)) - Z(y), M = a delay of
-    samples then the first-order lag, F of the prefiltered Z(r), and kp, ki, M's delay
-    scheduled on the earliest measured onset (scheduled_design).
+    The CSV beside the bag has one row per message of any topic, each column holding its
+    topic's latest value: a new estimated angle is a row whose angle changed. From the
+    first reference on, up to the first reference of 0 rad (where the loop holds its
+    integral, tested on its own below) or `limit` angles.
     """
-    params = PARAMS.replace(rest_samples=0)
+    import csv
+    import pathlib
+    path = pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'staircase' / 'staircase.csv'
+    if not path.is_file():
+        pytest.skip(f'{path} is not in this checkout (the workspace\'s recorded run)')
+    out, last = [], None
+    with path.open() as f:
+        for row in csv.DictReader(f):
+            if not row['actuator/angle'] or row['actuator/angle'] == last:
+                continue
+            last = row['actuator/angle']
+            reference = float(row['actuator/angle_ref'] or 0.0)
+            if reference == 0.0 and out:
+                break
+            if reference != 0.0:
+                out.append((float(last), reference))
+    return out[:limit]
+
+
+def _check_composition(params, inputs):
+    """Feed inputs to a fresh loop and to the operators composed here; the onsets seen.
+
+    u_k = B^-1(C(e~)_k - A(y_k)), C = B(p_dead + F(r) + kp e~ + ki T sum e~),
+    e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
+    prefiltered Z(r), and kp, ki, M's delay scheduled on the earliest measured onset
+    (scheduled_design).
+    """
     ctrl = OperatorLoopController(params)
     ops, period = ctrl.operators, params.sample_period_s
 
@@ -88,7 +115,7 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
     beta = -math.expm1(-period / tau_f)
     queue, model, integral, zf = None, None, 0.0, None
     last_r, onset, best, onsets = None, None, None, []
-    for y, r in _recorded_inputs():
+    for y, r in inputs:
         if last_r is not None and r != last_r:   # a step: time its response
             onset = [0, y, max(params.onset_threshold_rad,
                                params.onset_fraction * abs(r - last_r)), np.sign(r - last_r)]
@@ -112,19 +139,35 @@ def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
         model += alpha * (queue.pop(0) - model)
         zf += beta * (zr - zf)
         e = model - z(y)
-        integral += ki * period * e
         ff = params.feedforward_gain * zf + params.feedforward_offset_pa
+        integral += ki * period * e
+        got = ctrl.update(y, r)
         w = ctrl.b_op(2000.0 + ff + kp * e + integral)                   # C's output [m^2]
         expected = ctrl.b_inv(w - ctrl.a_op(y))                           # u = B^-1(C - A(y))
         expected = min(max(expected, params.p_min_pa), params.max_pressure_pa)
-        got = ctrl.update(y, r)
         assert not ctrl.saturated
         assert got == pytest.approx(expected, rel=1e-9, abs=1e-6)
         assert got == pytest.approx(ctrl.command_from_operators(y, r, model,
                                                                 ctrl.tracker.integral),
                                     rel=1e-9, abs=1e-6)
-    assert len(onsets) == 3 and ctrl.dead_time_samples == best == min(onsets)
+    assert ctrl.dead_time_samples == best == min(onsets)
     assert (ctrl.tracker.kp, ctrl.tracker.ki_per_s) == (kp, ki) != scheduled_design(params)[:2]
+    return onsets
+
+
+def test_the_command_is_the_composition_of_the_operators_on_synthetic_inputs():
+    """The composition on a noisy first-order approach to a staircase, three onsets."""
+    assert len(_check_composition(PARAMS.replace(rest_samples=0), _recorded_inputs())) == 3
+
+
+def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
+    """The composition on the angles and references of the main job's recorded run.
+
+    rest_samples=0: F keeps its prior (the calibration at rest levels is tested below).
+    """
+    inputs = _recorded_run()
+    assert len({r for _, r in inputs}) >= 3
+    assert len(_check_composition(PARAMS.replace(rest_samples=0), inputs)) >= 2
 
 
 def test_scheduled_design_and_its_stability_for_every_onset():
