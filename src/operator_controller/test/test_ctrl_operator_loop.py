@@ -66,18 +66,21 @@ def _recorded_inputs():
 
 
 def _recorded_run(limit=400):
-    """(angle, reference) of the main job's recorded staircase (bags/staircase), in order.
+    """(angle, reference) of the committed reference run (bags/reference_paper), in order.
+
+    The paper scenario over DDS with the default controller: a 3.0 rad step (bags/README.md).
 
     The CSV beside the bag has one row per message of any topic, each column holding its
-    topic's latest value: a new estimated angle is a row whose angle changed. From the
-    first reference on, up to the first reference of 0 rad (where the loop holds its
-    integral, tested on its own below) or `limit` angles.
+    topic's latest value: a new estimated angle is a row whose angle changed. The
+    reference is 0 rad (the node's parameter) until the first actuator/angle_ref; the run
+    ends at `limit` angles or a return to 0 rad.
     """
     import csv
     import pathlib
-    path = pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'staircase' / 'staircase.csv'
+    path = (pathlib.Path(__file__).resolve().parents[3] / 'bags' / 'reference_paper'
+            / 'paper.csv')
     if not path.is_file():
-        pytest.skip(f'{path} is not in this checkout (the workspace\'s recorded run)')
+        pytest.skip(f'{path} is not in this checkout (the workspace\'s committed run)')
     out, last = [], None
     with path.open() as f:
         for row in csv.DictReader(f):
@@ -85,10 +88,9 @@ def _recorded_run(limit=400):
                 continue
             last = row['actuator/angle']
             reference = float(row['actuator/angle_ref'] or 0.0)
-            if reference == 0.0 and out:
+            if reference == 0.0 and any(r != 0.0 for _, r in out):
                 break
-            if reference != 0.0:
-                out.append((float(last), reference))
+            out.append((float(last), reference))
     return out[:limit]
 
 
@@ -97,8 +99,8 @@ def _check_composition(params, inputs):
 
     u_k = B^-1(C(e~)_k - A(y_k)), C = B(p_dead + F(r) + kp e~ + ki T sum e~),
     e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
-    prefiltered Z(r), and kp, ki, M's delay scheduled on the earliest measured onset
-    (scheduled_design).
+    prefiltered Z(r), kp, ki, M's delay scheduled on the earliest measured onset
+    (scheduled_design), the integral held at reference 0 inside the zero band.
     """
     ctrl = OperatorLoopController(params)
     ops, period = ctrl.operators, params.sample_period_s
@@ -114,7 +116,7 @@ def _check_composition(params, inputs):
     assert tau_f > 0.0   # the default prefilters F's reference
     beta = -math.expm1(-period / tau_f)
     queue, model, integral, zf = None, None, 0.0, None
-    last_r, onset, best, onsets = None, None, None, []
+    last_r, onset, best, onsets, saturated = None, None, None, [], 0
     for y, r in inputs:
         if last_r is not None and r != last_r:   # a step: time its response
             onset = [0, y, max(params.onset_threshold_rad,
@@ -140,34 +142,50 @@ def _check_composition(params, inputs):
         zf += beta * (zr - zf)
         e = model - z(y)
         ff = params.feedforward_gain * zf + params.feedforward_offset_pa
-        integral += ki * period * e
+        held = r == 0.0 and y <= params.zero_band_rad     # held at 0 inside the zero band
+        stepped = integral + (0.0 if held else ki * period * e)
+        raw = 2000.0 + ff + kp * e + stepped
+        low, high = params.p_min_pa, params.max_pressure_pa
         got = ctrl.update(y, r)
-        w = ctrl.b_op(2000.0 + ff + kp * e + integral)                   # C's output [m^2]
-        expected = ctrl.b_inv(w - ctrl.a_op(y))                           # u = B^-1(C - A(y))
-        expected = min(max(expected, params.p_min_pa), params.max_pressure_pa)
-        assert not ctrl.saturated
+        if raw > high or raw < low:      # anti-windup: back-calculation to the clamp
+            expected = high if raw > high else low
+            integral = expected - (2000.0 + ff + kp * e)
+            saturated += 1
+        else:
+            integral = stepped
+            w = ctrl.b_op(raw)                                          # C's output [m^2]
+            expected = ctrl.b_inv(w - ctrl.a_op(y))                     # u = B^-1(C - A(y))
+        assert ctrl.saturated == (raw > high or raw < low)
         assert got == pytest.approx(expected, rel=1e-9, abs=1e-6)
+        assert ctrl.tracker.integral == pytest.approx(integral, rel=1e-9, abs=1e-6)
         assert got == pytest.approx(ctrl.command_from_operators(y, r, model,
                                                                 ctrl.tracker.integral),
                                     rel=1e-9, abs=1e-6)
     assert ctrl.dead_time_samples == best == min(onsets)
     assert (ctrl.tracker.kp, ctrl.tracker.ki_per_s) == (kp, ki) != scheduled_design(params)[:2]
-    return onsets
+    return onsets, saturated
 
 
 def test_the_command_is_the_composition_of_the_operators_on_synthetic_inputs():
     """The composition on a noisy first-order approach to a staircase, three onsets."""
-    assert len(_check_composition(PARAMS.replace(rest_samples=0), _recorded_inputs())) == 3
+    onsets, saturated = _check_composition(PARAMS.replace(rest_samples=0), _recorded_inputs())
+    assert len(onsets) == 3 and saturated == 0
 
 
 def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
-    """The composition on the angles and references of the main job's recorded run.
+    """The composition on the angles and the reference of the committed recorded run.
 
     rest_samples=0: F keeps its prior (the calibration at rest levels is tested below).
     """
     inputs = _recorded_run()
-    assert len({r for _, r in inputs}) >= 3
-    assert len(_check_composition(PARAMS.replace(rest_samples=0), inputs)) >= 2
+    assert len(inputs) >= 50 and {r for _, r in inputs} == {0.0, 3.0}
+    onsets, saturated = _check_composition(PARAMS.replace(rest_samples=0), inputs)
+    # Replayed open loop (F at its prior, the angles those of the run's own commands), the
+    # loop sits at the clamp on about half the samples (the anti-windup is composed too);
+    # the others go through the whole composition.
+    assert len(onsets) == 1 and len(inputs) - saturated >= 20
+    print(f'recorded run: {len(inputs)} angles, onset {onsets[0]} samples, {saturated} at '
+          'the clamp')
 
 
 def test_scheduled_design_and_its_stability_for_every_onset():
