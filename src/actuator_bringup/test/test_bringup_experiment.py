@@ -165,13 +165,19 @@ def test_two_runs_at_once_never_drive_each_others_plants(tmp_path):
         domains.add(re.search(r'ROS domain (\d+) ', result.stdout).group(1))
         bag = tmp_path / name / name
         values = {topic: [m.data for _t, _s, m in decoded_messages(bag, topics={topic})]
-                  for topic in ('/actuator/angle_ref', '/actuator/angle')}
-        # Only this run's reference; only one estimator's angles (10 Hz).
+                  for topic in ('/actuator/angle_ref', '/actuator/angle',
+                                '/actuator/pressure_cmd')}
+        # Only this run's reference; only one estimator's angles and one controller's
+        # commands (10 Hz, one command per angle).
         assert set(values['/actuator/angle_ref']) == {references[name]}
         recorded_s = bag_summary(bag).duration_ns * 1e-9
-        assert 0 < len(values['/actuator/angle']) <= 10.0 * recorded_s * 1.3 + 3
+        for topic in ('/actuator/angle', '/actuator/pressure_cmd'):
+            assert 0 < len(values[topic]) <= 10.0 * recorded_s * 1.3 + 3, (topic, recorded_s)
         metrics = json.loads((bag / 'metrics.json').read_text())[name]
-        assert metrics['overshoot_fraction'] < 0.15, metrics        # was 1.95 with cross-talk
+        # With cross-talk the step overshot 195 %; a loaded machine that holds one loop in
+        # its transient has made it overshoot 19 % (beside two CPU-bound processes) and the
+        # loops of the camera-rate and restart tests up to 21 %; headless 0 %.
+        assert metrics['overshoot_fraction'] < 0.5, metrics
         assert abs(metrics['steady_state_error_rad']) < 0.05, metrics
         assert not run_dirs_of(result.pid)
     assert len(domains) == 2, domains
