@@ -46,7 +46,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64
 
 from actuator_ros_utils.executables import resolve_executable
-from testkit import stop_process
+from testkit import longest_gap_s, stop_process
 from actuator_ros_utils.qos import REFERENCE_PUB_QOS, STATE_SUB_QOS
 from plant_sim.metrics import step_metrics
 
@@ -112,8 +112,8 @@ def _longest_hold_s(times_s, step_s: float) -> float:
     if t.size < 3:
         return math.inf
     first = max(int(np.searchsorted(t, step_s, side='right')) - 1, 0)
-    window = np.diff(t[first:int(np.searchsorted(t, step_s + RECORD_S, side='right'))])
-    return float(window.max() - np.median(np.diff(t))) if window.size else math.inf
+    window = t[first:int(np.searchsorted(t, step_s + RECORD_S, side='right'))]
+    return longest_gap_s(window) - float(np.median(np.diff(t))) if window.size > 1 else math.inf
 
 
 def test_the_step_settles_at_10_30_and_80_hz_with_one_config(ros_context, tmp_path):

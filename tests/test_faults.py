@@ -64,6 +64,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from fault_graph import NodeProcess, Probe, node_argv, stop_all  # noqa: E402
+from testkit import longest_gap_s  # noqa: E402
 
 WORKSPACE = HERE.parent
 pytestmark = pytest.mark.process
@@ -566,11 +567,6 @@ def loop(probe, tmp_path_factory):
         assert 'Traceback' not in node.output(), node.output()
 
 
-def _longest_gap_s(times_s) -> float:
-    """Return the longest interval between consecutive arrival times [s] (0 for fewer than 2)."""
-    return max((b - a for a, b in zip(times_s, times_s[1:])), default=0.0)
-
-
 def _change_size_and_resume(loop, widths, width, height, scale):
     """Set the plant's image size and check the estimates after it; say what happened.
 
@@ -617,7 +613,7 @@ def test_a_new_image_size_at_run_time_angles_resume_within_3_frames_and_the_loop
     zero_s = loop.commands.first_time(lambda p: p == 0.0, window_s)
     if zero_s is not None:
         # The angles' longest gap up to the 0 Pa, the one still open when it came included.
-        gap_s = _longest_gap_s([t for t, _ in loop.angles if window_s < t <= zero_s] + [zero_s])
+        gap_s = longest_gap_s([t for t, _ in loop.angles if window_s < t <= zero_s] + [zero_s])
         watchdog_s = CONTROLLER_DEFAULTS['watchdog_timeout_s']
         output = loop.nodes['controller'].output()
         assert gap_s >= watchdog_s - EARLY_SLACK_S and 'no plausible angle for' in output, (

@@ -124,3 +124,8 @@ def test_stopped_cleanly_accepts_exit_0_and_only_the_deadline_during_teardown():
     assert not testkit.stopped_cleanly(1, stuck)                        # never got to stop
     assert not testkit.stopped_cleanly(1, dump + 'Timeout (0:00:02)!\n' + stuck)   # the last
     assert not testkit.stopped_cleanly(2, dump) and not testkit.stopped_cleanly(None, dump)
+
+
+def test_longest_gap_is_the_longest_interval():
+    assert testkit.longest_gap_s([0.0, 0.1, 0.5, 0.6]) == pytest.approx(0.4)
+    assert testkit.longest_gap_s([1.0]) == 0.0 and testkit.longest_gap_s([]) == 0.0

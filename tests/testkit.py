@@ -188,6 +188,12 @@ def stop_all(processes, timeout_s: float = 10.0, interrupt: bool = True) -> list
     return [p.poll() for p in popens]
 
 
+def longest_gap_s(times_s) -> float:
+    """Return the longest interval between consecutive arrival times [s] (0 for fewer than 2)."""
+    times_s = list(times_s)
+    return max((b - a for a, b in zip(times_s, times_s[1:])), default=0.0)
+
+
 def stopped_cleanly(code, output: str) -> bool:
     """Tell whether a node stopped by SIGINT/SIGTERM ended as the stop contract allows.
 
