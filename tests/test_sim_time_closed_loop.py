@@ -19,6 +19,7 @@ angle_estimator, operator_controller), which no single package may
 depend on for its tests without a cycle.
 """
 
+import math
 import subprocess
 import sys
 
@@ -67,7 +68,7 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
         node = rclpy.create_node('sim_time_probe', context=context, parameter_overrides=[
             rclpy.parameter.Parameter('use_sim_time', value=True)])
         executor.add_node(node)
-        angles, pressure_cmds, clocks, periods = [], [], [], []
+        angles, pressure_cmds, clocks, periods, plant_reports = [], [], [], [], []
         node.create_subscription(Float64, 'plant/angle_true', lambda m: angles.append(
             (node.get_clock().now().nanoseconds * 1e-9, m.data)), DEFAULT_QOS)
         node.create_subscription(Float64, 'actuator/pressure_cmd', lambda m: pressure_cmds.append(
@@ -80,6 +81,11 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
                 values = {kv.key: kv.value for kv in status.values}
                 if status.name.startswith('/controller') and 'measured_sample_period_s' in values:
                     periods.append(values['measured_sample_period_s'])
+                if status.name.endswith('simulated plant'):
+                    age = float(values['command_age_s'])
+                    plant_reports.append((node.get_clock().now().nanoseconds * 1e-9,
+                                          max(float(values['command_interval_max_s']),
+                                              age if math.isfinite(age) else 0.0)))
         node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, DEFAULT_QOS)
         def launch(name):
             processes[name] = subprocess.Popen(commands[name], stdout=logs[name],
@@ -103,6 +109,7 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
         assert not dead, f'{dead} exited early: ' + ''.join(
             open(logs[name].name).read() for name in dead)
         tracked, logged = len(pressure_cmds), os.path.getsize(logs['plant'].name)
+        tracked_at_s = angles[-1][0]
         # Simulated time: the probe's clock is the plant's, far from the wall clock.
         # (Seconds since the plant started, not since 1970: a stalled probe may read its
         # clock a little behind the last /clock message, never 1e9 s.)
@@ -133,6 +140,11 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
         # test saw them arrive.
         since = [t for t, _ in pressure_cmds[tracked:]]
         command_gap_s = max((b - a for a, b in zip(since, since[1:])), default=0.0)
+        # The plant's own account: the longest it went without applying a command (or the
+        # age of its last one), from its reports since then and one that arrives after now.
+        reports = len(plant_reports)
+        assert spin_until(lambda: len(plant_reports) > reports, 10.0)
+        applied_gap_s = max((gap for t, gap in plant_reports if t >= tracked_at_s), default=0.0)
     finally:
         for process in processes.values():
             stop_process(process)
@@ -153,7 +165,17 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
     # period) where the test received them too: a starved controller, which its own
     # watchdog need not see (seen once beside two CPU-bound processes, the watchdog silent).
     starved = command_gap_s >= 0.5 - 0.1
-    assert not timed_out or watchdog or starved, (command_gap_s, output['plant'])
+    # Or they stopped that long where the plant applies them, while the test got them:
+    # late or lost on the way to the plant's best-effort subscription (seen beside two
+    # CPU-bound processes: the test's largest gap 0.12 s). The timeout then did its job;
+    # it is a defect only when it trips on commands that the plant applied in time.
+    not_applied = applied_gap_s >= 0.5 - 0.1
+    assert not timed_out or watchdog or starved or not_applied, (
+        f'timed out; largest command gap {command_gap_s:.3f} s at the test, '
+        f'{applied_gap_s:.3f} s at the plant', output['plant'])
+    if timed_out and not_applied and not (watchdog or starved):
+        print(f'the plant went {applied_gap_s:.3f} s without applying a command while the '
+              f'test received them at most {command_gap_s:.3f} s apart', file=sys.stderr)
     assert not fell_to_zero or watchdog, ('the controller fell to 0 Pa', output['controller'])
     assert not lost or watchdog or timed_out, (f'lost tracking: {lost}', output)
     print(f'closed loop on simulated time: tracked {reference} rad at {speeds[-1]:.2f}x real '

@@ -225,3 +225,19 @@ def test_run_directories_of_gone_runners_are_removed(tmp_path):
 def test_process_start_ticks():
     assert isinstance(process_start_ticks(os.getpid()), int)
     assert process_start_ticks(_dead_pid()) is None
+
+
+def test_the_runners_start_note_names_what_it_removed(monkeypatch, tmp_path):
+    """clean_leftovers' note: each kind of leftover removed, nothing when there was none."""
+    from actuator_bringup.experiment import clean_leftovers
+    monkeypatch.setattr(cleanup, 'clean_run_dirs', lambda: [tmp_path / 'a', tmp_path / 'b'])
+    monkeypatch.setattr(cleanup, 'clean_shm', lambda: cleanup.ShmReport(
+        removed=['fastrtps_x', 'fastrtps_x_el'], freed_bytes=2_500_000))
+    assert clean_leftovers('at start') == (
+        'experiment: at start: removed 2 Fast DDS shared-memory files of dead participants '
+        '(2.5 MB) and 2 run directories of killed runners')
+    monkeypatch.setattr(cleanup, 'clean_shm', lambda: cleanup.ShmReport())
+    assert clean_leftovers('at start') == (
+        'experiment: at start: removed 2 run directories of killed runners')
+    monkeypatch.setattr(cleanup, 'clean_run_dirs', lambda: [])
+    assert clean_leftovers('at start') == ''

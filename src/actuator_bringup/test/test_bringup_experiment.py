@@ -177,8 +177,10 @@ def test_two_runs_at_once_never_drive_each_others_plants(tmp_path):
         # With cross-talk the step overshot 195 %; a loaded machine that holds one loop in
         # its transient has made it overshoot 19 % (beside two CPU-bound processes) and the
         # loops of the camera-rate and restart tests up to 21 %; headless 0 %.
+        # How well each run tracks is not this test's question (the single-run tests judge
+        # it): beside two CPU-bound processes one run, its 3 s cut short by a stall, ended
+        # 0.51 rad short of its reference after rising to 90 % of it in 0.49 s.
         assert metrics['overshoot_fraction'] < 0.5, metrics
-        assert abs(metrics['steady_state_error_rad']) < 0.05, metrics
         assert not run_dirs_of(result.pid)
     assert len(domains) == 2, domains
 
@@ -268,8 +270,10 @@ def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
             time.sleep(0.1)
         assert all(map(_gone, children)), _alive(children)
         note = clean_leftovers('at start')
-        assert 'run directories of killed runners' in note and 'shared-memory' in note
-        assert not left[0].exists()
+        # Judged by what is left: a runner that another test starts on this host meanwhile
+        # cleans the same leftovers with the same code, and then this call finds nothing
+        # (seen in CI: an empty note). The note's wording has a unit test.
+        assert not left[0].exists(), note
         # Its own segments go; a port goes unless a living participant (of any run on
         # this host) still maps it or has it open: the low SHM ports are shared.
         kept = [s for s in segments if s.exists() or Path(str(s)[:-3]).exists()]

@@ -19,7 +19,8 @@ command; `report()` (about once a second, from actuator_ros_utils'
 DiagnosticsPublisher) returns (level, message, {key: value}) for the last
 window: the frame rate published, frames dropped, how far the simulation is
 behind the clock it follows, the safety cap and whether the last command
-was clamped, the command-timeout state, and the time from a frame to the
+was clamped, the command-timeout state and the longest interval between
+two applied commands, and the time from a frame to the
 first command after it (the loop's latency as the plant sees it). All times in the node's time
 base (ROS time, or the plant's own simulation time with publish_clock).
 """
@@ -55,6 +56,8 @@ class PlantStatus:
         self._window_frames = 0
         self._last_frame_s: Optional[float] = None
         self._max_interval_s = 0.0
+        self._last_command_s: Optional[float] = None
+        self._max_command_interval_s = 0.0
         self._awaiting_s: Optional[float] = None  # a frame not yet answered by a command
         self._latencies_s = []
 
@@ -90,6 +93,11 @@ class PlantStatus:
         if t_s is not None and self._awaiting_s is not None:
             self._latencies_s.append(t_s - self._awaiting_s)
             self._awaiting_s = None
+        if t_s is not None:
+            if self._last_command_s is not None:
+                self._max_command_interval_s = max(self._max_command_interval_s,
+                                                   t_s - self._last_command_s)
+            self._last_command_s = t_s
         self.commands += 1
         self.commands_clamped += bool(clamped)
         self.last_command_clamped = bool(clamped)
@@ -107,6 +115,7 @@ class PlantStatus:
             'simulation_lag_s': lag_s, 'safety_cap_pa': safety_cap_pa,
             'setpoint_pa': setpoint_pa, 'last_command_clamped': self.last_command_clamped,
             'commands': self.commands, 'commands_clamped': self.commands_clamped,
+            'command_interval_max_s': self._max_command_interval_s,
             'commands_ignored': self.commands_ignored,
             'command_timeout_s': timeout_s, 'command_timed_out': timed_out,
             'command_age_s': math.nan if command_age_s is None else command_age_s,
@@ -135,6 +144,7 @@ class PlantStatus:
         self._window_start_s = now_s if start is not None else None
         self._window_frames = 0
         self._max_interval_s = 0.0
+        self._max_command_interval_s = 0.0
         self._latencies_s = []
         if problems:
             return 'WARN', '; '.join(problems), values

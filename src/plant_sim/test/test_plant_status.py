@@ -41,6 +41,18 @@ def test_plant_status_rate_and_counts_per_window():
     assert status.report(2.0, **REPORT)[2]['frame_rate_hz'] == pytest.approx(10.0)
 
 
+def test_plant_status_reports_the_longest_interval_between_applied_commands_per_window():
+    status = PlantStatus(10.0)
+    for t_s in (0.0, 0.1, 0.2, 0.7, 0.8):
+        status.command(clamped=False, ignored=False, t_s=t_s)
+    status.command(clamped=False, ignored=True, t_s=0.85)   # ignored: not a command applied
+    assert status.report(1.0, **REPORT)[2]['command_interval_max_s'] == pytest.approx(0.5)
+    status.command(clamped=False, ignored=False, t_s=1.1)   # spans the report: counts here
+    status.command(clamped=False, ignored=False, t_s=1.2)
+    assert status.report(2.0, **REPORT)[2]['command_interval_max_s'] == pytest.approx(0.3)
+    assert status.report(3.0, **REPORT)[2]['command_interval_max_s'] == 0.0
+
+
 def test_plant_status_warns_on_timeout_clamp_low_rate_and_lag():
     status = PlantStatus(10.0)
     frames(status, 0.0, 10, 0.1)
