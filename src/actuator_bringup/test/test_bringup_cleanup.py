@@ -161,7 +161,9 @@ def test_kill_9_a_participant_then_clean_removes_its_segment_only():
         locked_before = locked_files()
         victim.send_signal(signal.SIGKILL)
         victim.wait(timeout=10)
-        assert all((cleanup.SHM_DIR / s).exists() for s in dead_segments)  # SIGKILL left them
+        # SIGKILL leaves them; not asserted here: a runner starting meanwhile on this host,
+        # or Fast DDS opening a port in any process, may remove a dead owner's segments
+        # first (seen for the runner's test under colcon's parallel packages).
         start = time.perf_counter()
         report = clean_shm()
         took_s = time.perf_counter() - start

@@ -237,20 +237,29 @@ def _locked_segments(pid):
 
 
 @pytest.mark.process
-def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
+def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context, monkeypatch):
     """A SIGKILLed runner's leftovers are removed by the next start.
 
     SIGKILL leaves the run directory and the runner's own shared-memory segments; the
     children stop (they get SIGTERM when the runner dies) and close the bag; the next start
     removes the leftovers and nothing of a living participant.
+
+    The runner's run directory goes to a temporary directory of this test's own (TMPDIR),
+    where no other runner on this host looks. The shared memory is the host's: a runner
+    that another test starts meanwhile, or Fast DDS opening a port in any process, may
+    remove the dead runner's segments first (seen under colcon's parallel packages: gone
+    at once after the kill), so for those what is judged is that they are gone.
     """
     import rclpy
     from actuator_bringup.experiment import clean_leftovers
     context, executor, _spin = ros_context
     executor.add_node(rclpy.create_node('bystander', context=context))   # a living participant
     mine = _locked_segments(os.getpid())
+    private_tmp = tmp_path / 'tmp'
+    private_tmp.mkdir()
     proc = start_experiment('--scenario', 'paper', '--no-compare', '--no-images', '--duration',
-                            '60', '--out', tmp_path)
+                            '60', '--out', tmp_path, env=dict(os.environ, TMPDIR=str(private_tmp)))
+    monkeypatch.setattr(tempfile, 'tempdir', str(private_tmp))   # this process's cleaner too
     children = []
     try:
         for line in proc.stdout:                  # bounded by the runner's 30 s readiness limit
@@ -261,19 +270,15 @@ def test_a_killed_runner_is_cleaned_up_by_the_next_start(tmp_path, ros_context):
         assert len(children) == 4 and segments
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=10)
-        # What SIGKILL left, looked at at once: any runner starting on this host
-        # meanwhile would clean it.
         left = run_dirs_of(proc.pid)
-        assert len(left) == 1 and all(s.exists() for s in segments)
+        assert len(left) == 1 and left[0].parent == private_tmp, left
         deadline = time.monotonic() + 30
         while not all(map(_gone, children)) and time.monotonic() < deadline:
             time.sleep(0.1)
         assert all(map(_gone, children)), _alive(children)
         note = clean_leftovers('at start')
-        # Judged by what is left: a runner that another test starts on this host meanwhile
-        # cleans the same leftovers with the same code, and then this call finds nothing
-        # (seen in CI: an empty note). The note's wording has a unit test.
-        assert not left[0].exists(), note
+        assert 'removed' in note and '1 run directories of killed runners' in note, note
+        assert not left[0].exists()
         # Its own segments go; a port goes unless a living participant (of any run on
         # this host) still maps it or has it open: the low SHM ports are shared.
         kept = [s for s in segments if s.exists() or Path(str(s)[:-3]).exists()]
