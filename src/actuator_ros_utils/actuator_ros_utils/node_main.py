@@ -80,18 +80,30 @@ def _spin(executor, stop: threading.Event) -> None:
 
 
 def _stop_nodes(nodes, executor, program: str, signals: StopSignals) -> None:
-    """Safe stop in the factory's order, linger, then executor, nodes and rclpy go."""
+    """Safe stop in the factory's order and linger; without a signal, release and restore.
+
+    After a signal the release (executor, nodes, rclpy, the context) is end_process's,
+    bounded: a destroy_node held in the middleware must not hold the exit.
+    """
     signals.main_stopping.set()
     stopped = [safe_stop(node, program) for node in nodes]
     if any(stopped):
         linger(nodes)   # not spinning: no callback may publish after the safe value
     signals.executor = None
+    if signals.received is None:
+        _release(nodes, executor)
+        signals.restore()
+
+
+def _release(nodes, executor, context_too: bool = False) -> None:
+    """Shut the executor down, destroy the nodes, shut rclpy down (and destroy its context)."""
     if executor is not None:
         executor.shutdown(timeout_sec=1.0)
     for node in nodes:
         node.destroy_node()
     rclpy.try_shutdown()
-    signals.restore()
+    if context_too:
+        rclpy.get_default_context().destroy()
 
 
 def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
@@ -143,6 +155,7 @@ def run_node(node_factory, program: str, summary: str, specs, args=None) -> int:
     finally:
         _stop_nodes(nodes, executor, program, signals)
     if signals.received is not None:
-        end_process(code, signals.received_s)
+        end_process(code, signals.received_s,
+                    release=lambda: _release(nodes, executor, context_too=True))
     faulthandler.cancel_dump_traceback_later()
     return code

@@ -36,7 +36,10 @@ The contract, for every node started by `node_main.run_node`:
   faulthandler's C thread (exit 1; on a loaded machine also one whose
   release of DDS after its safe stop took that long);
 - after a stop by a signal the process ends as soon as DDS is released
-  (`end_process`), without the interpreter's teardown.
+  (`end_process`: the executor's shutdown, the nodes, the context), without the
+  interpreter's teardown; a release still running STOP_EXIT_BY_S after the
+  signal (at least STOP_RELEASE_MIN_S after it began) is left behind with a line
+  on stderr, and the process exits with its own code.
 
 docs/safety.md ("Stopping") and docs/latency.md give the measurements behind
 these times.
@@ -70,6 +73,12 @@ STOP_ACK_S = 0.8
 STOP_STAND_IN_S = 0.5
 #: end_process exits this long before STOP_DEADLINE_S at the latest, releasing DDS or not [s].
 STOP_EXIT_MARGIN_S = 0.2
+#: After a signal, the release of DDS (executor, nodes, context) may run until this long
+#: after it [s] (a bare node on a loaded machine exits in 0.6 s; seen once: a plant's
+#: destroy_node held in the middleware for more than 1.4 s) ...
+STOP_EXIT_BY_S = 1.0
+#: ... and at least this long [s], within STOP_DEADLINE_S less STOP_EXIT_MARGIN_S.
+STOP_RELEASE_MIN_S = 0.3
 #: Exit codes: 0 stopped by a signal or shut down, 1 failed while running, 2 refused to start.
 EXIT_OK, EXIT_FAILED, EXIT_START = 0, 1, 2
 
@@ -182,15 +191,15 @@ def end_process(code: int, received_s=None, clock=time.monotonic, release=None) 
     teardown, the middleware's static destructors) takes most of a stop's
     time budget and keeps nothing that matters: the safe value was sent and
     given the linger, logs are flushed here. received_s: when the signal came
-    (clock's time); the release then gets what is left of STOP_DEADLINE_S less
-    STOP_EXIT_MARGIN_S, and the process ends with `code` without it if it takes
-    longer (a loaded machine: the peers then drop the participant by its lease)
-    instead of being ended by the deadline (exit 1) after a complete safe stop.
-    release stands in for the context's destroy in tests.
+    (clock's time); the release then gets release_budget_s, and the process ends
+    with `code` without it if it takes longer (held in the middleware, or a loaded
+    machine: the peers then drop the participant by its lease) instead of being
+    ended by the deadline (exit 1) after a complete safe stop. release: what to
+    release (node_main passes the executor's shutdown and the nodes' destruction
+    too); the default context's destroy if None.
     """
     release = release or (lambda: rclpy.get_default_context().destroy())
-    budget_s = None if received_s is None else (
-        STOP_DEADLINE_S - STOP_EXIT_MARGIN_S - (clock() - received_s))
+    budget_s = None if received_s is None else release_budget_s(clock() - received_s)
     if release_within(release, budget_s):
         gc.collect()
     else:
@@ -200,6 +209,17 @@ def end_process(code: int, received_s=None, clock=time.monotonic, release=None) 
         with contextlib.suppress(Exception):
             stream.flush()
     os._exit(code)
+
+
+def release_budget_s(elapsed_s: float) -> float:
+    """Return how long the release of DDS may take, elapsed_s after the signal [s].
+
+    Until STOP_EXIT_BY_S after the signal, at least STOP_RELEASE_MIN_S, never beyond
+    STOP_DEADLINE_S less STOP_EXIT_MARGIN_S (the deadline would end the process).
+    """
+    end_s = min(STOP_DEADLINE_S - STOP_EXIT_MARGIN_S,
+                max(STOP_EXIT_BY_S, elapsed_s + STOP_RELEASE_MIN_S))
+    return end_s - elapsed_s
 
 
 def release_within(release, budget_s) -> bool:

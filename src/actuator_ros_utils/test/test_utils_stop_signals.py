@@ -251,6 +251,14 @@ def test_release_within_bounds_a_release_that_blocks():
     assert stop_signals.release_within(lambda: 1 / 0, 5.0)      # an error is no hang
 
 
+def test_the_release_runs_until_1_s_after_the_signal_at_least_0_3_s_within_the_deadline():
+    budget = stop_signals.release_budget_s
+    assert budget(0.1) == pytest.approx(0.9)     # until STOP_EXIT_BY_S
+    assert budget(0.8) == pytest.approx(0.3)     # a late safe stop: at least 0.3 s
+    assert budget(1.6) == pytest.approx(0.2)     # never past the deadline less its margin
+    assert budget(1.9) < 0.0                     # nothing left: exit at once
+
+
 @pytest.mark.parametrize('blocks, code', [(False, 0), (True, 0), (True, 1)])
 def test_end_process_exits_with_its_code_when_dds_is_slow_to_go(monkeypatch, capsys, blocks,
                                                                  code):
