@@ -704,9 +704,21 @@ def _signal_a_blocked_node(probe, tmp_path, sig, name, extra=()):
         try:
             assert probe.spin_until(lambda: len(commands) >= 5 and block.get_subscription_count()
                                     or not node.alive, 30.0), node.output()
-            block.publish(Empty())
-            # Blocked: no command for a while (the timer cannot run either).
-            assert probe.spin_until(lambda: commands[-1][0] < time.monotonic() - 0.5, 10.0)
+            # Blocked: no command for a while (the timer cannot run either). The block is
+            # sent again each second until then: our writer can see the node's reader
+            # before that reader has matched it, and a volatile reader drops what came
+            # before (seen beside two CPU-bound processes: the node never blocked).
+            sent_block = [-math.inf]
+
+            def blocked():
+                now = time.monotonic()
+                if commands[-1][0] < now - 0.5:
+                    return True
+                if now - sent_block[0] >= 1.0:
+                    block.publish(Empty())
+                    sent_block[0] = now
+                return False
+            assert probe.spin_until(blocked, 15.0), node.output()
             sent_s = node.send(sig)
             assert probe.spin_until(lambda: not node.alive, 10.0)
             exit_s = time.monotonic() - sent_s
