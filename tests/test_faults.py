@@ -418,11 +418,21 @@ def test_an_error_that_escapes_a_callback_stops_the_node_with_0_pa(probe, tmp_pa
         node.start()
         assert probe.spin_until(lambda: len(commands) >= 5 and fail.get_subscription_count()
                                 or not node.alive, 30.0), node.output()
-        sent_s = time.monotonic()
-        fail.publish(Empty())
-        assert probe.spin_until(lambda: commands.last() == 0.0 or not node.alive, 10.0)
+        # Sent again each second until it takes: our writer can see the node's reader
+        # before that reader has matched it, and a volatile reader drops what came before.
+        sends = []
+
+        def failed():
+            if commands.last() == 0.0 or not node.alive:
+                return True
+            if not sends or time.monotonic() - sends[-1] >= 1.0:
+                sends.append(time.monotonic())
+                fail.publish(Empty())
+            return False
+        assert probe.spin_until(failed, 15.0)
         assert node.wait() == 1
-        zero_s = commands.first_time(lambda p: p == 0.0, sent_s)
+        zero_s = commands.first_time(lambda p: p == 0.0, sends[0])
+        sent_s = max(t for t in sends if t <= zero_s) if zero_s else sends[-1]
         probe.spin_for(0.2)
     output = node.output()
     print(f'an error in the spin loop: 0 Pa {zero_s - sent_s:.3f} s after the trigger',
