@@ -64,7 +64,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from fault_graph import NodeProcess, Probe, node_argv, stop_all  # noqa: E402
-from testkit import longest_gap_s  # noqa: E402
+from testkit import longest_gap_s, send_until  # noqa: E402
 
 WORKSPACE = HERE.parent
 pytestmark = pytest.mark.process
@@ -418,18 +418,11 @@ def test_an_error_that_escapes_a_callback_stops_the_node_with_0_pa(probe, tmp_pa
         node.start()
         assert probe.spin_until(lambda: len(commands) >= 5 and fail.get_subscription_count()
                                 or not node.alive, 30.0), node.output()
-        # Sent again each second until it takes: our writer can see the node's reader
-        # before that reader has matched it, and a volatile reader drops what came before.
-        sends = []
-
-        def failed():
-            if commands.last() == 0.0 or not node.alive:
-                return True
-            if not sends or time.monotonic() - sends[-1] >= 1.0:
-                sends.append(time.monotonic())
-                fail.publish(Empty())
-            return False
-        assert probe.spin_until(failed, 15.0)
+        # Sent until it takes (testkit.send_until: a one-shot trigger may be lost).
+        sends = send_until(lambda: fail.publish(Empty()),
+                           lambda: commands.last() == 0.0 or not node.alive,
+                           probe.spin_until, 15.0)
+        assert sends and (commands.last() == 0.0 or not node.alive)
         assert node.wait() == 1
         zero_s = commands.first_time(lambda p: p == 0.0, sends[0])
         sent_s = max(t for t in sends if t <= zero_s) if zero_s else sends[-1]

@@ -129,3 +129,13 @@ def test_stopped_cleanly_accepts_exit_0_and_only_the_deadline_during_teardown():
 def test_longest_gap_is_the_longest_interval():
     assert testkit.longest_gap_s([0.0, 0.1, 0.5, 0.6]) == pytest.approx(0.4)
     assert testkit.longest_gap_s([1.0]) == 0.0 and testkit.longest_gap_s([]) == 0.0
+
+
+def test_send_until_sends_at_once_then_every_period_until_done():
+    sent = []
+    done = lambda: len(sent) >= 3   # noqa: E731
+    times = testkit.send_until(lambda: sent.append(1), done, testkit.wait_for, 5.0, every_s=0.02)
+    assert len(times) == 3 and all(b - a >= 0.02 for a, b in zip(times, times[1:]))
+    assert testkit.send_until(lambda: sent.append(1), lambda: True, testkit.wait_for, 5.0) == []
+    three_polls = lambda condition, _timeout_s: [condition() for _ in range(3)]  # noqa: E731
+    assert len(testkit.send_until(lambda: None, lambda: False, three_polls, 5.0)) == 1

@@ -50,6 +50,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from fault_graph import PROBE_QOS, NodeProcess, Probe, node_argv, stop_all  # noqa: E402
+from testkit import send_until  # noqa: E402
 
 pytestmark = pytest.mark.process
 
@@ -705,20 +706,11 @@ def _signal_a_blocked_node(probe, tmp_path, sig, name, extra=()):
             assert probe.spin_until(lambda: len(commands) >= 5 and block.get_subscription_count()
                                     or not node.alive, 30.0), node.output()
             # Blocked: no command for a while (the timer cannot run either). The block is
-            # sent again each second until then: our writer can see the node's reader
-            # before that reader has matched it, and a volatile reader drops what came
-            # before (seen beside two CPU-bound processes: the node never blocked).
-            sent_block = [-math.inf]
-
+            # sent until then (seen beside two CPU-bound processes: one block was lost).
             def blocked():
-                now = time.monotonic()
-                if commands[-1][0] < now - 0.5:
-                    return True
-                if now - sent_block[0] >= 1.0:
-                    block.publish(Empty())
-                    sent_block[0] = now
-                return False
-            assert probe.spin_until(blocked, 15.0), node.output()
+                return commands[-1][0] < time.monotonic() - 0.5
+            send_until(lambda: block.publish(Empty()), blocked, probe.spin_until, 15.0)
+            assert blocked(), node.output()
             sent_s = node.send(sig)
             assert probe.spin_until(lambda: not node.alive, 10.0)
             exit_s = time.monotonic() - sent_s

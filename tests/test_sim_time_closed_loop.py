@@ -139,7 +139,7 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
         # The longest the commands stopped once the loop ran, in simulated time, as the
         # test saw them arrive.
         since = [t for t, _ in pressure_cmds[tracked:]]
-        command_gap_s = max((b - a for a, b in zip(since, since[1:])), default=0.0)
+        command_gap_s = testkit.longest_gap_s(since)
         # The plant's own account: the longest it went without applying a command (or the
         # age of its last one), from its reports since then and one that arrives after now.
         reports = len(plant_reports)

@@ -194,6 +194,29 @@ def longest_gap_s(times_s) -> float:
     return max((b - a for a, b in zip(times_s, times_s[1:])), default=0.0)
 
 
+def send_until(send, done, wait, timeout_s: float, every_s: float = 1.0) -> list:
+    """Call send() at once and again every every_s until done(); the send times [s, monotonic].
+
+    For a one-shot trigger to a fresh process: our writer can see its reader before that
+    reader has matched our writer, and a volatile reader drops what came before.
+    wait(condition, timeout_s) polls (wait_for, or a probe's spin_until); an empty list
+    was never returned: at least one send happens unless done() holds at once. The caller
+    asserts done() afterwards.
+    """
+    sends = []
+
+    def condition():
+        if done():
+            return True
+        now = time.monotonic()
+        if not sends or now - sends[-1] >= every_s:
+            sends.append(now)
+            send()
+        return False
+    wait(condition, timeout_s)
+    return sends
+
+
 def stopped_cleanly(code, output: str) -> bool:
     """Tell whether a node stopped by SIGINT/SIGTERM ended as the stop contract allows.
 
