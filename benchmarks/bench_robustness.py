@@ -67,6 +67,32 @@ def margins(kp, ki_per_s, period_s=0.1, latency_s=0.009 + 0.015):
     return rows
 
 
+def oracle_table(first=24, last=96) -> str:
+    """Return the oracle study's table (markdown) on tuning plants first+1..last.
+
+    plant_set.oracle_run: F = each plant's true static line, with and without the
+    default's feedback, and 5 % off in slope without it, beside the default itself.
+    Tuning seeds only: the study says where the design loses plants, it is not a figure
+    of the held-out set.
+    """
+    from actuator_bringup.plant_set import oracle_run
+    params = ControllerParameters()
+    cases = tuning_set(last)[first:]
+    rows = [('default (prior F, calibrated at rest, feedback)', run_set(params, cases))]
+    for label, feedback, error in (('F = true line, no feedback', False, 0.0),
+                                   ('F = true line x1.05, no feedback', False, 0.05),
+                                   ('F = true line x0.95, no feedback', False, -0.05),
+                                   ("F = true line, the default's feedback", True, 0.0)):
+        rows.append((label, [oracle_run(params, c, feedback, error) for c in cases]))
+    lines = [f'| tuning plants {first + 1}-{last} | passed | median worst settling [s] | '
+             'worst overshoot [%] |', '|---|---:|---:|---:|']
+    for label, runs in rows:
+        s = summarise(runs)
+        lines.append(f'| {label} | {s.passed}/{s.plants} | {_fmt(s.median_settling_s)} | '
+                     f'{100 * s.worst_overshoot:.1f} |')
+    return '\n'.join(lines)
+
+
 def _fmt(value):
     return 'never' if not math.isfinite(value) else f'{value:.2f}'
 
@@ -133,9 +159,14 @@ def main(argv=None):
     parser.add_argument('--plants', type=int, default=24, help='plants per set')
     parser.add_argument('--former-reading', action='store_true',
                         help='"late" as the first round read it: 0-2 extra samples')
+    parser.add_argument('--oracle', action='store_true',
+                        help='only the oracle study (F = the true line) on tuning plants 25-96')
     parser.add_argument('--margins', action='store_true',
                         help='only the PI-loop spectral radius at the corners of the set')
     args = parser.parse_args(argv)
+    if args.oracle:
+        print(oracle_table())
+        return
     if args.margins:
         print('| operator (default, scheduled) | extra samples late | E factor | onset n | '
               'worst spectral radius |\n|---|---:|---:|---:|---:|')

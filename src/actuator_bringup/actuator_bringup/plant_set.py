@@ -28,8 +28,17 @@ below the clamp (so a stiff plant at E x1.4 runs its own staircase up to
 what it can hold, and its "max" step is a real, reachable step). Every step
 whose level changed counts; a plant passes when every counted step settles
 within SETTLE_LIMIT_S with overshoot <= OVERSHOOT_LIMIT (the acceptance).
-Before the first step the controller runs PRE_ROLL_S at reference 0, as the
-node does over DDS before the staircase starts.
+Before the first step the controller runs PRE_ROLL_S at reference 0, as it
+does over DDS: the runner holds reference 0 until the loop's commands stand
+still, for at most at_rest.REST_MAX_S, and the headless twin of a recorded run
+rests that long too (staircase_analysis). Until 2026-12-21 this pre-roll was
+1 s, shorter than the rest a plant bent at reference 0 gets over DDS.
+
+oracle_run is a study, not a controller: the default loop with its feed-forward
+F set to the plant's TRUE static line (the simulator's constants, which no
+controller may copy), with or without the feedback, to show how much of a
+plant's failure is F's error and how much the feedback's (docs/controller.md,
+section 0.7).
 """
 
 from __future__ import annotations
@@ -39,7 +48,9 @@ import statistics
 import warnings
 from dataclasses import dataclass
 
+from actuator_bringup.at_rest import REST_MAX_S
 from operator_controller import ControllerParameters, make_controller
+from operator_controller.operator_loop import OperatorLoopController
 from plant_sim.closed_loop import DEFAULT_COMMAND_LATENCY_S
 from plant_sim.dynamics import PlantSimulator
 from plant_sim.staircase import (clip_levels, counted_steps, floor_level_rad, run_staircase,
@@ -57,7 +68,7 @@ RATE_HZ = 10.0
 #: node computes from its first angle on with its reference parameter (0 rad) until the
 #: staircase starts, so its reference model and prefilter start at rest at 0, not at the
 #: first level (a headless run that starts at the first level favours the first step).
-PRE_ROLL_S = 1.0
+PRE_ROLL_S = REST_MAX_S
 
 
 @dataclass(frozen=True)
@@ -95,6 +106,52 @@ def run_plant(params: ControllerParameters, case: PlantCase, rate_hz: float = RA
         warnings.simplefilter('ignore')  # plant_sim warns once if the true plant saturates
         _result, steps = run_staircase(plant, controller, schedule, period, latency_s,
                                        params.max_pressure_pa, late_samples=case.loop_late_samples,
+                                       jitter_s=case.jitter_s, jitter_seed=case.seed + 7)
+    settle, over, sse = worst_step(steps)
+    return PlantRun(case, settle, over, sse, tuple(counted_steps(steps)), top)
+
+
+class _OracleLoop(OperatorLoopController):
+    """The default loop whose F is a given static line s = g Z + b [Pa] (oracle_run)."""
+
+    def __init__(self, params: ControllerParameters, line):
+        super().__init__(params)
+        self._line = (float(line[0]), float(line[1]))
+
+    def base_pa(self, z_r: float) -> float:
+        return self._line[0] * float(z_r) + self._line[1]
+
+
+def true_line(case: PlantCase, p_dead_pa: float) -> tuple:
+    """Return the plant's true (g, b [Pa]) of s = g Z(y) + b, for a model dead zone p_dead_pa.
+
+    The plant holds y where u - p_dead,true = E_true / E_nominal x Z(y) (eq. 10 with E
+    scaled, docs/controller.md section 0.1), and s = u - p_dead_pa.
+    """
+    return float(case.e_factor), float(case.dead_zone_pa) - float(p_dead_pa)
+
+
+def oracle_run(params: ControllerParameters, case: PlantCase, feedback: bool = True,
+               gain_error: float = 0.0, rate_hz: float = RATE_HZ,
+               dwell_s: float = DWELL_S) -> PlantRun:
+    """Run the staircase with F = the plant's true line, its slope x (1 + gain_error).
+
+    feedback False: kp = ki = 0 and no scheduling, so the command is F of the
+    prefiltered reference alone. The calibration of F is off (rest_samples 0).
+    """
+    period = 1.0 / rate_hz
+    plant = PlantSimulator(case.plant_parameters())
+    schedule, top = schedule_for(params, plant, dwell_s)
+    p = params.replace(sample_period_s=period, rest_samples=0)
+    if not feedback:
+        p = p.replace(tracking_kp=0.0, tracking_ki=0.0, dead_time_scheduling=False)
+    g, b = true_line(case, p.actuator.dead_zone_pa)
+    controller = _OracleLoop(p, (g * (1.0 + gain_error), b))
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')
+        _result, steps = run_staircase(plant, controller, schedule, period,
+                                       DEFAULT_COMMAND_LATENCY_S, params.max_pressure_pa,
+                                       late_samples=case.loop_late_samples,
                                        jitter_s=case.jitter_s, jitter_seed=case.seed + 7)
     settle, over, sse = worst_step(steps)
     return PlantRun(case, settle, over, sse, tuple(counted_steps(steps)), top)

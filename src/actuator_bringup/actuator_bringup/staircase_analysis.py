@@ -173,20 +173,56 @@ def frame_phase_s(frame_times_s, period_s: float) -> float:
     return float((mean / (2.0 * np.pi) * period_s) % period_s)
 
 
-def loop_timing(signals, period_s: float, frame_stamps_s=None) -> LoopTiming:
-    """Return the run's timing; frame_stamps_s: the image header stamps [s] since t0."""
-    t_cmd = signals.get(analysis.PRESSURE_CMD)[0]
-    t_true, y_true = signals.get(analysis.ANGLE_TRUE)
+def _frames(signals, frame_stamps_s=None):
+    """(frame times [s], source) of a run: the image stamps, else the true angles' arrivals."""
     if frame_stamps_s is not None and len(frame_stamps_s):
         frames, source = np.sort(np.asarray(frame_stamps_s, dtype=float)), 'image stamps'
     else:
-        frames, source = t_true, 'true-angle arrival'
-    if frames.size == 0 or t_cmd.size == 0:
+        frames, source = np.asarray(signals.get(analysis.ANGLE_TRUE)[0], dtype=float), \
+            'true-angle arrival'
+    if frames.size == 0 or signals.get(analysis.PRESSURE_CMD)[0].size == 0:
         raise ValueError(f'run {signals.name}: no frames or no commands to time')
+    return frames, source
+
+
+def frame_latencies_s(signals, period_s: float, frame_stamps_s=None):
+    """Return (frame times [s], their frame -> command latencies [s], source) of a run.
+
+    A frame's latency is the time to the first command after it, kept only when shorter
+    than a period (a command of this frame, not a later one). frame_stamps_s: the image
+    header stamps [s] since t0 ('image stamps'); without them the true angles' arrival
+    times stand in for the frames ('true-angle arrival').
+    """
+    t_cmd = signals.get(analysis.PRESSURE_CMD)[0]
+    frames, source = _frames(signals, frame_stamps_s)
     first_after = np.searchsorted(t_cmd, frames, side='right')
     ok = first_after < t_cmd.size
     latency = t_cmd[first_after[ok]] - frames[ok]
-    latency = latency[latency < period_s]    # a command of this frame, not a later one
+    mine = latency < period_s
+    return frames[ok][mine], latency[mine], source
+
+
+def onset_latencies_s(frames_s, latencies_s, start_s: float, period_s: float,
+                      frames_after: int = 2) -> list:
+    """Return the latencies [s] of the frames that decide a step's onset, sorted, unique to 1 ms.
+
+    The frames from one period before start_s to frames_after periods after it: the
+    commands answering them drive the plant over the samples on which the default loop's
+    dead-time meter counts the step's onset (docs/controller.md, section 0.2), and across
+    a few milliseconds of their latency that count, and the step's settling with it, can
+    jump (docs/experiments.md, the latency cliff). A median over the run does not show
+    what those few frames had.
+    """
+    frames = np.asarray(frames_s, dtype=float)
+    inside = (frames >= start_s - period_s) & (frames <= start_s + frames_after * period_s)
+    return sorted({round(float(v), 3) for v in np.asarray(latencies_s, dtype=float)[inside]})
+
+
+def loop_timing(signals, period_s: float, frame_stamps_s=None) -> LoopTiming:
+    """Return the run's timing; frame_stamps_s: the image header stamps [s] since t0."""
+    t_true, y_true = signals.get(analysis.ANGLE_TRUE)
+    frames, _source = _frames(signals, frame_stamps_s)
+    _timed, latency, source = frame_latencies_s(signals, period_s, frame_stamps_s)
     t_est, y_est = signals.get(analysis.ANGLE_EST)
     errors = y_est - y_true[nearest(t_true, t_est)] if t_true.size else np.empty(0)
     return LoopTiming(

@@ -42,6 +42,26 @@ def test_summary_counts_passes():
     assert s.worst_settling_s >= s.median_settling_s
 
 
+def test_the_oracle_feedforward_alone_passes_where_the_feedback_fails():
+    """docs/controller.md section 0.7: F exact settles the plant; the shipped feedback does not.
+
+    A stiff, late tuning plant (E x1.36, dead zone 3.2 kPa, 3 samples late): with F set
+    to its true line and no feedback every step settles; the same F with the default's
+    feedback misses 1.5 s; F 5 % off without feedback never settles (no integral).
+    """
+    params = ControllerParameters()
+    case = uncertainty.tuning_set(96)[63]
+    assert (round(case.e_factor, 2), case.late_samples) == (1.36, 3)
+    alone = plant_set.oracle_run(params, case, feedback=False)
+    assert alone.passed and alone.sse_rad < 0.01, alone
+    with_feedback = plant_set.oracle_run(params, case)
+    assert not with_feedback.passed and with_feedback.settling_s > plant_set.SETTLE_LIMIT_S
+    off = plant_set.oracle_run(params, case, feedback=False, gain_error=0.05)
+    assert not off.passed and off.sse_rad > 0.02
+    g, b = plant_set.true_line(case, params.actuator.dead_zone_pa)
+    assert (g, b) == (case.e_factor, case.dead_zone_pa - 2000.0)
+
+
 def test_map_runs_every_mode_and_draws(tmp_path):
     result = robustness_map.compute_map(('operator', 'linearised_pi'), (1.0,), 'late_samples',
                                         (1, 2), dwell_s=2.0)

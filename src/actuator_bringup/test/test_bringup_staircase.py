@@ -29,6 +29,11 @@ estimator noise and camera phase measured in the run, and twins at the latencies
 run's own spread covers (median -+ its distance to the p90) bound what that jitter
 alone does: the default loop's first step settles in 0.73 s at 20 ms and 1.30 s at
 25 ms (docs/experiments.md), and a run whose median sits between them lands on either.
+What decides it is the latency of the one or two frames at the step's onset (the
+dead-time meter counts 1 or 2 samples), so each step also gets the twins at the
+latencies its own onset frames had where those lie outside that spread (a loaded CI
+run: DDS 1.233 s on 0 -> 0.5 rad, 0.39 s outside its twins; headless, that step settles
+in 1.23 s at 27.5 ms and in 0.66 s at 22.5 ms).
 DDS must settle within that range of its twins, give or take a few camera periods
 (the default's slow final approach, see the test) on the 0.5 rad steps, whose band
 (0.02 rad) is 4 % of the step, plus the timing
@@ -267,9 +272,21 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
     twin_t = twin_result.time_s - sa.twin_offset_s(timing)     # on the run's axis
     # The twins of the latencies this run's own jitter spans: the default loop's settling
     # jumps by half a second across a few ms of latency on some steps (module docstring).
-    spread = [sa.headless_twin(params, schedule, replace(timing, latency_s=latency),
-                               plan.reach.top_rad)[1]
-              for latency in sa.latency_spread_s(timing)]
+    latencies = sa.latency_spread_s(timing)
+    twins_at = {}
+
+    def twin_steps(latency):
+        if latency not in twins_at:
+            twins_at[latency] = sa.headless_twin(params, schedule,
+                                                 replace(timing, latency_s=latency),
+                                                 plan.reach.top_rad)[1]
+        return twins_at[latency]
+
+    spread = [twin_steps(latency) for latency in latencies]
+    # What the frames at each step's onset had: one or two frames there later than the
+    # run's p90 (a loaded machine) can cross the dead-time meter's cliff where no twin of
+    # the run-wide spread does (module docstring).
+    frame_t, frame_latency, _source = sa.frame_latencies_s(signals, PERIOD_S, stamps)
     cmd_t, cmd = signals.get(analysis.PRESSURE_CMD)
     jitter_s = max(timing.latency_p90_s - timing.latency_s, 0.01) + arrival_jitter_s(
         signals, stamps)
@@ -278,7 +295,11 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
         if dds.to_rad == dds.from_rad:
             continue
         assert math.isfinite(dds.settling_time_s) and math.isfinite(headless.settling_time_s)
-        settled = [twins[k].settling_time_s for twins in spread] + [headless.settling_time_s]
+        onset = [v for v in sa.onset_latencies_s(frame_t, frame_latency, dds.start_s, PERIOD_S)
+                 if not min(latencies) <= v <= max(latencies)]
+        extra = [twin_steps(v) for v in onset[:1] + onset[-1:]]
+        settled = ([twins[k].settling_time_s for twins in spread + extra]
+                   + [headless.settling_time_s])
         assert all(map(math.isfinite, settled)), (dds, settled)
         # How far DDS settled outside what its twins did over the run's latency spread.
         difference = max(min(settled) - dds.settling_time_s, dds.settling_time_s - max(settled))
@@ -309,8 +330,12 @@ def test_dds_and_headless_settle_within_three_camera_periods(staircase_run):
                   f'{max(settled):.3f} s not judged')
             continue
         judged += 1
+        print(f'{dds.from_rad:g} -> {dds.to_rad:g} rad: DDS {dds.settling_time_s:.3f} s, twins '
+              f'{min(settled):.3f}-{max(settled):.3f} s; latency {1e3 * timing.latency_s:.1f} '
+              f'ms median, {1e3 * timing.latency_p90_s:.1f} ms p90, at the onset outside the '
+              f'spread: {[round(1e3 * v, 1) for v in onset]} ms')
         assert difference <= 3 * PERIOD_S + jitter_s + restarted + late_s, (
-            dds, headless, settled, timing, stalled_s, restarted, late_s)
+            dds, headless, settled, timing, onset, stalled_s, restarted, late_s)
     assert small == 3                             # 0 -> 0.5, 0.5 -> 1, 1 -> 0.5
     # The runner wrote the same comparison next to the bag.
     written = json.loads((bag / 'metrics.json').read_text())['short_staircase']

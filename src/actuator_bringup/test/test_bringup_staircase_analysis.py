@@ -109,6 +109,32 @@ def test_loop_timing_of_a_recording():
     assert with_stamps.latency_s == pytest.approx(LATENCY_S + 0.002, abs=1e-9)
 
 
+def test_each_frames_latency_and_those_at_a_steps_onset():
+    signals, _params, _plan, _res = recorded(load_scenario('staircase'))
+    frames, latency, source = sa.frame_latencies_s(signals, PERIOD_S)
+    assert source == 'true-angle arrival' and frames.size == latency.size > 100
+    assert np.allclose(latency, LATENCY_S)
+    # Two late frames around a step at t = 2 s, one late frame long before it.
+    t_cmd, cmd = signals.get('actuator/pressure_cmd')
+    late = t_cmd.copy()
+    for at, extra in ((1.95, 0.016), (2.05, 0.031), (0.55, 0.050)):
+        late[np.argmin(np.abs(frames - at))] += extra
+    slow = Signals('slow', 0, dict(signals.series, **{'actuator/pressure_cmd': (late, cmd)}))
+    frames, latency, _ = sa.frame_latencies_s(slow, PERIOD_S)
+    onset = sa.onset_latencies_s(frames, latency, 2.0, PERIOD_S)
+    assert onset == [LATENCY_S, round(LATENCY_S + 0.016, 3), round(LATENCY_S + 0.031, 3)]
+    # Frames fall at 1.937, 2.037, 2.137 s (the recording's phase): one before the step.
+    assert sa.onset_latencies_s(frames, latency, 2.0, PERIOD_S, frames_after=0) == [
+        round(LATENCY_S + 0.016, 3)]
+    assert sa.onset_latencies_s(frames, latency, 99.0, PERIOD_S) == []
+    # A command a period or more after its frame belongs to a later frame: not a latency.
+    stale = t_cmd.copy()
+    stale[np.argmin(np.abs(frames - 2.05))] += PERIOD_S
+    dropped = Signals('stale', 0, dict(signals.series, **{'actuator/pressure_cmd': (stale,
+                                                                                     cmd)}))
+    assert np.all(sa.frame_latencies_s(dropped, PERIOD_S)[1] < PERIOD_S)
+
+
 def test_the_latency_spread_is_the_runs_own_around_its_median():
     signals, _params, _plan, _res = recorded(load_scenario('staircase'))
     timing = sa.loop_timing(signals, PERIOD_S)
