@@ -59,6 +59,11 @@ FORCE_LIMIT_N = 0.5e-3
 ABOVE_LIMIT_N = 0.7e-3
 CONTACT_RAD = 2.0
 REPEAT_S = 0.2      # the probe's requests go out again this often [s]
+#: How long after the contact flag the true force may take to show a touch [s]: the
+#: contact comes within 0.3 s of it, either way, both sampled at 10 Hz.
+TOUCH_WAIT_S = 3.0
+#: Approaches at most, when a starved loop's watchdog abandoned one (test_grasp_over_dds).
+APPROACHES = 3
 #: The controller node in grasp mode, either way it can be started.
 GRASP = ('operator_controller', 'grasp')
 CONTROLLER_IN_GRASP_MODE = ('operator_controller', 'controller', '-p', 'mode:=grasp')
@@ -200,6 +205,11 @@ class _Graph:
             if name in show:
                 print(text[-3000:], file=sys.stderr)
 
+    def watchdog_trips(self) -> int:
+        """How often the grasp node's log says its angle watchdog sent the safe pressure."""
+        return (self.tmp_path / 'grasp.log').read_text(errors='replace').count(
+            'no plausible angle for')
+
     def commands_in_limits(self):
         values = [v for _, v in self.record.commands]
         return values and all(0.0 <= v <= NOMINAL_RATED_PRESSURE_PA for v in values)
@@ -210,12 +220,31 @@ def test_grasp_over_dds(ros_context, tmp_path):
     record = graph.record
     try:
         graph.ready()
-        graph.send(force_n=FORCE_STEPS_N[0], reference_rad=CONTACT_RAD + 1.0, grasp=True)
-        start = time.monotonic()
-        assert graph.spin_until(lambda: any(v > 0.5 for _, v in record.contact), 15.0), \
-            'no contact'
-        contact_s = next(t for t, v in record.contact if v > 0.5)
-        touch_s = next(t for t, v in record.true if v > 0.0)
+        for attempt in range(1, APPROACHES + 1):
+            start = time.monotonic()
+            trips = graph.watchdog_trips()
+            graph.send(force_n=FORCE_STEPS_N[0], reference_rad=CONTACT_RAD + 1.0, grasp=True)
+            assert graph.spin_until(lambda: any(v > 0.5 for t, v in record.contact
+                                                if t >= start), 15.0), 'no contact'
+            contact_s = next(t for t, v in record.contact if t >= start and v > 0.5)
+            touched = graph.spin_until(lambda: any(v > 0.0 for t, v in record.true
+                                                   if t >= start), TOUCH_WAIT_S)
+            if touched:
+                touch_s = next(t for t, v in record.true if t >= start and v > 0.0)
+                break
+            # A contact without a touch is a false contact: a defect, unless the loop was
+            # starved of angles meanwhile and its watchdog abandoned the grasp (seen beside
+            # two CPU-bound processes: contact at 0.74 rad, the disc at 2 rad, no angle for
+            # 0.56 s just after). That approach is printed and made again from rest.
+            assert graph.watchdog_trips() > trips and attempt < APPROACHES, (
+                'contact without a touch', record.contact[-3:], record.angles[-3:])
+            print(f'approach {attempt}: contact at {contact_s - start:.2f} s without a touch, '
+                  'the angle watchdog tripped (a starved loop): approach again',
+                  file=sys.stderr)
+            graph.send(reference_rad=0.0, grasp=False)
+            assert graph.spin_until(lambda: record.angles and record.angles[-1][1] < 0.05
+                                    and record.angles[-1][0] > contact_s + 1.0, 20.0), \
+                record.angles[-3:]
         step_times = [contact_s]
         graph.hold(contact_s + HOLD_S - time.monotonic())
         for force in (*FORCE_STEPS_N[1:], ABOVE_LIMIT_N):

@@ -39,13 +39,16 @@ The contract, for every node started by `node_main.run_node`:
   (`end_process`: the executor's shutdown, the nodes, the context), without the
   interpreter's teardown; a release still running STOP_EXIT_BY_S after the
   signal (at least STOP_RELEASE_MIN_S after it began) is left behind with a line
-  on stderr, and the process exits with its own code.
+  on stderr, and the process exits with its own code; one that holds the GIL in C
+  (rclpy's destroy runs the middleware's teardown so) is ended with that code
+  from a C timer (arm_exit_timer) EXIT_TIMER_MARGIN_S after the budget.
 
 docs/safety.md ("Stopping") and docs/latency.md give the measurements behind
 these times.
 """
 
 import contextlib
+import ctypes
 import faulthandler
 import gc
 import os
@@ -183,7 +186,58 @@ class StopSignals:
         self._write_fd = None
 
 
-def end_process(code: int, received_s=None, clock=time.monotonic, release=None) -> None:
+class _Sigevent(ctypes.Structure):
+    """struct sigevent of Linux (64 bytes): SIGEV_THREAD's value, function and attributes."""
+
+    _fields_ = [('sigev_value', ctypes.c_void_p), ('sigev_signo', ctypes.c_int),
+                ('sigev_notify', ctypes.c_int), ('sigev_notify_function', ctypes.c_void_p),
+                ('sigev_notify_attributes', ctypes.c_void_p), ('_pad', ctypes.c_int * 8)]
+
+
+class _Timespec(ctypes.Structure):
+    _fields_ = [('tv_sec', ctypes.c_long), ('tv_nsec', ctypes.c_long)]
+
+
+class _Itimerspec(ctypes.Structure):
+    _fields_ = [('it_interval', _Timespec), ('it_value', _Timespec)]
+
+
+_SIGEV_THREAD = 2
+_CLOCK_MONOTONIC = 1
+#: The exit timer fires this long after the release's budget: a release that returns in
+#: time, or a Python thread that can still run, ends the process first, with its line [s].
+EXIT_TIMER_MARGIN_S = 0.05
+
+
+def arm_exit_timer(code: int, delay_s: float) -> bool:
+    """End the process with `code` delay_s [s] from now, from C: no Python thread is needed.
+
+    A POSIX timer (timer_create, SIGEV_THREAD) whose thread calls _exit(code), its
+    argument the timer's value: it fires even while another thread holds the GIL inside
+    a C call (rclpy's destroy of a node or context runs the middleware's teardown with
+    the GIL held, so a Python thread waiting for it with a timeout cannot run; seen: a
+    node ended by the 2 s deadline, exit 1, after its safe stop). stdout and stderr are
+    not flushed then: flush them first. False where the C library has no such timer
+    (the caller then relies on release_within's timeout and the deadline).
+    """
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        create, settime = libc.timer_create, libc.timer_settime
+        exit_now = ctypes.cast(libc._exit, ctypes.c_void_p).value
+    except (AttributeError, OSError):
+        return False
+    event = _Sigevent(sigev_value=int(code), sigev_notify=_SIGEV_THREAD,
+                      sigev_notify_function=exit_now)
+    timer = ctypes.c_void_p()
+    if create(_CLOCK_MONOTONIC, ctypes.byref(event), ctypes.byref(timer)) != 0:
+        return False
+    delay = max(float(delay_s), 1e-3)
+    spec = _Itimerspec(it_value=_Timespec(int(delay), int((delay % 1.0) * 1e9)))
+    return settime(timer, 0, ctypes.byref(spec), None) == 0
+
+
+def end_process(code: int, received_s=None, clock=time.monotonic, release=None,
+                exit_timer=arm_exit_timer) -> None:
     """After a stop by a signal: release DDS now, then end without the interpreter's teardown.
 
     The participant goes with the default context (announced to the others,
@@ -196,10 +250,18 @@ def end_process(code: int, received_s=None, clock=time.monotonic, release=None) 
     machine: the peers then drop the participant by its lease) instead of being
     ended by the deadline (exit 1) after a complete safe stop. release: what to
     release (node_main passes the executor's shutdown and the nodes' destruction
-    too); the default context's destroy if None.
+    too); the default context's destroy if None. exit_timer (arm_exit_timer) ends
+    the process with `code` from C shortly after the budget, for a release that
+    holds the GIL (then without the line on stderr).
     """
     release = release or (lambda: rclpy.get_default_context().destroy())
     budget_s = None if received_s is None else release_budget_s(clock() - received_s)
+    if budget_s is not None:
+        # A release that holds the GIL in C would keep the timeout below from running.
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        exit_timer(code, max(budget_s, 0.0) + EXIT_TIMER_MARGIN_S)
     if release_within(release, budget_s):
         gc.collect()
     else:

@@ -269,17 +269,54 @@ def test_end_process_exits_with_its_code_when_dds_is_slow_to_go(monkeypatch, cap
         raise SystemExit(value)
 
     monkeypatch.setattr(stop_signals.os, '_exit', fake_exit)
-    release, hold = [], threading.Event()
+    release, hold, timers = [], threading.Event(), []
     now = [100.0]
     # The signal came 1.5 s ago: 2.0 - 0.2 - 1.5 = 0.3 s left for the release.
     with pytest.raises(SystemExit):
         try:
             stop_signals.end_process(code, received_s=98.5, clock=lambda: now[0],
                                      release=lambda: hold.wait(30.0) if blocks
-                                     else release.append(True))
+                                     else release.append(True),
+                                     exit_timer=lambda *args: timers.append(args) or True)
         finally:
             hold.set()
     assert exits == [code]
+    # The C timer that ends a release holding the GIL: the same code, just after the budget.
+    assert timers == [(code, pytest.approx(0.3 + stop_signals.EXIT_TIMER_MARGIN_S))]
     err = capsys.readouterr().err
     assert ('releasing DDS took longer than the 0.30 s left' in err) == blocks
     assert release == ([] if blocks else [True])
+
+
+#: A child whose release holds the GIL in C for 5 s (ctypes.PyDLL keeps it, as rclpy's
+#: destroy of a node does around the middleware's teardown): end_process must end it with
+#: its code from the C timer, 0.9 s + the margin after the signal, before the sleep returns.
+_GIL_HELD_RELEASE = """
+import ctypes, sys, time
+from actuator_ros_utils import stop_signals
+def release():
+    ctypes.PyDLL(None).sleep(5)
+    print('the release returned', flush=True)
+print('releasing', flush=True)
+stop_signals.end_process(7, received_s=time.monotonic() - 0.1, release=release)
+"""
+
+
+@pytest.mark.process
+def test_a_release_that_holds_the_gil_is_ended_with_the_processs_code():
+    import subprocess
+    import sys
+    done = subprocess.run([sys.executable, '-c', _GIL_HELD_RELEASE], capture_output=True,
+                          text=True, timeout=60)
+    assert done.stdout.startswith('releasing'), (done.stdout, done.stderr)
+    assert 'the release returned' not in done.stdout, done.stdout   # it was not waited for
+    assert done.returncode == 7, (done.returncode, done.stderr)
+
+
+def test_the_exit_timer_is_armed_where_the_c_library_has_posix_timers(monkeypatch):
+    """arm_exit_timer's structures have the sizes of Linux's (a wrong layout could crash)."""
+    import ctypes
+    assert ctypes.sizeof(stop_signals._Sigevent) == 64
+    assert ctypes.sizeof(stop_signals._Itimerspec) == 32
+    monkeypatch.setattr(stop_signals.ctypes, 'CDLL', lambda *a, **k: object())
+    assert stop_signals.arm_exit_timer(0, 1.0) is False   # no timer_create: not armed
