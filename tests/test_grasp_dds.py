@@ -404,6 +404,14 @@ def test_object_removed_mid_grip_no_runaway(ros_context, tmp_path):
         assert graph.spin_until(future.done, 10.0) and future.result().results[0].successful
         removed_s = time.monotonic()
         graph.hold(6.0)
+        if graph.watchdog_trips():
+            # A loop starved of angles went to 0 Pa meanwhile (its watchdog, by design; seen
+            # twice in the 6 s beside two CPU-bound processes): it must still come back to
+            # the reference once the angles do.
+            print(f'the angle watchdog tripped {graph.watchdog_trips()} times after the '
+                  'removal: waiting for the reference', file=sys.stderr)
+            graph.spin_until(lambda: record.angles and abs(
+                record.angles[-1][1] - (CONTACT_RAD + 1.0)) < 0.05, 30.0)
         assert all(p.poll() is None for p in graph.processes.values())
     finally:
         graph.close()

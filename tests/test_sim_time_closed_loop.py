@@ -146,6 +146,12 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
         assert spin_until(lambda: len(plant_reports) > reports, 10.0)
         applied_gap_s = max((gap for t, gap in plant_reports if t >= tracked_at_s), default=0.0)
     finally:
+        # What the logs held when the test began to stop the graph: the controller goes
+        # first, and on a loaded machine the plant may then wait its 0.5 s timeout (1 s of
+        # wall time at half real time) before its own stop comes. That trip is the
+        # teardown's, not the loop's (seen: it tripped while the plant's longest interval
+        # between applied commands had been 0.111 s).
+        stop_at = {name: os.path.getsize(log.name) for name, log in logs.items()}
         for process in processes.values():
             stop_process(process)
     output = {}
@@ -159,8 +165,8 @@ def test_closed_loop_runs_on_the_plants_simulation_time(ros_context, tmp_path):
     # machine, while the estimator is not keeping up yet), nor did the controller fall to
     # 0 Pa or the loop lose its tracking -- unless the node that tripped logged the stall it
     # measured (its watchdog or command timeout: the machine, not the loop).
-    watchdog = 'no plausible angle for' in output['controller']
-    timed_out = 'no pressure command' in output['plant'][logged:]
+    watchdog = 'no plausible angle for' in output['controller'][:stop_at['controller']]
+    timed_out = 'no pressure command' in output['plant'][logged:stop_at['plant']]
     # Or the commands stopped for most of the plant's 0.5 s timeout (less one 0.1 s
     # period) where the test received them too: a starved controller, which its own
     # watchdog need not see (seen once beside two CPU-bound processes, the watchdog silent).
