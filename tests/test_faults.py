@@ -647,10 +647,12 @@ def test_the_estimator_killed_the_controller_sends_0_pa_within_its_watchdog(loop
     # At most the answer to the last angle, then one 0 Pa, then nothing: no held command. The
     # probe subscribes best effort: on a loaded machine it can miss the estimator's last
     # angles (seen: two answers after the last it received), those sent between it and the
-    # kill, one per camera period, which the controller answered too. A held command would
-    # be sent on every tick until the watchdog's 0.5 s.
+    # kill, one per camera period, which the controller answered too: as many as periods
+    # begin in that interval, so rounded up (seen with floor: two answers and the 0 Pa,
+    # the kill less than a period after the last angle received). A held command would be
+    # sent on every tick until the watchdog's 0.5 s.
     after = loop.commands.values(last_angle_s)
-    missed = max(0, math.floor((killed_s - last_angle_s) * PLANT_DEFAULTS['camera_rate_hz']))
+    missed = max(0, math.ceil((killed_s - last_angle_s) * PLANT_DEFAULTS['camera_rate_hz']))
     assert after[-1] == 0.0 and after.count(0.0) == 1 and len(after) <= 2 + missed, (
         after, missed)
     assert status['command_timed_out'] == 'false', status
