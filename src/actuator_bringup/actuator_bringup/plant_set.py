@@ -99,9 +99,15 @@ def run_plant(params: ControllerParameters, case: PlantCase, rate_hz: float = RA
               latency_s: float = DEFAULT_COMMAND_LATENCY_S) -> PlantRun:
     """Run the staircase of one plant with a fresh controller of `params` (module doc)."""
     period = 1.0 / rate_hz
+    return _staircase_run(params, case, make_controller(params.replace(sample_period_s=period)),
+                          period, dwell_s, latency_s)
+
+
+def _staircase_run(params: ControllerParameters, case: PlantCase, controller, period: float,
+                   dwell_s: float, latency_s: float) -> PlantRun:
+    """PlantRun of `controller` on the staircase of `case` (levels clipped to its reach)."""
     plant = PlantSimulator(case.plant_parameters())
     schedule, top = schedule_for(params, plant, dwell_s)
-    controller = make_controller(params.replace(sample_period_s=period))
     with warnings.catch_warnings():
         warnings.simplefilter('ignore')  # plant_sim warns once if the true plant saturates
         _result, steps = run_staircase(plant, controller, schedule, period, latency_s,
@@ -140,21 +146,12 @@ def oracle_run(params: ControllerParameters, case: PlantCase, feedback: bool = T
     prefiltered reference alone. The calibration of F is off (rest_samples 0).
     """
     period = 1.0 / rate_hz
-    plant = PlantSimulator(case.plant_parameters())
-    schedule, top = schedule_for(params, plant, dwell_s)
     p = params.replace(sample_period_s=period, rest_samples=0)
     if not feedback:
         p = p.replace(tracking_kp=0.0, tracking_ki=0.0, dead_time_scheduling=False)
     g, b = true_line(case, p.actuator.dead_zone_pa)
-    controller = _OracleLoop(p, (g * (1.0 + gain_error), b))
-    with warnings.catch_warnings():
-        warnings.simplefilter('ignore')
-        _result, steps = run_staircase(plant, controller, schedule, period,
-                                       DEFAULT_COMMAND_LATENCY_S, params.max_pressure_pa,
-                                       late_samples=case.loop_late_samples,
-                                       jitter_s=case.jitter_s, jitter_seed=case.seed + 7)
-    settle, over, sse = worst_step(steps)
-    return PlantRun(case, settle, over, sse, tuple(counted_steps(steps)), top)
+    return _staircase_run(params, case, _OracleLoop(p, (g * (1.0 + gain_error), b)), period,
+                          dwell_s, DEFAULT_COMMAND_LATENCY_S)
 
 
 def run_set(params: ControllerParameters, cases, **kwargs) -> list:
