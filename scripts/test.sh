@@ -23,6 +23,12 @@ fi
 bash scripts/setup.sh
 # shellcheck disable=SC1091
 source scripts/env.sh
+# Bytecode goes to .pycache/ (never beside the sources), whatever PYTHONDONTWRITEBYTECODE
+# says: without it each worker rewrites every test module's asserts again (the fast lane's
+# collection: 16.6 s -> 7.0 s per worker) and every node process a test starts compiles
+# the project's modules again (the controller's imports: 1.01 -> 0.76 s).
+export PYTHONPYCACHEPREFIX="${PYTHONPYCACHEPREFIX:-$top/.pycache}"
+unset PYTHONDONTWRITEBYTECODE
 workers=("-n" "${TEST_WORKERS:-$default_workers}" "--dist" "loadscope")
 for arg in "$@"; do
   case "$arg" in

@@ -36,6 +36,10 @@ import testkit
 
 PROBE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
                        reliability=ReliabilityPolicy.BEST_EFFORT)
+#: For a test whose verdict is one message (the 0 Pa at a stop): a best-effort reader may drop
+#: it on a loaded machine; a reliable one is resent to, and the stop's linger waits for its ack.
+RELIABLE_PROBE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
+                                reliability=ReliabilityPolicy.RELIABLE)
 
 
 def node_argv(package: str, executable: str, *ros_args) -> list:
@@ -126,11 +130,12 @@ class Probe:
                 kind, entity = self._owned.pop()
                 getattr(self.node, f'destroy_{kind}')(entity)
 
-    def record(self, msg_type, topic: str, value=lambda msg: msg.data, raw=False) -> Samples:
+    def record(self, msg_type, topic: str, value=lambda msg: msg.data, raw=False,
+               qos=PROBE_QOS) -> Samples:
         samples = Samples()
         samples.subscription = self._own('subscription', self.node.create_subscription(
             msg_type, topic, lambda msg: samples.append((time.monotonic(), value(msg))),
-            PROBE_QOS, raw=raw))
+            qos, raw=raw))
         return samples
 
     def publisher(self, msg_type, topic: str, qos):

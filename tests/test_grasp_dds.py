@@ -64,6 +64,8 @@ REPEAT_S = 0.2      # the probe's requests go out again this often [s]
 TOUCH_WAIT_S = 3.0
 #: Approaches at most, when a starved loop's watchdog abandoned one (test_grasp_over_dds).
 APPROACHES = 3
+#: The estimate a step ends with: the mean of its last this many samples (0.5 s at 10 Hz).
+ESTIMATE_SAMPLES = 5
 #: The controller node in grasp mode, either way it can be started.
 GRASP = ('operator_controller', 'grasp')
 CONTROLLER_IN_GRASP_MODE = ('operator_controller', 'controller', '-p', 'mode:=grasp')
@@ -262,9 +264,15 @@ def test_grasp_over_dds(ros_context, tmp_path):
           file=sys.stderr)
     ends = (*step_times[1:], release_s)
     for force, begin, end in zip((*FORCE_STEPS_N, FORCE_LIMIT_N), step_times, ends):
-        true = np.array(_Record.between(record.true, begin, end))
-        estimate = np.array(_Record.between(record.estimate, end - 0.5, end))
+        true = np.array(_Record.between(record.true, begin, end)).reshape(-1, 2)
+        # The estimate at the end of the step: its last samples received in the step (a
+        # starved loop may send none in the last 0.5 s of it).
+        estimate = np.array(_Record.between(record.estimate, begin + 1.0, end)[
+            -ESTIMATE_SAMPLES:]).reshape(-1, 2)
         settled = true[true[:, 0] >= begin + 1.0, 1]
+        assert settled.size and estimate.size, (
+            f'{force} N over [{begin:.2f}, {end:.2f}] s: {settled.size} true force and '
+            f'{len(estimate)} estimate samples received after its first 1 s')
         outside = np.abs(true[:, 1] - force) > 0.05 * force
         settle = 0.0 if not outside.any() else true[np.flatnonzero(outside)[-1], 0] - begin
         print(f'  {force * 1e3:.2f} mN: settled (+-5 %) after {settle:.2f} s, true '

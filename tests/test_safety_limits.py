@@ -49,7 +49,8 @@ from actuator_ros_utils.qos import (CLOCK_PUB_QOS, IMAGE_PUB_QOS, REFERENCE_PUB_
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from fault_graph import PROBE_QOS, NodeProcess, Probe, node_argv, stop_all  # noqa: E402
+from fault_graph import (PROBE_QOS, RELIABLE_PROBE_QOS, NodeProcess, Probe,  # noqa: E402
+                         node_argv, stop_all)
 from testkit import send_until  # noqa: E402
 
 pytestmark = pytest.mark.process
@@ -549,6 +550,8 @@ def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tm
         loop = Loop(probe, tmp_path, ns, {
             name: (pkg, exe, (*extra, '-r', f'/clock:={ns}/clock'))
             for name, (pkg, exe, extra) in STOP_NODES.items()})
+        # The verdict on the 0 Pa is this reliable reader's (loop.commands is best effort).
+        commands = probe.record(Float64, f'{ns}/{topics.PRESSURE_CMD}', qos=RELIABLE_PROBE_QOS)
         bare = NodeProcess('stop_reference', [sys.executable, '-c', BARE_NODE, '--ros-args',
                                               '-r', f'__ns:={ns}'], tmp_path).start()
         try:
@@ -570,18 +573,18 @@ def test_every_node_stops_within_1_s_under_a_clock_and_foreign_traffic(probe, tm
             stop_all([*loop.nodes.values(), bare])
     reference_s = stopped.get('reference', math.inf) - sent['reference']
     times = {n: stopped.get(n, math.inf) - sent[n] for n in loop.nodes}
-    zero_s = loop.commands.first_time(lambda p: p == 0.0, sent['controller'])
+    zero_s = commands.first_time(lambda p: p == 0.0, sent['controller'])
     print(f'{signal.Signals(sig).name} on sim time with foreign traffic: exits '
           + ', '.join(f'{n} {t:.3f} s' for n, t in times.items())
           + f' (a bare node {reference_s:.3f} s)'
-          + f'; the controller\'s 0 Pa {zero_s - sent["controller"]:.3f} s after the signal'
-          if zero_s else '; no 0 Pa', file=sys.stderr)
+          + (f'; the controller\'s 0 Pa {zero_s - sent["controller"]:.3f} s after the signal'
+             if zero_s else '; no 0 Pa'), file=sys.stderr)
     codes = {n: node.process.returncode for n, node in loop.nodes.items()}
     assert reference_s < math.inf and bare.process.returncode == 0, bare.output()
     assert all(t <= STOP_WITHIN_S + reference_s for t in times.values()), \
         (times, reference_s, loop.outputs())
     assert codes == {n: 0 for n in codes}, (codes, loop.outputs())
-    assert zero_s is not None and loop.commands.values(sent['controller'])[-1] == 0.0
+    assert zero_s is not None and commands.values(sent['controller'])[-1] == 0.0
 
 
 def _dump_and_load(loop, node: str):

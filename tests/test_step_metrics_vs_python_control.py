@@ -59,35 +59,40 @@ import math
 import numpy as np
 import pytest
 
-control = pytest.importorskip('control', reason='python-control (requirements.txt) is needed')
-
-from actuator_model import TABLE1  # noqa: E402
-from plant_sim.dynamics import PlantParameters, PlantSimulator  # noqa: E402
-from plant_sim.metrics import step_metrics  # noqa: E402
+from actuator_model import TABLE1
+from plant_sim.dynamics import PlantParameters, PlantSimulator
+from plant_sim.metrics import step_metrics
 
 DURATION_S = 10.0
 FINE_STEP_S = 0.0005  # grid of the reference simulation; every sample time and delay is on it
 
 
-def first_order(tau_s):
+@pytest.fixture(scope='module')
+def control():
+    """Return python-control, imported when a test here runs (2.5 s: not at collection)."""
+    return pytest.importorskip('control', reason='python-control (requirements.txt) is needed')
+
+
+def first_order(control, tau_s):
     return control.tf([1.0], [tau_s, 1.0])
 
 
-def second_order(omega_rad_s, zeta):
+def second_order(control, omega_rad_s, zeta):
     return control.tf([omega_rad_s**2], [1.0, 2.0 * zeta * omega_rad_s, omega_rad_s**2])
 
 
+#: name -> (builder, its arguments, dead time [s]); built with python-control in the test.
 SYSTEMS = {
-    'first order tau 0.5 s': (first_order(0.5), 0.0),
-    'first order tau 0.37 s, dead time 0.235 s': (first_order(0.37), 0.235),
-    'second order zeta 0.3 (underdamped)': (second_order(4.0, 0.3), 0.0),
-    'second order zeta 0.6, dead time 0.4125 s': (second_order(6.0, 0.6), 0.4125),
-    'second order zeta 2 (overdamped)': (second_order(4.0, 2.0), 0.0),
-    'second order zeta 1.5, dead time 0.1 s': (second_order(5.0, 1.5), 0.1),
+    'first order tau 0.5 s': (first_order, (0.5,), 0.0),
+    'first order tau 0.37 s, dead time 0.235 s': (first_order, (0.37,), 0.235),
+    'second order zeta 0.3 (underdamped)': (second_order, (4.0, 0.3), 0.0),
+    'second order zeta 0.6, dead time 0.4125 s': (second_order, (6.0, 0.6), 0.4125),
+    'second order zeta 2 (overdamped)': (second_order, (4.0, 2.0), 0.0),
+    'second order zeta 1.5, dead time 0.1 s': (second_order, (5.0, 1.5), 0.1),
 }
 
 
-def sampled_step(system, dead_time_s, gain, period_s):
+def sampled_step(control, system, dead_time_s, gain, period_s):
     """Sample t_k = k * period of gain * (step response of system delayed by dead_time_s)."""
     fine_t = np.arange(0.0, DURATION_S + FINE_STEP_S / 2, FINE_STEP_S)
     fine_y = control.step_response(system, T=fine_t).outputs
@@ -97,7 +102,7 @@ def sampled_step(system, dead_time_s, gain, period_s):
     return t, gain * y
 
 
-def compare(t, y, reference, period_s):
+def compare(control, t, y, reference, period_s):
     ours = step_metrics(t, y, reference)
     theirs = control.step_info(y, T=t, yfinal=reference)
     # Lower limit -100 %: every sample (noise included) is past it, so the "rise
@@ -120,10 +125,10 @@ def check_agreement(ours, theirs, dead, reference, period_s):
 @pytest.mark.parametrize('period_s', [0.1, 0.01], ids=['10Hz', '100Hz'])
 @pytest.mark.parametrize('gain', [3.0, -1.5], ids=['up 3 rad', 'down -1.5 rad'])
 @pytest.mark.parametrize('name', list(SYSTEMS))
-def test_step_metrics_agree_with_step_info_within_one_sample(name, gain, period_s):
-    system, dead_time_s = SYSTEMS[name]
-    t, y = sampled_step(system, dead_time_s, gain, period_s)
-    ours, theirs, dead = compare(t, y, gain, period_s)
+def test_step_metrics_agree_with_step_info_within_one_sample(control, name, gain, period_s):
+    build, args, dead_time_s = SYSTEMS[name]
+    t, y = sampled_step(control, build(control, *args), dead_time_s, gain, period_s)
+    ours, theirs, dead = compare(control, t, y, gain, period_s)
     check_agreement(ours, theirs, dead, gain, period_s)
     # Steady state: python-control's last sample against plant_sim's tail mean error.
     last = control.step_info(y, T=t)['SteadyStateValue']
@@ -132,7 +137,7 @@ def test_step_metrics_agree_with_step_info_within_one_sample(name, gain, period_
 
 
 @pytest.mark.parametrize('period_s', [0.1, 0.01], ids=['10Hz', '100Hz'])
-def test_step_metrics_agree_with_step_info_on_the_simulated_plant(period_s):
+def test_step_metrics_agree_with_step_info_on_the_simulated_plant(control, period_s):
     # The project's own plant: tube delay, regulator lag, 2 kPa dead zone, bending
     # dynamics, a little seeded measurement noise (0.2 % of r, well inside the band).
     actuator = TABLE1.replace(dead_zone_pa=2000.0)
@@ -147,14 +152,14 @@ def test_step_metrics_agree_with_step_info_on_the_simulated_plant(period_s):
         plant.advance(t_k - plant.time_s)
         y.append(plant.measure_angle_rad())
     y = np.array(y)
-    ours, theirs, dead = compare(t, y, reference, period_s)
+    ours, theirs, dead = compare(control, t, y, reference, period_s)
     assert ours.overshoot_fraction > 0.05 and ours.dead_time_s > 0.0  # a non-trivial case
     check_agreement(ours, theirs, dead, reference, period_s)
 
 
-def test_settling_is_measured_against_the_reference_not_the_last_sample():
+def test_settling_is_measured_against_the_reference_not_the_last_sample(control):
     # A response that ends 3 % short of the reference (a steady-state error).
-    t, y = sampled_step(first_order(0.5), 0.0, 0.97 * 3.0, 0.1)
+    t, y = sampled_step(control, first_order(control, 0.5), 0.0, 0.97 * 3.0, 0.1)
     ours = step_metrics(t, y, 3.0)
     assert math.isinf(ours.settling_time_s)  # never within 2 % of r
     assert math.isnan(control.step_info(y, T=t, yfinal=3.0)['SettlingTime'])

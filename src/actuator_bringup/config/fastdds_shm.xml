@@ -13,6 +13,12 @@
   frames/s arrived. A 4 MiB buffer holds several frames. The kernel caps it at
   net.core.rmem_max (sysctl -w net.core.rmem_max=4194304 on each machine;
   docs/experiments.md, "Across machines").
+  A reliable writer's heartbeat (Fast DDS default: every 3 s) is what a reliable
+  reader acknowledges. A stopping node waits for those acknowledgements (at most
+  0.8 s, actuator_ros_utils.stop_signals.linger) so that its last value (the
+  controller's 0 Pa) reaches every reliable reader before the node goes; with the
+  default period 10 of 20 waits ran out at 2 s and the others took 0.67-0.99 s,
+  with 50 ms every one took 36-57 ms (docs/safety.md, "The linger's acknowledgement").
   Use: export FASTRTPS_DEFAULT_PROFILES_FILE=<this file> before starting nodes.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
@@ -37,4 +43,12 @@
       </userTransports>
     </rtps>
   </participant>
+  <data_writer profile_name="actuator_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod>
+        <sec>0</sec>
+        <nanosec>50000000</nanosec>
+      </heartbeatPeriod>
+    </times>
+  </data_writer>
 </profiles>
