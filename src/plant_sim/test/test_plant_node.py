@@ -15,6 +15,7 @@
 """PlantNode over real rclpy (in-process): images, ground truth, bad commands, parameters."""
 
 import math
+import sys
 
 import pytest
 import testkit
@@ -287,7 +288,10 @@ def test_plant_node_publish_clock_drives_its_own_simulation_time(ros_context):
     import rclpy
     from rosgraph_msgs.msg import Clock
     context, executor, spin_until = ros_context
-    plant = start(context, executor, camera_rate_hz=20.0, publish_clock=True,
+    # 5 Hz frames: at 2x each is rendered and sent at 10 Hz of wall time in this process
+    # (20 Hz, 40 a second, held the plant under 0.91x for 30 s beside two CPU-bound
+    # processes and two more test workers).
+    plant = start(context, executor, camera_rate_hz=5.0, publish_clock=True,
                   clock_rate_hz=100.0, real_time_factor=2.0, command_timeout_s=0.5)
     probe = Probe(context, executor)
     follower = rclpy.create_node('sim_time_follower', context=context, parameter_overrides=[
@@ -300,12 +304,12 @@ def test_plant_node_publish_clock_drives_its_own_simulation_time(ros_context):
     assert spin_until(lambda: len(probe.images) >= 5 and len(clocks) >= 20, 30.0)
     assert plant.get_parameter('use_sim_time').value is True
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in probe.images]
-    # Frames exactly on the 50 ms grid of simulated time, the clock on its 10 ms grid.
-    assert all(t % 50_000_000 == 0 and t > 0 for t in stamps)
+    # Frames exactly on the 200 ms grid of simulated time, the clock on its 10 ms grid.
+    assert all(t % 200_000_000 == 0 and t > 0 for t in stamps)
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     assert all(t % 10_000_000 == 0 for t in clocks)
     assert all(b - a == 10_000_000 for a, b in zip(clocks, clocks[1:])), 'a clock step missing'
-    assert stamps[-1] <= clocks[-1] + 50_000_000
+    assert stamps[-1] <= clocks[-1] + 200_000_000
     # Whoever uses sim time follows the plant's clock, not the wall clock (its own /clock
     # subscription may be a message ahead of the test's: bounded by the plant's time).
     assert clocks[0] <= follower.get_clock().now().nanoseconds \
@@ -321,7 +325,10 @@ def test_plant_node_publish_clock_drives_its_own_simulation_time(ros_context):
         wall_s = time.monotonic() - wall0
         ratios.append(((plant.simulator.time_s - sim0) / wall_s, step_s / wall_s))
         return ratios[-1][0] > 1.05
-    assert testkit.wait_for(window, 30.0), ratios
+    found = testkit.wait_for(window, 30.0)
+    print('simulated/wall time in 0.5 s windows: '
+          + ', '.join(f'{r:.2f}' for r, _ in ratios), file=sys.stderr)
+    assert found, ratios
     assert all(r <= 2.0 + 2 * slack for r, slack in ratios), ratios
     # The command timeout counts simulated time too: one command, applied at a sim time;
     # 0 Pa at the first tick 0.5 s of simulated time later, whatever the wall clock did.
