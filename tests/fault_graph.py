@@ -34,12 +34,15 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from actuator_ros_utils.executables import resolve_executable
 import testkit
 
-PROBE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                       reliability=ReliabilityPolicy.BEST_EFFORT)
+
+def _probe_qos(reliability) -> QoSProfile:
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=reliability)
+
+
+PROBE_QOS = _probe_qos(ReliabilityPolicy.BEST_EFFORT)
 #: For a test whose verdict is one message (the 0 Pa at a stop): a best-effort reader may drop
 #: it on a loaded machine; a reliable one is resent to, and the stop's linger waits for its ack.
-RELIABLE_PROBE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
-                                reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE_PROBE_QOS = _probe_qos(ReliabilityPolicy.RELIABLE)
 
 
 def node_argv(package: str, executable: str, *ros_args) -> list:

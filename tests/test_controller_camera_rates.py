@@ -36,6 +36,7 @@ every rate stalled.
 
 import math
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -165,10 +166,13 @@ def test_the_step_settles_at_10_30_and_80_hz_with_one_config(ros_context, tmp_pa
         if stalls[rate] < STALL_NOT_JUDGED_S:
             assert m.settling_time_s < SETTLE_BOUND_S and m.overshoot_fraction < 0.05, (rate, m)
     for rate, loop in loops.items():
-        # The controller says which period it uses, and that it is inside its valid range.
+        # The controller says which period it uses, and that it is inside its valid range:
+        # the period its angles came at in this run (the camera's, unless a loaded machine
+        # delivered fewer: seen at 80 Hz, 21.9 ms against 12.5 ms).
         status = loop.status
-        assert math.isclose(float(status['sample_period_in_force_s']), 1.0 / rate,
-                            rel_tol=0.2), (rate, status)
+        arrived_s = statistics.median(np.diff([t for t, _ in loop.angles if t >= step_s]))
+        assert math.isclose(float(status['sample_period_in_force_s']), arrived_s,
+                            rel_tol=0.2), (rate, arrived_s, status)
         assert status['sample_period_valid'] == 'true', (rate, status)
         # Arrival times are not capture times: a loaded machine that stalls the estimator
         # delivers its queued angles back to back, which the controller may read as an

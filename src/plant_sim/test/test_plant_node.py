@@ -291,7 +291,8 @@ def test_plant_node_publish_clock_drives_its_own_simulation_time(ros_context):
     # 5 Hz frames: at 2x each is rendered and sent at 10 Hz of wall time in this process
     # (20 Hz, 40 a second, held the plant under 0.91x for 30 s beside two CPU-bound
     # processes and two more test workers).
-    plant = start(context, executor, camera_rate_hz=5.0, publish_clock=True,
+    frame_ns = 200_000_000
+    plant = start(context, executor, camera_rate_hz=1e9 / frame_ns, publish_clock=True,
                   clock_rate_hz=100.0, real_time_factor=2.0, command_timeout_s=0.5)
     probe = Probe(context, executor)
     follower = rclpy.create_node('sim_time_follower', context=context, parameter_overrides=[
@@ -305,11 +306,11 @@ def test_plant_node_publish_clock_drives_its_own_simulation_time(ros_context):
     assert plant.get_parameter('use_sim_time').value is True
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in probe.images]
     # Frames exactly on the 200 ms grid of simulated time, the clock on its 10 ms grid.
-    assert all(t % 200_000_000 == 0 and t > 0 for t in stamps)
+    assert all(t % frame_ns == 0 and t > 0 for t in stamps)
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
     assert all(t % 10_000_000 == 0 for t in clocks)
     assert all(b - a == 10_000_000 for a, b in zip(clocks, clocks[1:])), 'a clock step missing'
-    assert stamps[-1] <= clocks[-1] + 200_000_000
+    assert stamps[-1] <= clocks[-1] + frame_ns
     # Whoever uses sim time follows the plant's clock, not the wall clock (its own /clock
     # subscription may be a message ahead of the test's: bounded by the plant's time).
     assert clocks[0] <= follower.get_clock().now().nanoseconds \
