@@ -92,10 +92,32 @@ SYSTEMS = {
 }
 
 
-def sampled_step(control, system, dead_time_s, gain, period_s):
-    """Sample t_k = k * period of gain * (step response of system delayed by dead_time_s)."""
+def fine_step_response(control, system):
+    """Return the unit step response of system on the fine grid, 0 .. DURATION_S."""
     fine_t = np.arange(0.0, DURATION_S + FINE_STEP_S / 2, FINE_STEP_S)
-    fine_y = control.step_response(system, T=fine_t).outputs
+    return control.step_response(system, T=fine_t).outputs
+
+
+@pytest.fixture(scope='module')
+def fine_responses(control):
+    """Return name -> (fine unit step response, dead time [s]) for SYSTEMS, computed once.
+
+    Each of the 24 cases samples one of 6 responses; simulating each once instead
+    of per case took the module from 7.6 s to 3.6 s (2.6 s of it importing python-control).
+    """
+    responses = {}
+    for name, (build, args, dead_time_s) in SYSTEMS.items():
+        responses[name] = (fine_step_response(control, build(control, *args)), dead_time_s)
+    return responses
+
+
+def sampled_step(control, system, dead_time_s, gain, period_s, fine_y=None):
+    """Sample t_k = k * period of gain * (step response of system delayed by dead_time_s).
+
+    fine_y, when given, is system's unit step response on the fine grid already.
+    """
+    if fine_y is None:
+        fine_y = fine_step_response(control, system)
     t = np.arange(0.0, DURATION_S + period_s / 2, period_s)
     index = np.round((t - dead_time_s) / FINE_STEP_S).astype(int)
     y = np.where(index >= 0, fine_y[np.clip(index, 0, None)], 0.0)
@@ -125,9 +147,10 @@ def check_agreement(ours, theirs, dead, reference, period_s):
 @pytest.mark.parametrize('period_s', [0.1, 0.01], ids=['10Hz', '100Hz'])
 @pytest.mark.parametrize('gain', [3.0, -1.5], ids=['up 3 rad', 'down -1.5 rad'])
 @pytest.mark.parametrize('name', list(SYSTEMS))
-def test_step_metrics_agree_with_step_info_within_one_sample(control, name, gain, period_s):
-    build, args, dead_time_s = SYSTEMS[name]
-    t, y = sampled_step(control, build(control, *args), dead_time_s, gain, period_s)
+def test_step_metrics_agree_with_step_info_within_one_sample(control, fine_responses, name, gain,
+                                                            period_s):
+    fine_y, dead_time_s = fine_responses[name]
+    t, y = sampled_step(control, None, dead_time_s, gain, period_s, fine_y=fine_y)
     ours, theirs, dead = compare(control, t, y, gain, period_s)
     check_agreement(ours, theirs, dead, gain, period_s)
     # Steady state: python-control's last sample against plant_sim's tail mean error.

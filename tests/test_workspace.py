@@ -118,10 +118,17 @@ def test_package_is_ament_python_and_consistent(pkg_dir):
     assert cfg['install']['install_scripts'] == f'$base/lib/{package.name}'
 
 
+@functools.lru_cache(maxsize=None)
+def _import_nodes(path) -> tuple:
+    """Return the import statements of a file, anywhere in it (parsed once per session)."""
+    return tuple(node for node in ast.walk(ast.parse(path.read_text(), str(path)))
+                 if isinstance(node, (ast.Import, ast.ImportFrom)))
+
+
 def _imported_top_levels(paths):
     names = set()
     for path in paths:
-        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        for node in _import_nodes(path):
             if isinstance(node, ast.Import):
                 names.update(alias.name.split('.')[0] for alias in node.names)
             elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
@@ -327,7 +334,7 @@ def _imports(path, module: str) -> set:
     """
     is_package = path.name == '__init__.py'
     names = set()
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+    for node in _import_nodes(path):
         if isinstance(node, ast.Import):
             names.update((alias.name, None) for alias in node.names)
         elif isinstance(node, ast.ImportFrom):

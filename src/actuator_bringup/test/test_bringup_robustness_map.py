@@ -75,19 +75,27 @@ def test_map_runs_every_mode_and_draws(tmp_path):
     assert (tmp_path / 'cli.json').is_file()
 
 
-def test_report_map_is_small_and_marks_failures(tmp_path):
+def test_report_map_is_small_and_marks_failures(tmp_path, monkeypatch):
     """The main job's map: the REPORT_GRID for the default and the baseline, PNG + JSON + text.
 
-    The text table's cells carry * exactly where a plant fails the acceptance.
+    The text table's cells carry * exactly where a plant fails the acceptance. The grid is
+    cut to its corners here (8 staircases instead of 18): what is checked is how report_map
+    reads and prints whatever grid it is given, and the corners hold passes and failures.
     """
+    full = robustness_map.REPORT_GRID
+    monkeypatch.setattr(robustness_map, 'REPORT_GRID', {
+        **full, 'x_values': full['x_values'][::len(full['x_values']) - 1],
+        'y_values': full['y_values'][::len(full['y_values']) - 1]})
     text, path = robustness_map.report_map(tmp_path)
     grid = robustness_map.REPORT_GRID
+    assert len(grid['x_values']) == len(grid['y_values']) == 2
     assert path.exists() and path.with_suffix('.json').exists()
     data = json.loads(path.with_suffix('.json').read_text())
     assert data['modes'] == ['operator', 'linearised_pi']
     assert data['y_values'] == list(grid['y_values'])
     rows = [line for line in text.splitlines() if line.startswith('| ') and 'E x' not in line]
     assert len(rows) == 2 * len(grid['y_values'])
+    verdicts = set()
     for mode_index, mode in enumerate(data['modes']):
         for i, _y in enumerate(data['y_values']):
             cells = rows[mode_index * len(grid['y_values']) + i].split('|')[2:-1]
@@ -95,6 +103,8 @@ def test_report_map_is_small_and_marks_failures(tmp_path):
                 t, o = data['settling_s'][mode][i][j], data['overshoot'][mode][i][j]
                 failed = t is None or t > 1.5 or o > 0.05
                 assert cell.strip().endswith('*') == failed, (mode, i, j, cell)
+                verdicts.add(failed)
+    assert verdicts == {True, False}     # both kinds of cell were printed and checked
 
 
 def test_report_single_names_the_mode_of_the_loop_that_ran(tmp_path):
