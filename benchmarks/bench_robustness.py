@@ -67,11 +67,17 @@ def margins(kp, ki_per_s, period_s=0.1, latency_s=0.009 + 0.015):
     return rows
 
 
+#: The oracle study's integral gate: held while M's output is this far from its input [Pa].
+ORACLE_GATE_PA = 100.0
+
+
 def oracle_table(first=24, last=96) -> str:
     """Return the oracle study's table (markdown) on tuning plants first+1..last.
 
     plant_set.oracle_run: F = each plant's true static line, with and without the
-    default's feedback, and 5 % off in slope without it, beside the default itself.
+    default's feedback, 5 % off in slope without it, and with the feedback's integral
+    held while the reference model M is in transit (F exact, 3 and 10 % off, and the
+    default's own F), beside the default itself.
     Tuning seeds only: the study says where the design loses plants, it is not a figure
     of the held-out set.
     """
@@ -79,11 +85,20 @@ def oracle_table(first=24, last=96) -> str:
     params = ControllerParameters()
     cases = tuning_set(last)[first:]
     rows = [('default (prior F, calibrated at rest, feedback)', run_set(params, cases))]
-    for label, feedback, error in (('F = true line, no feedback', False, 0.0),
-                                   ('F = true line x1.05, no feedback', False, 0.05),
-                                   ('F = true line x0.95, no feedback', False, -0.05),
-                                   ("F = true line, the default's feedback", True, 0.0)):
-        rows.append((label, [oracle_run(params, c, feedback, error) for c in cases]))
+    gate = {'integral_gate_pa': ORACLE_GATE_PA}
+    for label, kwargs in (
+            ('F = true line, no feedback', {'feedback': False}),
+            ('F = true line x1.05, no feedback', {'feedback': False, 'gain_error': 0.05}),
+            ('F = true line x0.95, no feedback', {'feedback': False, 'gain_error': -0.05}),
+            ("F = true line, the default's feedback", {}),
+            ('F = true line, integral held while M is in transit', gate),
+            ('F = true line x1.03, integral held in transit', {**gate, 'gain_error': 0.03}),
+            ('F = true line x0.97, integral held in transit', {**gate, 'gain_error': -0.03}),
+            ('F = true line x1.10, integral held in transit', {**gate, 'gain_error': 0.10}),
+            ('F = true line x0.90, integral held in transit', {**gate, 'gain_error': -0.10}),
+            ("the default's own F (prior, calibrated at rest), integral held in transit",
+             {**gate, 'true_feedforward': False})):
+        rows.append((label, [oracle_run(params, c, **kwargs) for c in cases]))
     lines = [f'| tuning plants {first + 1}-{last} | passed | median worst settling [s] | '
              'worst overshoot [%] |', '|---|---:|---:|---:|']
     for label, runs in rows:

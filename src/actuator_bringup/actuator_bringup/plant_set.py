@@ -37,7 +37,9 @@ rests that long too (staircase_analysis). Until 2026-12-21 this pre-roll was
 oracle_run is a study, not a controller: the default loop with its feed-forward
 F set to the plant's TRUE static line (the simulator's constants, which no
 controller may copy), with or without the feedback, to show how much of a
-plant's failure is F's error and how much the feedback's (docs/controller.md,
+plant's failure is F's error and how much the feedback's, and with the
+feedback's integral held while the reference model is in transit
+(integral_gate_pa), with the true F or the loop's own (docs/controller.md,
 section 0.7).
 """
 
@@ -51,6 +53,7 @@ from dataclasses import dataclass
 from actuator_bringup.at_rest import REST_MAX_S
 from operator_controller import ControllerParameters, make_controller
 from operator_controller.operator_loop import OperatorLoopController
+from operator_controller.tracking import PITracker
 from plant_sim.closed_loop import DEFAULT_COMMAND_LATENCY_S
 from plant_sim.dynamics import PlantSimulator
 from plant_sim.staircase import (clip_levels, counted_steps, floor_level_rad, run_staircase,
@@ -117,15 +120,45 @@ def _staircase_run(params: ControllerParameters, case: PlantCase, controller, pe
     return PlantRun(case, settle, over, sse, tuple(counted_steps(steps)), top)
 
 
-class _OracleLoop(OperatorLoopController):
-    """The default loop whose F is a given static line s = g Z + b [Pa] (oracle_run)."""
+class _GatedTracker(PITracker):
+    """PITracker whose integral adds nothing while `held` (oracle_run's integral gate)."""
 
-    def __init__(self, params: ControllerParameters, line):
+    held = False
+
+    def increment(self, error: float) -> float:
+        return 0.0 if self.held else super().increment(error)
+
+
+class _OracleLoop(OperatorLoopController):
+    """The default loop whose F is a given static line s = g Z + b [Pa] (oracle_run).
+
+    line None keeps the loop's own F (prior, calibrated at rest). integral_gate_pa: the
+    integral holds on every sample after one where M's output was more than that far from
+    its newest input [Pa] (the reference model's transient still in transit).
+    """
+
+    def __init__(self, params: ControllerParameters, line, integral_gate_pa=None):
         super().__init__(params)
-        self._line = (float(line[0]), float(line[1]))
+        self._line = None if line is None else (float(line[0]), float(line[1]))
+        self._gate_pa = integral_gate_pa
+        self._in_transit = False
+        t = self.tracker
+        self.tracker = _GatedTracker(t.kp, t.ki_per_s, t.period_s)
 
     def base_pa(self, z_r: float) -> float:
+        if self._line is None:
+            return super().base_pa(z_r)
         return self._line[0] * float(z_r) + self._line[1]
+
+    def expected_pa(self, z_r: float) -> float:
+        out = super().expected_pa(z_r)
+        newest = self._model_queue[-1] if self._model_queue else z_r
+        self._in_transit = self._gate_pa is not None and abs(newest - out) > self._gate_pa
+        return out
+
+    def update(self, angle_rad: float, reference_rad: float, dt_s: float = None) -> float:
+        self.tracker.held = self._in_transit
+        return super().update(angle_rad, reference_rad, dt_s)
 
 
 def true_line(case: PlantCase, p_dead_pa: float) -> tuple:
@@ -139,18 +172,25 @@ def true_line(case: PlantCase, p_dead_pa: float) -> tuple:
 
 def oracle_run(params: ControllerParameters, case: PlantCase, feedback: bool = True,
                gain_error: float = 0.0, rate_hz: float = RATE_HZ,
-               dwell_s: float = DWELL_S) -> PlantRun:
+               dwell_s: float = DWELL_S, integral_gate_pa: float = None,
+               true_feedforward: bool = True) -> PlantRun:
     """Run the staircase with F = the plant's true line, its slope x (1 + gain_error).
 
     feedback False: kp = ki = 0 and no scheduling, so the command is F of the
     prefiltered reference alone. The calibration of F is off (rest_samples 0).
+    integral_gate_pa: the integral holds while M's transient is in transit (_OracleLoop).
+    true_feedforward False: the loop's own F instead (prior, calibrated at rest as in
+    the default), so that the gate can be seen with the F a controller has.
     """
     period = 1.0 / rate_hz
-    p = params.replace(sample_period_s=period, rest_samples=0)
+    p = params.replace(sample_period_s=period)
+    if true_feedforward:
+        p = p.replace(rest_samples=0)
     if not feedback:
         p = p.replace(tracking_kp=0.0, tracking_ki=0.0, dead_time_scheduling=False)
     g, b = true_line(case, p.actuator.dead_zone_pa)
-    return _staircase_run(params, case, _OracleLoop(p, (g * (1.0 + gain_error), b)), period,
+    line = (g * (1.0 + gain_error), b) if true_feedforward else None
+    return _staircase_run(params, case, _OracleLoop(p, line, integral_gate_pa), period,
                           dwell_s, DEFAULT_COMMAND_LATENCY_S)
 
 

@@ -62,6 +62,36 @@ def test_the_oracle_feedforward_alone_passes_where_the_feedback_fails():
     assert (g, b) == (case.e_factor, case.dead_zone_pa - 2000.0)
 
 
+def test_an_integral_held_in_transit_keeps_a_right_f_and_needs_it():
+    """docs/controller.md section 0.7: the feedback that leaves a right F's transient alone.
+
+    The same plant: with F exact and the integral held while M is in transit it settles
+    within 1 s; the same gate with F 10 % off, or with the default's own F (prior,
+    calibrated at rest), does not settle within 1.5 s.
+    """
+    params = ControllerParameters()
+    case = uncertainty.tuning_set(96)[63]
+    gated = plant_set.oracle_run(params, case, integral_gate_pa=100.0)
+    assert gated.passed and gated.settling_s < 1.0, gated
+    off = plant_set.oracle_run(params, case, integral_gate_pa=100.0, gain_error=0.10)
+    assert not off.passed and off.settling_s > plant_set.SETTLE_LIMIT_S
+    own = plant_set.oracle_run(params, case, integral_gate_pa=100.0, true_feedforward=False)
+    assert not own.passed and own.settling_s > plant_set.SETTLE_LIMIT_S
+    # Without the gate and with its own F the loop is the default (the same run).
+    ungated = plant_set.oracle_run(params, case, true_feedforward=False)
+    assert ungated.settling_s == plant_set.run_plant(params, case).settling_s
+
+
+def test_the_gated_tracker_adds_nothing_while_held():
+    tracker = plant_set._GatedTracker(0.5, 2.0, 0.1)
+    tracker.step(100.0)
+    assert tracker.integral == 20.0
+    tracker.held = True
+    assert tracker.output(100.0) == 0.5 * 100.0 + 20.0
+    tracker.step(100.0)
+    assert tracker.integral == 20.0
+
+
 def test_map_runs_every_mode_and_draws(tmp_path):
     result = robustness_map.compute_map(('operator', 'linearised_pi'), (1.0,), 'late_samples',
                                         (1, 2), dwell_s=2.0)
