@@ -173,11 +173,16 @@ class GraspController:
 
     # --- one sample -----------------------------------------------------------------
     def update(self, angle_rad: float, pressure_pa: float, angle_ref_rad: float,
-               dt_s: float) -> float:
-        """Return the command [Pa] for the angle [rad], pressure [Pa], reference [rad], dt [s]."""
+               dt_s: float, certain: bool = True) -> float:
+        """Return the command [Pa] for the angle [rad], pressure [Pa], reference [rad], dt [s].
+
+        certain False: the pair of angle and pressure may not be one frame's
+        (grip_estimator.FramePairing): it neither calibrates nor switches a contact on.
+        """
         # validates the inputs; the free curve is learnt on the approach only (module doc)
         estimate = self.estimator.update(angle_rad, pressure_pa, dt_s,
-                                         learn=self.state == APPROACH)
+                                         learn=self.state == APPROACH and certain,
+                                         switch_on=certain)
         if not is_finite_real(angle_ref_rad):
             raise ValueError(f'angle reference must be a finite number, got {angle_ref_rad!r}')
         self._time_s += dt_s
@@ -324,10 +329,10 @@ class GraspLoop:
     The node steps it as any controller (`update(angle_rad, reference_rad,
     dt_s)`, `reset()`, `track(...)`, `set_sample_period(...)`), its
     Supervisor, AppliedMonitor and clamp around it; the chamber pressure of
-    the angle's frame is set first (`pressure_pa`, operator_controller.grasp_mode
-    pairs them). The grasp's own dt is the period in force (the median of the
-    arrival intervals, which SampleTiming schedules), not one arrival
-    interval: over DDS a single interval jitters with the transport.
+    the angle's frame is set first (`pressure_pa` and `pairing_certain`,
+    operator_controller.grasp_mode pairs them). The grasp's own dt is the period in
+    force (the median of the arrival intervals, which SampleTiming schedules), not
+    one arrival interval: over DDS a single interval jitters with the transport.
     `reset()` (the node's safe state) abandons any grasp.
     """
 
@@ -335,6 +340,7 @@ class GraspLoop:
         self.params = params
         self.grasp = grasp
         self.pressure_pa = None
+        self.pairing_certain = True   # whether pressure_pa is known to be the angle's frame's
         self.samples = 0
 
     @property
@@ -374,7 +380,8 @@ class GraspLoop:
         """Return the grasp's command [Pa] for the angle [rad] and the angle reference [rad]."""
         if self.pressure_pa is None:
             raise ValueError('no chamber pressure for this angle sample')
-        command = self.grasp.update(angle_rad, self.pressure_pa, reference_rad, self.period_s)
+        command = self.grasp.update(angle_rad, self.pressure_pa, reference_rad, self.period_s,
+                                    certain=self.pairing_certain)
         self.samples += 1
         return command
 

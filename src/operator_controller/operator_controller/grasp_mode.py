@@ -115,6 +115,7 @@ class GraspMode:
             return {}
         values = self.loop.grasp.values()
         values.update(grasp_pairing_deferred=self._pairing.deferred,
+                      grasp_pairing_uncertain=self._pairing.uncertain,
                       grasp_stale_pressure=self.stale)
         return values
 
@@ -160,6 +161,7 @@ class GraspMode:
             return
         loop = self.loop
         loop.pressure_pa, steps = pressure_pa, loop.samples
+        loop.pairing_certain = self._pairing.certain
         self._node.angle_sample(angle_rad)
         if loop.samples != steps:
             estimate = loop.grasp.estimator.last

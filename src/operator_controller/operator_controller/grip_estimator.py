@@ -200,13 +200,15 @@ class GripForceEstimator:
 
     # --- one sample -------------------------------------------------------------
     def update(self, angle_rad: float, pressure_pa: float, dt_s: float,
-               learn: bool = True) -> GripEstimate:
+               learn: bool = True, switch_on: bool = True) -> GripEstimate:
         """Estimate from the measured angle [rad], chamber pressure [Pa], time since the last [s].
 
         learn=False: this sample does not calibrate the free curve (whatever
         it looks like): the grasp learns only on its approach, a ramp, not
         from the steps of plain angle tracking, whose pressure transients the
-        lag alignment does not model.
+        lag alignment does not model. switch_on=False: this sample cannot
+        switch a contact on (nor count towards on_samples); it can still
+        switch one off. Both False for a pair FramePairing is not certain of.
         """
         for name, value in (('angle_rad', angle_rad), ('pressure_pa', pressure_pa),
                             ('dt_s', dt_s)):
@@ -238,17 +240,19 @@ class GripForceEstimator:
         moment = self._g * (measured - self.offset_pa - self.scale * z_nom)
         force = moment / h
         if self.armed:
-            self._switch(force)
+            self._switch(force, switch_on)
         self.last = GripEstimate(force, moment, self.contact, self._g * math.sqrt(variance) / h,
                                  self.scale, self.offset_pa)
         return self.last
 
-    def _switch(self, force):
+    def _switch(self, force, switch_on=True):
         p = self.params
         if self.contact:
             if force < p.contact_off_n:
                 self.contact = False
                 self.switches += 1
+            return
+        if not switch_on:
             return
         self._above = self._above + 1 if force > p.contact_on_n else 0
         if self._above >= p.on_samples:
@@ -333,28 +337,53 @@ class FramePairing:
     period after the newest pressure therefore waits for the next pressure,
     at most `max_wait_fraction` of a period, and is then paired with
     whatever is newest. Times in s of one clock.
+
+    `certain` tells, for the pair just returned, whether it is known to be
+    the frame's own: the angle arrived `regular_fraction` of a period or
+    less away from one period after the previous angle, and was not paired
+    by expiry. An angle of a starved process comes late or in a burst with
+    the next, and its pressure may be another frame's either way (seen again
+    at load 5-7: a false contact at 1.61 rad, 0.39 rad before the object,
+    and a free curve learnt 0.038 mN low). Such a pair is used for the
+    command but neither calibrates the free curve nor switches a contact on
+    (GripForceEstimator.update). Only the angles' arrivals are judged: a
+    regulator's pressure may come at any rate.
     """
 
-    def __init__(self, fresh_fraction: float = 0.5, max_wait_fraction: float = 0.5):
+    def __init__(self, fresh_fraction: float = 0.5, max_wait_fraction: float = 0.5,
+                 regular_fraction: float = 0.5):
         self.fresh_fraction, self.max_wait_fraction = fresh_fraction, max_wait_fraction
+        self.regular_fraction = regular_fraction
         self.pressure_pa = self.pressure_s = None
-        self._waiting = None   # (angle_rad, arrival_s)
+        self._waiting = None   # (angle_rad, arrival_s, regular)
+        self._angle_s = None
         self.deferred = 0
+        self.certain = False
+        self.uncertain = 0     # pairs returned with certain False
+
+    def _pair(self, angle_rad: float, certain: bool):
+        self.certain = bool(certain)
+        self.uncertain += not self.certain
+        return angle_rad, self.pressure_pa
 
     def pressure(self, t_s: float, pressure_pa: float):
         """Take a pressure sample; return (angle, pressure) of a waiting angle, else None."""
         self.pressure_pa, self.pressure_s = float(pressure_pa), float(t_s)
         if self._waiting is None:
             return None
-        angle, _ = self._waiting
+        angle, _, regular = self._waiting
         self._waiting = None
-        return angle, self.pressure_pa
+        return self._pair(angle, regular)
 
     def angle(self, t_s: float, angle_rad: float, period_s: float):
         """Take an angle sample; return (angle, pressure) to use now, or None (it waits)."""
+        t_s = float(t_s)
+        regular = (self._angle_s is not None
+                   and abs(t_s - self._angle_s - period_s) <= self.regular_fraction * period_s)
+        self._angle_s = t_s
         if self.pressure_s is not None and t_s - self.pressure_s <= self.fresh_fraction * period_s:
-            return float(angle_rad), self.pressure_pa
-        self._waiting = (float(angle_rad), float(t_s))
+            return self._pair(float(angle_rad), regular)
+        self._waiting = (float(angle_rad), t_s, regular)
         self.deferred += 1
         return None
 
@@ -362,6 +391,6 @@ class FramePairing:
         """(angle, newest pressure) of an angle that waited too long, else None."""
         if self._waiting is None or t_s - self._waiting[1] <= self.max_wait_fraction * period_s:
             return None
-        angle, _ = self._waiting
+        angle = self._waiting[0]
         self._waiting = None
-        return None if self.pressure_s is None else (angle, self.pressure_pa)
+        return None if self.pressure_s is None else self._pair(angle, False)

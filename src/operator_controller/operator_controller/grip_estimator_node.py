@@ -118,7 +118,9 @@ class GripEstimatorNode(Node):
                     throttle_duration_sec=THROTTLE_S)
                 return
             was = self._estimator.contact
-            estimate = self._estimator.update(angle_rad, pressure_pa, self._dt)
+            certain = self._pairing.certain   # see FramePairing: an unsure pair only estimates
+            estimate = self._estimator.update(angle_rad, pressure_pa, self._dt, learn=certain,
+                                              switch_on=certain)
             self.samples += 1
             if estimate.contact != was:
                 self.get_logger().info(
@@ -145,6 +147,7 @@ class GripEstimatorNode(Node):
                   'contact_switches': self._estimator.switches, 'samples': self.samples,
                   'calibration_rejected': self._estimator.calibration_rejected,
                   'paired_late': self._pairing.deferred,
+                  'paired_uncertain': self._pairing.uncertain,
                   'stale_pressure': self.stale, 'rejected': self.rejected}
         if self._pressure is None:
             return 'WARN', f"no pressure on {self._values['pressure_topic']} yet", values

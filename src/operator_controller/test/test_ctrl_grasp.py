@@ -191,3 +191,27 @@ def test_values_and_validation():
         GraspParameters(force_limit_n=0.0)
     with pytest.raises(ValueError, match='angle reference'):
         grasp.update(0.1, 1000.0, math.inf, 0.1)
+
+
+def test_unsure_pairs_neither_calibrate_nor_make_the_contact():
+    """certain=False (FramePairing not sure the pressure is the angle's frame's).
+
+    The same approach with every pair unsure: no calibration sample, and no contact
+    even when pressed on the object (held at the force limit, as in every state); with
+    sure pairs the same approach calibrates and grips.
+    """
+    grasp, events = _grasp()
+    plant = StaticContact(2.0)
+    grasp.set_force_ref(0.3e-3)
+    grasp.grasp(True)
+    for _ in range(80):
+        plant.pressure = grasp.update(plant.angle(), plant.pressure, 3.0, 0.1, certain=False)
+    assert grasp.estimator.calibration_samples == 0
+    assert grasp.state == APPROACH and plant.force() > 0.0   # pressed, no contact seen
+    # ... and never harder than the force limit, which bounds every state's command
+    assert plant.force() <= 1.02 * grasp.params.force_limit_n
+    sure, _ = _grasp()
+    sure.set_force_ref(0.3e-3)
+    sure.grasp(True)
+    _run(sure, StaticContact(2.0), 8.0)
+    assert sure.estimator.calibration_samples > 0 and sure.state == GRIP

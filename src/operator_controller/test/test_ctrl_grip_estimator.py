@@ -114,3 +114,45 @@ def test_frame_pairing_waits_for_a_late_pressure():
     # no pressure at all yet: an angle that waited too long is dropped, never paired with None
     fresh = FramePairing()
     assert fresh.angle(0.0, 0.1, 0.1) is None and fresh.expire(1.0, 0.1) is None
+
+
+def test_frame_pairing_is_certain_only_of_regular_angles_paired_fresh():
+    from operator_controller.grip_estimator import FramePairing
+    pairing, period = FramePairing(), 0.1
+    verdicts = []
+    for k, angle_s in enumerate((0.005, 0.105, 0.205, 0.305)):   # pressure first, regular
+        assert pairing.pressure(angle_s - 0.004, 1000.0 + k) is None
+        assert pairing.angle(angle_s, 0.1 * k, period) == (0.1 * k, 1000.0 + k)
+        verdicts.append(pairing.certain)
+    assert verdicts == [False, True, True, True]   # the first has no interval to judge
+    # a starved process: the next angle 0.27 s late, then one in a burst right after it
+    pairing.pressure(0.570, 2000.0)
+    assert pairing.angle(0.575, 0.5, period) == (0.5, 2000.0) and not pairing.certain
+    assert pairing.angle(0.585, 0.6, period) == (0.6, 2000.0) and not pairing.certain
+    # regular again: the angle waits for its pressure and keeps its verdict
+    assert pairing.angle(0.685, 0.7, period) is None
+    assert pairing.pressure(0.690, 2100.0) == (0.7, 2100.0) and pairing.certain
+    # paired by expiry with whatever pressure is newest: never certain
+    assert pairing.angle(0.785, 0.8, period) is None
+    assert pairing.expire(0.840, period) == (0.8, 2100.0) and not pairing.certain
+    assert pairing.uncertain == 4
+
+
+def test_an_unsure_sample_neither_switches_a_contact_on_nor_calibrates():
+    p = GripEstimatorParameters(calibrate=False)
+    est = GripForceEstimator(p)
+    theta = 1.0
+    free = NOMINAL.dead_zone_pa + free_effective_pressure_pa(theta, NOMINAL)
+    per_newton = 1.0 / est.update(theta, free + 1.0, 0.1).force_n  # Pa per N
+    est.reset()
+    above = free + 2.0 * p.contact_on_n * per_newton
+    for _ in range(3):
+        assert not est.update(theta, above, 10.0, switch_on=False).contact
+    assert est.update(theta, above, 10.0).contact          # a sure sample switches it on
+    assert not est.update(theta, free, 10.0, switch_on=False).contact   # off: any sample
+    # learn=False: no calibration sample, on the approach's ramp as anywhere
+    learning = GripForceEstimator()
+    for k, theta in enumerate(np.linspace(0.5, 1.5, 20)):
+        pressure = NOMINAL.dead_zone_pa + free_effective_pressure_pa(theta, NOMINAL)
+        learning.update(theta, pressure, 0.1, learn=k % 2 == 0)
+    assert 0 < learning.calibration_samples <= 10
