@@ -111,13 +111,8 @@ def fine_responses(control):
     return responses
 
 
-def sampled_step(control, system, dead_time_s, gain, period_s, fine_y=None):
-    """Sample t_k = k * period of gain * (step response of system delayed by dead_time_s).
-
-    fine_y, when given, is system's unit step response on the fine grid already.
-    """
-    if fine_y is None:
-        fine_y = fine_step_response(control, system)
+def sampled_step(fine_y, dead_time_s, gain, period_s):
+    """Sample t_k = k * period of gain * (the fine unit step response fine_y, delayed)."""
     t = np.arange(0.0, DURATION_S + period_s / 2, period_s)
     index = np.round((t - dead_time_s) / FINE_STEP_S).astype(int)
     y = np.where(index >= 0, fine_y[np.clip(index, 0, None)], 0.0)
@@ -150,7 +145,7 @@ def check_agreement(ours, theirs, dead, reference, period_s):
 def test_step_metrics_agree_with_step_info_within_one_sample(control, fine_responses, name, gain,
                                                             period_s):
     fine_y, dead_time_s = fine_responses[name]
-    t, y = sampled_step(control, None, dead_time_s, gain, period_s, fine_y=fine_y)
+    t, y = sampled_step(fine_y, dead_time_s, gain, period_s)
     ours, theirs, dead = compare(control, t, y, gain, period_s)
     check_agreement(ours, theirs, dead, gain, period_s)
     # Steady state: python-control's last sample against plant_sim's tail mean error.
@@ -182,7 +177,8 @@ def test_step_metrics_agree_with_step_info_on_the_simulated_plant(control, perio
 
 def test_settling_is_measured_against_the_reference_not_the_last_sample(control):
     # A response that ends 3 % short of the reference (a steady-state error).
-    t, y = sampled_step(control, first_order(control, 0.5), 0.0, 0.97 * 3.0, 0.1)
+    t, y = sampled_step(fine_step_response(control, first_order(control, 0.5)), 0.0,
+                        0.97 * 3.0, 0.1)
     ours = step_metrics(t, y, 3.0)
     assert math.isinf(ours.settling_time_s)  # never within 2 % of r
     assert math.isnan(control.step_info(y, T=t, yfinal=3.0)['SettlingTime'])

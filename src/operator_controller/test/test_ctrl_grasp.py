@@ -200,7 +200,7 @@ def test_unsure_pairs_neither_calibrate_nor_make_the_contact():
     even when pressed on the object (held at the force limit, as in every state); with
     sure pairs the same approach calibrates and grips.
     """
-    grasp, events = _grasp()
+    grasp, _ = _grasp()
     plant = StaticContact(2.0)
     grasp.set_force_ref(0.3e-3)
     grasp.grasp(True)
