@@ -77,14 +77,17 @@ def oracle_table(first=24, last=96) -> str:
     plant_set.oracle_run: F = each plant's true static line, with and without the
     default's feedback, 5 % off in slope without it, and with the feedback's integral
     held while the reference model M is in transit (F exact, 3 and 10 % off, and the
-    default's own F), beside the default itself.
+    default's own F), beside the default itself (F and M from its model bank) and the
+    loop without the bank. The oracle rows are of the loop without the bank.
     Tuning seeds only: the study says where the design loses plants, it is not a figure
     of the held-out set.
     """
     from actuator_bringup.plant_set import oracle_run
     params = ControllerParameters()
     cases = tuning_set(last)[first:]
-    rows = [('default (prior F, calibrated at rest, feedback)', run_set(params, cases))]
+    rows = [('default (F and M from the model bank)', run_set(params, cases)),
+            ('without the model bank (prior F, calibrated at rest, feedback)',
+             run_set(params.replace(model_bank=False), cases))]
     gate = {'integral_gate_pa': ORACLE_GATE_PA}
     for label, kwargs in (
             ('F = true line, no feedback', {'feedback': False}),

@@ -41,6 +41,9 @@ plant's failure is F's error and how much the feedback's, and with the
 feedback's integral held while the reference model is in transit
 (integral_gate_pa), with the true F or the loop's own (docs/controller.md,
 section 0.7).
+
+The oracle studies are of the loop before its model bank (model_bank False): they
+show what the bank had to provide (section 0.7).
 """
 
 from __future__ import annotations
@@ -180,10 +183,11 @@ def oracle_run(params: ControllerParameters, case: PlantCase, feedback: bool = T
     prefiltered reference alone. The calibration of F is off (rest_samples 0).
     integral_gate_pa: the integral holds while M's transient is in transit (_OracleLoop).
     true_feedforward False: the loop's own F instead (prior, calibrated at rest as in
-    the default), so that the gate can be seen with the F a controller has.
+    the loop without its model bank), so that the gate can be seen with the F a
+    controller had. The model bank is off in every oracle run (module doc).
     """
     period = 1.0 / rate_hz
-    p = params.replace(sample_period_s=period)
+    p = params.replace(sample_period_s=period, model_bank=False)
     if true_feedforward:
         p = p.replace(rest_samples=0)
     if not feedback:

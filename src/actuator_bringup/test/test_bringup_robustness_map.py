@@ -17,7 +17,9 @@
 import json
 import math
 
-from operator_controller import ControllerParameters
+import pytest
+
+from operator_controller import ControllerParameters, make_controller
 from actuator_bringup import plant_set, robustness_map
 from plant_sim import uncertainty
 
@@ -77,9 +79,10 @@ def test_an_integral_held_in_transit_keeps_a_right_f_and_needs_it():
     assert not off.passed and off.settling_s > plant_set.SETTLE_LIMIT_S
     own = plant_set.oracle_run(params, case, integral_gate_pa=100.0, true_feedforward=False)
     assert not own.passed and own.settling_s > plant_set.SETTLE_LIMIT_S
-    # Without the gate and with its own F the loop is the default (the same run).
+    # Without the gate and with its own F it is the loop without the bank (the same run).
     ungated = plant_set.oracle_run(params, case, true_feedforward=False)
-    assert ungated.settling_s == plant_set.run_plant(params, case).settling_s
+    assert ungated.settling_s == plant_set.run_plant(params.replace(model_bank=False),
+                                                     case).settling_s
 
 
 def test_the_gated_tracker_adds_nothing_while_held():
@@ -176,3 +179,25 @@ def test_scheduled_loops_are_stable_at_every_corner_of_the_set():
     kp, ki, _ = scheduled_design(params, 1)
     assert pi_loop_spectral_radius(kp, ki, 0.1, 1 / 0.6, LagModel(0.15, 0.03, 15.0, 1.0),
                                    0.024, 3) > 1.0
+
+
+def test_f_and_m_from_the_model_bank_settle_where_the_loop_without_it_does_not():
+    """docs/controller.md section 0.9: what the oracle asks for, identified.
+
+    The plant of the oracle tests (E x1.36, dead zone 3.2 kPa, 3 samples late: the rest
+    at reference 0 does not bend it, so the bank learns it in the first step): the
+    default (F and M from the bank) settles every step within 1.5 s and 5 %, where the
+    loop without the bank misses. The bank's fit is near the plant's truth, which the
+    loop never reads.
+    """
+    params = ControllerParameters()
+    case = uncertainty.tuning_set(96)[63]
+    assert case.dead_zone_pa > 3100.0   # not bent at rest: learnt in the first step
+    loop = make_controller(params)
+    run = plant_set._staircase_run(params, case, loop, 0.1, plant_set.DWELL_S,
+                                   plant_set.DEFAULT_COMMAND_LATENCY_S)
+    assert run.passed, run
+    assert run.settling_s == plant_set.run_plant(params, case).settling_s
+    assert not plant_set.run_plant(params.replace(model_bank=False), case).passed
+    assert loop.bank_fit.slope == pytest.approx(case.e_factor, rel=0.05)
+    assert loop.bank_fit.dead_zone_pa == pytest.approx(case.dead_zone_pa, abs=300.0)

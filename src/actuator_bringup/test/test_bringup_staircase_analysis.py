@@ -40,11 +40,13 @@ LATENCY_S = 0.009
 ESTIMATE_DELAY_S = 0.005
 
 
-def recorded(scenario, lead_s=1.063, dwell_s=2.0, noise_std_rad=0.0):
+def recorded(scenario, lead_s=4.963, dwell_s=2.0, noise_std_rad=0.0):
     """Write a headless run of the scenario out as a bag would hold it.
 
     Frames at k PERIOD_S - lead_s on the record's time axis (t = 0: the first
-    reference), so their phase is (-lead_s) mod PERIOD_S.
+    reference), so their phase is (-lead_s) mod PERIOD_S. The default lead is the rest
+    the headless twin takes at reference 0 on that phase (the model bank's record starts
+    with it, so the two first steps are the same loop only after the same rest).
     """
     from dataclasses import replace
     scenario = scenario.replace(dwell_s=dwell_s, duration_s=dwell_s * len(scenario.levels))
@@ -94,7 +96,7 @@ def test_loop_timing_of_a_recording():
     timing = sa.loop_timing(signals, PERIOD_S)
     assert timing.latency_source == 'true-angle arrival'
     assert timing.latency_s == pytest.approx(LATENCY_S, abs=1e-9)
-    assert timing.phase_s == pytest.approx((-1.063) % PERIOD_S, abs=1e-6)
+    assert timing.phase_s == pytest.approx((-4.963) % PERIOD_S, abs=1e-6)
     assert timing.noise_std_rad == pytest.approx(0.004, rel=0.15)
     # A few estimates paired with the wrong frame (0.5 rad off) do not move it.
     t_est, y_est = signals.get('actuator/angle')
@@ -161,9 +163,7 @@ def test_the_twin_reproduces_the_recorded_table(name):
         if a.to_rad == a.from_rad:
             assert math.isnan(a.settling_time_s) and math.isnan(b.settling_time_s)
             continue
-        # The same loop on the same camera phase: equal up to the rest the two runs spend at
-        # reference 0 before the first step (1.063 s against the twin's 4.963 s: at this
-        # latency the first step is the same from either).
+        # The same loop on the same camera phase, after the same rest at reference 0.
         assert b.settling_time_s == pytest.approx(a.settling_time_s, abs=0.01)
         assert b.overshoot_fraction == pytest.approx(a.overshoot_fraction, abs=0.005)
         assert b.peak_pressure_pa == pytest.approx(a.peak_pressure_pa, rel=0.01)
@@ -172,7 +172,7 @@ def test_the_twin_reproduces_the_recorded_table(name):
 def test_without_the_phase_the_twin_is_off_by_up_to_a_period():
     """Why the phase matters: the same record, the twin's frames on the step times."""
     from dataclasses import replace
-    signals, params, plan, _res = recorded(load_scenario('staircase'), lead_s=1.03)
+    signals, params, plan, _res = recorded(load_scenario('staircase'), lead_s=4.93)
     schedule = sa.recorded_schedule(signals, plan.schedule)
     steps = sa.run_steps(signals, schedule, plan.reach.top_rad)
     timing = sa.loop_timing(signals, PERIOD_S)

@@ -102,6 +102,12 @@ SPECS = (
     _spec('zero_band_rad', 'operator: at reference 0 the integral runs only while the angle '
           'is above this band (3 sigma of the angle noise), bringing the angle into it',
           'rad', 0.0, 0.5),
+    _spec('model_bank', 'operator: F and M of C from a bank of plant models fitted to the '
+          'loop\'s own record from the first reference step on (instead of the prior F, its '
+          'calibration at rest and the nominal M)'),
+    _spec('model_bank_onset_samples', 'operator: samples after the response\'s onset at which '
+          'the bank\'s fit takes over when the rest at reference 0 did not bend the plant',
+          'samples', 0, 20),
     _spec('linearised_feedforward_time_constant_s', 'linearised_pi: first-order prefilter of '
           'Z(r) in its feed-forward (0 = none)', 's', 0.0, 5.0),
     _spec('design_model', 'operator, linearised_pi: static model whose effective pressure Z the '

@@ -60,13 +60,25 @@ docs/controller.md, section 0.3):
   of 0 (the angle, clipped at 0 in the dead zone, gives a one-sided error
   there, and noise alone would wind the integral down); above the band it
   runs, so the loop brings the angle into the band: to the dead zone's edge
-  for a plant whose dead zone lies below p_dead + F(0).
+  for a plant whose dead zone lies below p_dead + F(0);
+* model bank (model_bank, the default): a bank of Z-domain plant models
+  (model_bank.ModelBank: dead zone x regulator lag x bending x delay, the
+  gain kappa = 1/alpha fitted per model) sees every (command, Z(y)) pair.
+  From the first reference step on (at the step if the rest at reference 0
+  moved the angle by at least model_bank.BENT_AT_REST_PA of Z, else
+  model_bank_onset_samples after the response's onset) and at every sample
+  after, F is the best model's static line s = alpha Z + (dead zone -
+  p_dead) and M the best model's response to F's part of the command (the
+  whole command before the switch), so that the PI acts only on what the
+  model does not explain. The fit's delay is kept within [n - 2, n]
+  periods of the meter's onset n. It replaces the calibration at rest.
 """
 
 import math
 
 import numpy as np
 
+from .model_bank import BENT_AT_REST_PA, SLOPE_BOUNDS, BankModel, ModelBank
 from .operators import Operators
 from .parameters import ControllerParameters, check_reference
 from .tracking import PITracker, require_finite
@@ -114,6 +126,7 @@ class OperatorLoopController:
     MODE = 'operator'
     SCHEDULED = True   # the dead-time meter and gain scheduling (module doc)
     PREFILTER_FIELD = 'feedforward_time_constant_s'
+    BANK = True        # F and M from the model bank (model_bank; module doc)
 
     def __init__(self, params: ControllerParameters = ControllerParameters()):
         if params.mode != self.MODE:
@@ -137,6 +150,9 @@ class OperatorLoopController:
         self._rest_samples = rest
         self._prior = np.array(prior)
         self._gain_bounds = (params.feedforward_gain, params.feedforward_max_gain)
+        # The bank works in the bellows Z, where a plant of the family is linear above its
+        # dead zone; a stand-in design model keeps the calibration at rest.
+        self._bank_on = self.BANK and params.model_bank and self._stand_in is None
         self.reset()
 
     @staticmethod
@@ -196,6 +212,8 @@ class OperatorLoopController:
         self.saturated = False
         self.last_command_pa = 0.0
         self._z_ff = None          # Z(r) through the feed-forward's prefilter [Pa]
+        self._bank_line = None     # (alpha, b [Pa]) of the bank's fit, once it took over
+        self._bank_restart(0.0)
 
     @property
     def period_s(self) -> float:
@@ -211,8 +229,76 @@ class OperatorLoopController:
         if period <= 0.0:
             raise ValueError(f'period_s must be > 0, got {period_s!r} s')
         self.tracker.period_s = period
+        bank = self.bank
+        if bank is not None and abs(period - bank.period_s) > 0.05 * bank.period_s:
+            # The bank's models are discretised for its period: a new record at this one.
+            self._bank_restart(self.last_command_pa)
         low, high = self.valid_period_range_s
         return low <= period <= high
+
+    # --- model bank (module doc) ----------------------------------------------------------
+    def _bank_restart(self, rest_pa: float) -> None:
+        """Start a new bank record at rest under rest_pa [Pa]; F keeps the line it has."""
+        self.bank = ModelBank(self.tracker.period_s, rest_pa) if self._bank_on else None
+        self.bank_fit = None       # the fit in force (model_bank.BankFit)
+        self._bank_model = None    # its model, run on F's part of the command (M)
+        self._bank_history = []
+        self._bank_rest_z = None   # (min, max) Z(y) before the record's first step [Pa]
+        self._bank_since_step = None
+        self._bank_onset_at = None
+        self._bank_armed = False
+
+    def _bank_sample(self, stepped: bool, z_y: float, command: float) -> None:
+        """Add this sample to the bank; from the first step on, refit F and M (module doc)."""
+        bank = self.bank
+        bank.add(command, z_y)
+        if self._bank_model is None:
+            self._bank_history.append(command)
+        else:
+            feedforward = min(max(self.p_dead_pa + self.base_pa(self._z_ff), self.p_min_pa),
+                              self.p_max_pa)
+            self._bank_history.append(feedforward)
+            self._bank_model.run(feedforward)
+        if self._bank_since_step is None:
+            if not stepped:
+                low, high = self._bank_rest_z or (z_y, z_y)
+                self._bank_rest_z = (min(low, z_y), max(high, z_y))
+                return
+            self._bank_since_step = 0
+        self._bank_since_step += 1
+        if self._bank_onset_at is None and self.dead_time_samples is not None:
+            self._bank_onset_at = self._bank_since_step
+        if not self._bank_armed:
+            low, high = self._bank_rest_z or (0.0, 0.0)
+            after = self.params.model_bank_onset_samples
+            self._bank_armed = high - low >= BENT_AT_REST_PA or (
+                self._bank_onset_at is not None
+                and self._bank_since_step - self._bank_onset_at >= after)
+        if self._bank_armed:
+            self._bank_refit()
+
+    def _bank_refit(self) -> None:
+        n = self.dead_time_samples
+        period = self.tracker.period_s
+        fit = self.bank.best(max(n - 2, 0) * period if n is not None else 0.0,
+                             n * period if n is not None else None)
+        if fit is None:
+            return
+        low, high = SLOPE_BOUNDS
+        if self._bank_line is None:
+            # F takes over from the prior: what the integral carried is F's now.
+            self.tracker.reset(0.0)
+        slope = min(max(fit.slope, low), high)
+        self._bank_line = (slope, fit.dead_zone_pa - self.p_dead_pa)
+        if self.bank_fit is None or fit.index != self.bank_fit.index:
+            model = BankModel(self.bank, fit)
+            for command in self._bank_history:
+                model.run(command)
+            self._bank_model = model
+        # M's gain is F's inverse slope, the fit's clipped as F's is: at rest M then expects
+        # Z(r) exactly, so the integral removes every static error of the fit.
+        self._bank_model.kappa = 1.0 / slope
+        self.bank_fit = fit
 
     # --- one sample ----------------------------------------------------------------------
     def command_from_operators(self, angle_rad: float, reference_rad: float, expected_pa: float,
@@ -237,6 +323,7 @@ class OperatorLoopController:
         """
         y = require_finite('angle', angle_rad, 'rad')
         r = check_reference(self.params, reference_rad)
+        stepped = r != 0.0 and r != self._last_reference
         if r != self._last_reference:
             self._rest_count, self._rest_sum = 0, 0.0
             if self._last_reference is not None:
@@ -268,6 +355,8 @@ class OperatorLoopController:
             if r != 0.0 or not self._holds_integral(r):
                 self._watch_rest(r, z_r, e, command)
         self.last_command_pa = command
+        if self.bank is not None:
+            self._bank_sample(stepped, z_y, command)
         return command
 
     # --- dead-time meter and scheduling (module doc) -------------------------------------
@@ -318,7 +407,7 @@ class OperatorLoopController:
     def _watch_rest(self, r: float, z_r: float, e: float, command: float) -> None:
         """Feed-forward calibration: one rest pair per level (module doc)."""
         params = self.params
-        if self._rest_samples <= 0 or r == self._calibrated_reference:
+        if self._rest_samples <= 0 or r == self._calibrated_reference or self.bank is not None:
             return
         if abs(e) > params.rest_band_pa:
             self._rest_count, self._rest_sum = 0, 0.0
@@ -354,6 +443,8 @@ class OperatorLoopController:
         tuning set). Two or more: the least-squares line through them,
         its slope clipped to [g_lo, g_hi].
         """
+        if self._bank_line is not None:
+            return float(self._bank_line[0] * z_r + self._bank_line[1])
         pairs = self.rest_pairs
         if not pairs:
             return float(self._prior[0] * z_r + self._prior[1])
@@ -382,6 +473,8 @@ class OperatorLoopController:
             self._model_pa += alpha * (target - self._model_pa)
         else:
             self._model_pa = target
+        if self._bank_model is not None:
+            return self._bank_model.expected_pa()
         return self._model_pa
 
     def track(self, command_pa: float, angle_rad: float, reference_rad: float) -> None:
@@ -409,6 +502,10 @@ class OperatorLoopController:
         if not (self._last_reference is None and self._holds_integral(r)):
             self.tracker.track(u - self.p_dead_pa - self.base_pa(z_y), 0.0)
         self.last_command_pa = u
+        if self._bank_on:
+            # The plant has held u (the node starts from a command known to be applied):
+            # a new record at rest there; F keeps the line of an earlier fit.
+            self._bank_restart(u)
 
     def _holds_integral(self, reference_rad: float) -> bool:
         """Tell whether the integral may hold at this reference (0, hold_integral_at_zero).
@@ -430,6 +527,7 @@ class LinearisedPI(OperatorLoopController):
     """
 
     MODE = 'linearised_pi'
+    BANK = False
 
     @staticmethod
     def _design(params):

@@ -101,7 +101,8 @@ _NUMBERS = ('K', 'k_ratio', 'kp', 'ki', 'pi_kp', 'pi_ki', 'sample_period_s', 'p_
             'reference_model_time_constant_s', 'linearised_kp', 'linearised_ki',
             'linearised_feedforward_gain', 'dead_time_exponent', 'dead_time_kp_exponent',
             'reference_model_delay_offset_samples', 'onset_threshold_rad', 'onset_fraction',
-            'loop_gain_exponent', 'linearised_feedforward_time_constant_s', 'zero_band_rad')
+            'loop_gain_exponent', 'linearised_feedforward_time_constant_s', 'zero_band_rad',
+            'model_bank_onset_samples')
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,12 @@ class ControllerParameters:
         (default 0.015 rad: 3 sigma of the declared angle noise).
     linearised_feedforward_time_constant_s [s]: the linearised-PI baseline's
         own prefilter of Z(r) (the value it was tuned with).
+    model_bank, model_bank_onset_samples: the operator loop's F and M from a
+        bank of Z-domain plant models fitted to the loop's own record
+        (operator_controller.model_bank; docs/controller.md section 0.9): from
+        the first reference step on, once the rest at reference 0 bent the
+        plant or model_bank_onset_samples after the response's onset; the
+        calibration at rest (rest_samples) is then not used.
     actuator: the NOMINAL model (its dead_zone_pa is compensated); default
         Table 1 with the nominal 2 kPa dead zone (NOMINAL_ACTUATOR).
     design_model: static model whose Z the operator loop works in: 'bellows'
@@ -196,6 +203,8 @@ class ControllerParameters:
     hold_integral_at_zero: bool = True
     zero_band_rad: float = 0.015
     linearised_feedforward_time_constant_s: float = 0.1
+    model_bank: bool = True
+    model_bank_onset_samples: int = 3
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -229,7 +238,7 @@ class ControllerParameters:
         for name in ('feedforward_time_constant_s', 'linearised_feedforward_time_constant_s'):
             if not 0.0 <= getattr(self, name) <= 5.0:
                 raise ValueError(f'{name} must be in [0, 5] s, got {getattr(self, name)!r}')
-        for name in ('dead_time_scheduling', 'hold_integral_at_zero'):
+        for name in ('dead_time_scheduling', 'hold_integral_at_zero', 'model_bank'):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f'{name} must be a bool, got {getattr(self, name)!r}')
         for name in ('dead_time_exponent', 'dead_time_kp_exponent', 'loop_gain_exponent'):
@@ -245,6 +254,10 @@ class ControllerParameters:
         if not 0.0 <= self.zero_band_rad <= 0.5:
             raise ValueError(f'zero_band_rad must be in [0, 0.5] rad, got '
                              f'{self.zero_band_rad!r}')
+        onset = self.model_bank_onset_samples
+        if int(onset) != onset or not 0 <= onset <= 20:
+            raise ValueError(f'model_bank_onset_samples must be an integer in [0, 20], got '
+                             f'{onset!r}')
         if int(self.rest_samples) != self.rest_samples or self.rest_samples < 0:
             raise ValueError(f'rest_samples must be an integer >= 0 (0: no feed-forward '
                              f'calibration), got {self.rest_samples!r}')

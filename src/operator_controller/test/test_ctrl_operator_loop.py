@@ -25,6 +25,7 @@ import pytest
 from actuator_model import TABLE1, pressure_from_angle
 from operator_controller import (ControllerParameters, LinearisedPI, OperatorLoopController,
                                  make_controller)
+from operator_controller.model_bank import BENT_AT_REST_PA, SLOPE_BOUNDS, BankModel, ModelBank
 from operator_controller.operator_loop import scheduled_design
 
 DEAD = TABLE1.replace(dead_zone_pa=2000.0)
@@ -101,8 +102,18 @@ def _check_composition(params, inputs):
     e~ = M(Z(r)) - Z(y), M = a delay of samples then the first-order lag, F of the
     prefiltered Z(r), kp, ki, M's delay scheduled on the earliest measured onset
     (scheduled_design), the integral held at reference 0 inside the zero band.
+    With the model bank (params.model_bank): a ModelBank of the test's own fed with
+    every (command, Z(y)); from the first step on, once the rest before it moved Z(y) by
+    BENT_AT_REST_PA or model_bank_onset_samples after the first onset, F = the best
+    fit's line (slope within SLOPE_BOUNDS), M = the fit's model run on the commands (F's
+    part of them after the switch) with the gain 1 / F's slope, the integral 0 at the
+    switch; refitted every sample, the fit's delay within [n - 2, n] periods of the
+    earliest onset n.
     """
     ctrl = OperatorLoopController(params)
+    bank = ModelBank(params.sample_period_s) if params.model_bank else None
+    line = fit = bank_model = rest_z = since = onset_at = None
+    history, armed = [], False
     ops, period = ctrl.operators, params.sample_period_s
 
     def z(y):
@@ -118,6 +129,7 @@ def _check_composition(params, inputs):
     queue, model, integral, zf = None, None, 0.0, None
     last_r, onset, best, onsets, saturated = None, None, None, [], 0
     for y, r in inputs:
+        step = r != 0.0 and r != last_r
         if last_r is not None and r != last_r:   # a step: time its response
             onset = [0, y, max(params.onset_threshold_rad,
                                params.onset_fraction * abs(r - last_r)), np.sign(r - last_r)]
@@ -140,8 +152,9 @@ def _check_composition(params, inputs):
         queue.append(zr)
         model += alpha * (queue.pop(0) - model)
         zf += beta * (zr - zf)
-        e = model - z(y)
-        ff = params.feedforward_gain * zf + params.feedforward_offset_pa
+        e = (model if bank_model is None else bank_model.expected_pa()) - z(y)
+        ff = (params.feedforward_gain * zf + params.feedforward_offset_pa if line is None
+              else line[0] * zf + line[1])
         held = r == 0.0 and y <= params.zero_band_rad     # held at 0 inside the zero band
         stepped = integral + (0.0 if held else ki * period * e)
         raw = 2000.0 + ff + kp * e + stepped
@@ -157,32 +170,72 @@ def _check_composition(params, inputs):
             expected = ctrl.b_inv(w - ctrl.a_op(y))                     # u = B^-1(C - A(y))
         assert ctrl.saturated == (raw > high or raw < low)
         assert got == pytest.approx(expected, rel=1e-9, abs=1e-6)
+        expected_z = model if bank_model is None else bank_model.expected_pa()
+        if bank is None or ctrl.bank_fit is None:
+            assert ctrl.tracker.integral == pytest.approx(integral, rel=1e-9, abs=1e-6)
+            assert got == pytest.approx(ctrl.command_from_operators(
+                y, r, expected_z, ctrl.tracker.integral), rel=1e-9, abs=1e-6)
+        if bank is None:
+            continue
+        bank.add(got, z(y))
+        if bank_model is None:
+            history.append(got)
+        else:
+            history.append(min(max(2000.0 + ff, low), high))
+            bank_model.run(history[-1])
+        if since is None and not step:
+            rest_z = (min(rest_z[0], z(y)), max(rest_z[1], z(y))) if rest_z else (z(y), z(y))
+            continue
+        since = 0 if since is None else since
+        since += 1
+        onset_at = since if onset_at is None and best is not None else onset_at
+        spread = rest_z[1] - rest_z[0] if rest_z else 0.0
+        armed = armed or spread >= BENT_AT_REST_PA or (
+            onset_at is not None and since - onset_at >= params.model_bank_onset_samples)
+        if not armed:
+            continue
+        new_fit = bank.best(max(best - 2, 0) * period if best else 0.0,
+                            best * period if best else None)
+        if line is None:
+            integral = 0.0
+        line = (min(max(new_fit.slope, SLOPE_BOUNDS[0]), SLOPE_BOUNDS[1]),
+                new_fit.dead_zone_pa - 2000.0)
+        if fit is None or new_fit.index != fit.index:
+            bank_model = BankModel(bank, new_fit)
+            for command in history:
+                bank_model.run(command)
+        bank_model.kappa = 1.0 / line[0]   # M at rest expects Z(r): F's inverse slope
+        fit = new_fit
+        assert ctrl.bank_fit == fit
         assert ctrl.tracker.integral == pytest.approx(integral, rel=1e-9, abs=1e-6)
-        assert got == pytest.approx(ctrl.command_from_operators(y, r, model,
-                                                                ctrl.tracker.integral),
-                                    rel=1e-9, abs=1e-6)
     assert ctrl.dead_time_samples == best == min(onsets)
     assert (ctrl.tracker.kp, ctrl.tracker.ki_per_s) == (kp, ki) != scheduled_design(params)[:2]
+    assert (fit is not None) == params.model_bank   # with the bank, its fit took over
     return onsets, saturated
 
 
-def test_the_command_is_the_composition_of_the_operators_on_synthetic_inputs():
+@pytest.mark.parametrize('bank', [True, False])
+def test_the_command_is_the_composition_of_the_operators_on_synthetic_inputs(bank):
     """The composition on a noisy first-order approach to a staircase, three onsets."""
-    onsets, saturated = _check_composition(PARAMS.replace(rest_samples=0), _recorded_inputs())
+    onsets, saturated = _check_composition(PARAMS.replace(rest_samples=0, model_bank=bank),
+                                           _recorded_inputs())
     assert len(onsets) == 3 and saturated == 0
 
 
-def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs():
+@pytest.mark.parametrize('bank', [True, False])
+def test_the_command_is_the_composition_of_the_operators_on_recorded_inputs(bank):
     """The composition on the angles and the reference of the committed recorded run.
 
-    rest_samples=0: F keeps its prior (the calibration at rest levels is tested below).
+    The default (the model bank) and without it; rest_samples=0: without the bank F
+    keeps its prior (the calibration at rest levels is tested below).
     """
     inputs = _recorded_run()
     assert len(inputs) >= 50 and {r for _, r in inputs} == {0.0, 3.0}
-    onsets, saturated = _check_composition(PARAMS.replace(rest_samples=0), inputs)
-    # Replayed open loop (F at its prior, the angles those of the run's own commands), the
-    # loop sits at the clamp on about half the samples (the anti-windup is composed too);
-    # the others go through the whole composition.
+    onsets, saturated = _check_composition(PARAMS.replace(rest_samples=0, model_bank=bank),
+                                           inputs)
+    # Replayed open loop (the angles those of the run's own commands), the loop sits at
+    # the clamp on part of the samples (the anti-windup is composed too); the others go
+    # through the whole composition.
     assert len(onsets) == 1 and len(inputs) - saturated >= 20
     print(f'recorded run: {len(inputs)} angles, onset {onsets[0]} samples, {saturated} at '
           'the clamp')
@@ -222,8 +275,11 @@ def test_anti_windup_puts_the_command_on_the_limit_and_recovers_at_once():
 
 
 def test_feed_forward_calibration_learns_the_true_line_without_a_jump():
-    """A plant with E x1.25 (s = 1.25 Z) and 1 kPa more dead zone (b = 1000 Pa) at rest."""
-    ctrl = OperatorLoopController(PARAMS.replace(rest_samples=3))
+    """A plant with E x1.25 (s = 1.25 Z) and 1 kPa more dead zone (b = 1000 Pa) at rest.
+
+    The calibration of the loop without its model bank (the bank replaces it).
+    """
+    ctrl = OperatorLoopController(PARAMS.replace(rest_samples=3, model_bank=False))
 
     def truth(zr):
         return 1.25 * zr + 1000.0
@@ -422,3 +478,45 @@ def test_a_start_far_below_the_reference_approaches_it_through_m():
         assert ctrl.tracker.integral == pytest.approx(held, abs=1e-9)
     ctrl.update(0.3, 3.0)
     assert ctrl.tracker.integral > held   # then M moves and the error begins
+
+
+def _z_plant_step(ctrl, state, command_pa, e_factor, dead_zone_pa, lag=0.6):
+    """One 10 Hz sample of a plant of the family: pressure lag, dead zone, static bend."""
+    state['p'] += lag * (command_pa - state['p'])
+    z_target = max(state['p'] - dead_zone_pa, 0.0) / e_factor
+    lo, hi = 0.0, ctrl.operators.theta_crit_rad
+    for _ in range(60):   # y with Z(y) = z_target (Z is increasing)
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ctrl.z_pa(mid) < z_target else (lo, mid)
+    state['y'] = 0.5 * (lo + hi)
+    return state['y']
+
+
+def test_a_wrong_fit_costs_no_steady_state_error():
+    """docs/controller.md section 0.9: at rest M expects Z(r), whatever the fit says.
+
+    The bank's fit is replaced by a wrong one (slope 2.0, clipped to 1.5, dead zone
+    3 kPa) on a plant with E x1.2 and a 2.5 kPa dead zone: F is off by tens of percent,
+    and the integral still brings the angle to the reference. With M's gain the fit's
+    own kappa (0.5) instead of F's inverse slope, M would expect 0.75 Z(r) at rest.
+    """
+    params = ControllerParameters()
+    ctrl = OperatorLoopController(params)
+    state = {'p': 0.0, 'y': 0.0}
+    y = 0.0
+    for _ in range(30):    # rest at reference 0
+        y = _z_plant_step(ctrl, state, ctrl.update(y, 0.0), 1.2, 2500.0)
+    real = None
+    for k in range(80):
+        y = _z_plant_step(ctrl, state, ctrl.update(y, 1.0), 1.2, 2500.0)
+        if ctrl.bank_fit is not None and real is None:
+            real = ctrl.bank_fit
+            index = (30,) + real.index[1:]    # the dead zone 3000 Pa of the grid
+            wrong = real.__class__(index, 0.5, 3000.0, real.lag_s, real.bending,
+                                   real.delay_s, real.residual_pa2)
+            ctrl.bank.best = lambda *args, **kwargs: wrong
+    assert real is not None and ctrl.bank_fit.kappa == 0.5
+    assert ctrl.bank.dead_zones_pa[30] == 3000.0
+    assert ctrl.base_pa(ctrl.z_pa(1.0)) == pytest.approx(1.5 * ctrl.z_pa(1.0) + 1000.0)
+    assert y == pytest.approx(1.0, abs=0.005)
+    assert ctrl._bank_model.kappa == pytest.approx(1.0 / 1.5)
