@@ -88,6 +88,8 @@ from .tracking import PITracker, require_finite
 MAX_ONSET_SAMPLES = 20
 #: The camera period the defaults were tuned at [s]: the schedule's unit of dead time.
 DESIGN_PERIOD_S = 0.1
+#: The model bank starts a new record after this many periods measured > 5 % off its own.
+BANK_PERIOD_PERSIST = 16
 
 
 def scheduled_design(params: ControllerParameters, onset_samples=None, slope=None,
@@ -230,9 +232,14 @@ class OperatorLoopController:
             raise ValueError(f'period_s must be > 0, got {period_s!r} s')
         self.tracker.period_s = period
         bank = self.bank
-        if bank is not None and abs(period - bank.period_s) > 0.05 * bank.period_s:
-            # The bank's models are discretised for its period: a new record at this one.
-            self._bank_restart(self.last_command_pa)
+        if bank is not None:
+            # The bank's models are discretised for its period: a new record at a period
+            # measured off by more than 5 % for BANK_PERIOD_PERSIST samples (a burst of
+            # queued angles on a busy machine is not a new camera rate).
+            off = abs(period - bank.period_s) > 0.05 * bank.period_s
+            self._bank_period_off = self._bank_period_off + 1 if off else 0
+            if self._bank_period_off >= BANK_PERIOD_PERSIST:
+                self._bank_restart(self.last_command_pa)
         low, high = self.valid_period_range_s
         return low <= period <= high
 
@@ -247,6 +254,7 @@ class OperatorLoopController:
         self._bank_since_step = None
         self._bank_onset_at = None
         self._bank_armed = False
+        self._bank_period_off = 0   # consecutive periods measured off the bank's
 
     def _bank_sample(self, stepped: bool, z_y: float, command: float) -> None:
         """Add this sample to the bank; from the first step on, refit F and M (module doc)."""

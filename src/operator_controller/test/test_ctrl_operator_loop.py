@@ -520,3 +520,22 @@ def test_a_wrong_fit_costs_no_steady_state_error():
     assert ctrl.base_pa(ctrl.z_pa(1.0)) == pytest.approx(1.5 * ctrl.z_pa(1.0) + 1000.0)
     assert y == pytest.approx(1.0, abs=0.005)
     assert ctrl._bank_model.kappa == pytest.approx(1.0 / 1.5)
+
+
+def test_the_bank_follows_a_new_camera_rate_but_not_a_burst():
+    """A period measured off by > 5 % for 16 samples starts a bank at it; fewer do not."""
+    ctrl = OperatorLoopController(ControllerParameters())
+    bank = ctrl.bank
+    for _ in range(15):          # a burst of queued angles: short periods for a while
+        ctrl.set_sample_period(0.01)
+        ctrl.update(0.0, 0.0)
+    ctrl.set_sample_period(0.1)
+    assert ctrl.bank is bank and bank.period_s == 0.1
+    for k in range(16):          # a 30 Hz camera
+        last = ctrl.last_command_pa
+        ctrl.set_sample_period(1.0 / 30.0)
+        assert (ctrl.bank is bank) == (k < 15)
+        ctrl.update(0.0, 0.0)
+    # The new record starts at rest under the command the plant was holding.
+    assert ctrl.bank.period_s == pytest.approx(1.0 / 30.0) and ctrl.bank.rest_pa == last > 0.0
+    assert ctrl.bank.samples == 1
