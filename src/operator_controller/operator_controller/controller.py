@@ -25,6 +25,8 @@ the paper's loop of Figs. 6-7 with A = 0, B = D^-1 and a 2-DOF C),
 sampled literally) and 'pi' (BaselinePI).
 """
 
+import math
+
 from .operator_loop import LinearisedPI, OperatorLoopController
 from .parameters import (MODES, SAFETY_CAP_PA, VALID_PERIOD_RANGE_S, ControllerParameters,
                          check_reference)
@@ -40,7 +42,9 @@ def state_values(controller) -> dict:
 
     Every mode: mode, saturated. The operator loop adds its integral
     (integral_pa) and the rest pairs its feed-forward was calibrated on
-    (rest_pairs); the paper loop the K in force (k_m2_per_pa, scheduled on
+    (rest_pairs), and with its model bank the fit in force (model_bank_slope alpha,
+    model_bank_dead_zone_pa, model_bank_lag_s, model_bank_delay_s; nan until it takes
+    over) and the samples of its record; the paper loop the K in force (k_m2_per_pa, scheduled on
     the reference unless fixed).
     """
     values = {'mode': controller.params.mode, 'saturated': bool(controller.saturated)}
@@ -49,6 +53,14 @@ def state_values(controller) -> dict:
     elif isinstance(controller, OperatorLoopController):
         values.update(integral_pa=controller.tracker.integral,
                       rest_pairs=len(controller.rest_pairs))
+        if controller.bank is not None:
+            # The model bank's fit in force (F's line and M's model), nan before it took over.
+            fit = controller.bank_fit
+            values.update(model_bank_samples=controller.bank.samples,
+                          model_bank_slope=math.nan if fit is None else fit.slope,
+                          model_bank_dead_zone_pa=math.nan if fit is None else fit.dead_zone_pa,
+                          model_bank_lag_s=math.nan if fit is None else fit.lag_s,
+                          model_bank_delay_s=math.nan if fit is None else fit.delay_s)
     return values
 
 

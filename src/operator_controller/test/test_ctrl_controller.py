@@ -14,6 +14,8 @@
 
 """The factory of the modes, what each says about itself, and the reference check."""
 
+import math
+
 import pytest
 
 from actuator_model import TABLE1, angle_from_pressure
@@ -54,11 +56,33 @@ def test_reference_refusal_gives_the_reachable_maximum():
         check_reference(OP, -0.1)
 
 
+BANK_KEYS = {'model_bank_samples', 'model_bank_slope', 'model_bank_dead_zone_pa',
+             'model_bank_lag_s', 'model_bank_delay_s'}
+
+
 @pytest.mark.parametrize('mode, extra', [
-    ('operator', {'integral_pa', 'rest_pairs'}),
+    ('operator', {'integral_pa', 'rest_pairs'} | BANK_KEYS),
     ('paper_loop', {'k_m2_per_pa'}), ('pi', set())])
 def test_state_values_say_what_each_law_knows(mode, extra):
     ctrl = make_controller(ControllerParameters(mode=mode, actuator=DEAD))
     ctrl.update(0.0, 3.0)
     values = state_values(ctrl)
     assert set(values) == {'mode', 'saturated'} | extra and values['mode'] == mode
+
+
+def test_state_values_show_the_bank_fit_once_it_took_over():
+    ctrl = make_controller(ControllerParameters(actuator=DEAD))
+    values = state_values(ctrl)
+    assert values['model_bank_samples'] == 0 and math.isnan(values['model_bank_slope'])
+    for _ in range(5):
+        ctrl.update(0.0, 0.0)
+    y = 0.0
+    for k in range(40):   # a plant that follows the reference 2 samples late
+        ctrl.update(y, 1.0)
+        y = 1.0 if k >= 2 else 0.0
+    values = state_values(ctrl)
+    assert values['model_bank_samples'] == 45
+    assert values['model_bank_slope'] == ctrl.bank_fit.slope > 0.0
+    assert values['model_bank_dead_zone_pa'] == ctrl.bank_fit.dead_zone_pa
+    off = make_controller(ControllerParameters(actuator=DEAD, model_bank=False))
+    assert not BANK_KEYS & set(state_values(off))
