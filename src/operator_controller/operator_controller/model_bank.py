@@ -29,8 +29,9 @@ received Z(y); the model with the smallest residual is the fit. The grid
 covers the declared uncertainty set with margin; it is a model class, not the
 simulator's constants (none of which it reads).
 
-Semantics of `add(command_pa, z_pa)`: z_pa is Z of the angle received at this
-sample, command_pa the command sent at it (held for one period). The fit uses
+Semantics of `add(command_pa, z_pa, elapsed_s)`: the command of the previous
+sample was held for elapsed_s (one period when None), z_pa is Z of the angle
+received at this sample, command_pa the command sent at it. The fit uses
 every sample since the bank was made. A bank starts with every model at rest
 under `rest_pa` (0 Pa for a loop from its reset; the applied pressure for a loop
 that starts from a held command, OperatorLoopController.track).
@@ -62,6 +63,10 @@ SLOPE_BOUNDS = (0.55, 1.5)
 #: A rest at reference 0 that bent the plant to at least this Z(y) [Pa] (about 0.16 rad
 #: nominal) identifies it before the first step: the fit takes over at that step.
 BENT_AT_REST_PA = 800.0
+#: A model of the grid forgets its input within this time [s] (lag <= 0.15 s, bending
+#: >= 15 rad/s with damping >= 0.4: e^-6t; delay <= 0.45 s), so a BankModel made from the
+#: last MEMORY_S of commands, at rest under the first of them, is the one run from the start.
+MEMORY_S = 3.0
 
 
 @dataclass(frozen=True)
@@ -131,6 +136,8 @@ class ModelBank:
         self._shh = np.zeros(shape + (self.delays,))
         self._shz = np.zeros_like(self._shh)
         self._szz = 0.0
+        self._pending_pa = self.rest_pa
+        self._max_steps = int(math.ceil(MEMORY_S / self.dt_s))
         self.samples = 0
 
     def responses(self) -> np.ndarray:
@@ -139,18 +146,45 @@ class ModelBank:
         span = (self.delays - 1) * self.stride + 1
         return self._ring[..., end - span:end][..., ::-1][..., ::self.stride]
 
-    def add(self, command_pa: float, z_pa: float) -> None:
-        """Fit this sample's received Z(y), then simulate the command sent at it (module doc)."""
+    def steps(self, elapsed_s: float = None) -> int:
+        """Return the internal steps in elapsed_s [s] (None: one period), MEMORY_S at most."""
+        if elapsed_s is None:
+            return self.fine
+        elapsed = float(elapsed_s)
+        if not math.isfinite(elapsed) or elapsed <= 0.0:
+            return 0
+        return min(int(round(elapsed / self.dt_s)), self._max_steps)
+
+    def regular(self, elapsed_s: float = None) -> bool:
+        """Tell whether a sample came one period (within half of one) after the previous."""
+        return elapsed_s is None or (
+            math.isfinite(elapsed_s) and abs(elapsed_s - self.period_s) <= 0.5 * self.period_s)
+
+    def add(self, command_pa: float, z_pa: float, elapsed_s: float = None) -> None:
+        """Add one sample: the previous command held for elapsed_s, this Z(y), command_pa.
+
+        elapsed_s [s] (None: one period); this sample's received Z(y) is fitted, then
+        command_pa is sent (module doc).
+
+        A sample that came irregularly (a stall, or a burst of queued angles handled back
+        to back: elapsed_s off the period by more than half of it) advances the models by
+        the time that passed and is not fitted: the age of its angle is not known.
+        """
         z = float(z_pa)
         if self.samples > 0:
-            h = self.responses()
-            self._shh += h * h
-            self._shz += h * z
-            self._szz += z * z
-        u = float(command_pa)
+            self._simulate(self._pending_pa, self.steps(elapsed_s))
+            if self.regular(elapsed_s):
+                h = self.responses()
+                self._shh += h * h
+                self._shz += h * z
+                self._szz += z * z
+        self._pending_pa = float(command_pa)
+        self.samples += 1
+
+    def _simulate(self, u: float, steps: int) -> None:
         m00, m01, m10, m11 = self._m
         n0, n1 = self._n
-        for _ in range(self.fine):
+        for _ in range(steps):
             self._pressure = self._a_lag * self._pressure + (1.0 - self._a_lag) * u
             effective = np.maximum(self._pressure[None, :] - self.dead_zones_pa[:, None],
                                    0.0)[:, :, None]
@@ -160,7 +194,6 @@ class ModelBank:
             self._ring[..., self._pos] = self._x0
             self._ring[..., self._pos + self._size] = self._x0
             self._pos = (self._pos + 1) % self._size
-        self.samples += 1
 
     def best(self, min_delay_s: float = 0.0, max_delay_s: float = None) -> BankFit:
         """Return the model of smallest residual, delay in [min, max] [s] (None: no fit)."""
@@ -184,28 +217,38 @@ class ModelBank:
 
 
 class BankModel:
-    """One model of a bank, simulated on its own command history (the expected Z(y))."""
+    """One model of a bank, simulated on its own command history (the expected Z(y)).
 
-    def __init__(self, bank: ModelBank, fit: BankFit):
+    It starts at rest under rest_pa (the bank's own rest when None).
+    """
+
+    def __init__(self, bank: ModelBank, fit: BankFit, rest_pa: float = None):
         k, lag, bend, delay = fit.index
         self.kappa = fit.kappa
         self._dead_zone = bank.dead_zones_pa[k]
         self._a = bank._a_lag[lag]
         self._ab = bank._ab[bend]
         self._bb = bank._bb[bend]
-        self._fine = bank.fine
-        self._pressure = bank.rest_pa
-        rest = max(bank.rest_pa - self._dead_zone, 0.0)
+        self._steps = bank.steps
+        rest_pa = bank.rest_pa if rest_pa is None else float(rest_pa)
+        self._pending_pa = rest_pa
+        self._pressure = rest_pa
+        rest = max(rest_pa - self._dead_zone, 0.0)
         self._x = np.array([rest, 0.0])
         self._hist = [rest] * (delay * bank.stride + 1)
 
-    def run(self, command_pa: float) -> None:
-        """Simulate one period of command_pa [Pa]."""
-        for _ in range(self._fine):
-            self._pressure = self._a * self._pressure + (1.0 - self._a) * float(command_pa)
+    def advance(self, elapsed_s: float = None) -> None:
+        """Hold the command sent last for elapsed_s [s] (None: one period)."""
+        u = self._pending_pa
+        for _ in range(self._steps(elapsed_s)):
+            self._pressure = self._a * self._pressure + (1.0 - self._a) * u
             self._x = self._ab @ self._x + self._bb * max(self._pressure - self._dead_zone, 0.0)
             self._hist.append(float(self._x[0]))
             self._hist.pop(0)
+
+    def send(self, command_pa: float) -> None:
+        """Send the command of this sample, held from now on [Pa]."""
+        self._pending_pa = float(command_pa)
 
     def expected_pa(self) -> float:
         """Return kappa h at this sample [Pa]: the Z(y) the model expects now."""

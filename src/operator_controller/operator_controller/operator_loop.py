@@ -75,10 +75,12 @@ docs/controller.md, section 0.3):
 """
 
 import math
+from collections import deque
 
 import numpy as np
 
-from .model_bank import BENT_AT_REST_PA, SLOPE_BOUNDS, BankModel, ModelBank
+from .model_bank import (BENT_AT_REST_PA, MEMORY_S, SLOPE_BOUNDS, BankModel,
+                         ModelBank)
 from .operators import Operators
 from .parameters import ControllerParameters, check_reference
 from .tracking import PITracker, require_finite
@@ -249,24 +251,34 @@ class OperatorLoopController:
         self.bank = ModelBank(self.tracker.period_s, rest_pa) if self._bank_on else None
         self.bank_fit = None       # the fit in force (model_bank.BankFit)
         self._bank_model = None    # its model, run on F's part of the command (M)
-        self._bank_history = []
+        # M's input over the models' memory: a new model replays it from rest under its
+        # first entry (model_bank.MEMORY_S), not the whole record.
+        self._bank_history = deque(maxlen=max(2, math.ceil(MEMORY_S / self.tracker.period_s)))
+        self._bank_history_rest = rest_pa
         self._bank_rest_z = None   # (min, max) Z(y) before the record's first step [Pa]
         self._bank_since_step = None
         self._bank_onset_at = None
         self._bank_armed = False
         self._bank_period_off = 0   # consecutive periods measured off the bank's
 
-    def _bank_sample(self, stepped: bool, z_y: float, command: float) -> None:
-        """Add this sample to the bank; from the first step on, refit F and M (module doc)."""
+    def _bank_sample(self, stepped: bool, z_y: float, command: float, dt_s) -> None:
+        """Add this sample to the bank; from the first step on, refit F and M (module doc).
+
+        dt_s: the time since the previous sample [s] (None: one period); a sample off the
+        period by more than half of it advances the models by it and is not fitted.
+        """
         bank = self.bank
-        bank.add(command, z_y)
+        bank.add(command, z_y, dt_s)
+        history = self._bank_history
+        if len(history) == history.maxlen:
+            self._bank_history_rest = history[0][1]   # the command that leaves
         if self._bank_model is None:
-            self._bank_history.append(command)
+            history.append((dt_s, command))
         else:
             feedforward = min(max(self.p_dead_pa + self.base_pa(self._z_ff), self.p_min_pa),
                               self.p_max_pa)
-            self._bank_history.append(feedforward)
-            self._bank_model.run(feedforward)
+            history.append((dt_s, feedforward))
+            self._bank_model.send(feedforward)
         if self._bank_since_step is None:
             if not stepped:
                 low, high = self._bank_rest_z or (z_y, z_y)
@@ -299,9 +311,10 @@ class OperatorLoopController:
         slope = min(max(fit.slope, low), high)
         self._bank_line = (slope, fit.dead_zone_pa - self.p_dead_pa)
         if self.bank_fit is None or fit.index != self.bank_fit.index:
-            model = BankModel(self.bank, fit)
-            for command in self._bank_history:
-                model.run(command)
+            model = BankModel(self.bank, fit, self._bank_history_rest)
+            for elapsed_s, command in self._bank_history:
+                model.advance(elapsed_s)
+                model.send(command)
             self._bank_model = model
         # M's gain is F's inverse slope, the fit's clipped as F's is: at rest M then expects
         # Z(r) exactly, so the integral removes every static error of the fit.
@@ -326,12 +339,16 @@ class OperatorLoopController:
     def update(self, angle_rad: float, reference_rad: float, dt_s: float = None) -> float:
         """One sample: measured angle [rad], reference [rad] -> clamped pressure command [Pa].
 
-        dt_s is accepted for the common protocol and ignored (the integral
-        uses the scheduled period, set_sample_period).
+        dt_s, the time since the previous sample [s] (None: one period), is used by
+        the model bank only (the integral uses the scheduled period,
+        set_sample_period): the models advance by it, and a sample off the period by
+        more than half of it is not fitted (a stall or a burst of queued angles).
         """
         y = require_finite('angle', angle_rad, 'rad')
         r = check_reference(self.params, reference_rad)
         stepped = r != 0.0 and r != self._last_reference
+        if self._bank_model is not None:
+            self._bank_model.advance(dt_s)   # M at this sample's time
         if r != self._last_reference:
             self._rest_count, self._rest_sum = 0, 0.0
             if self._last_reference is not None:
@@ -364,7 +381,7 @@ class OperatorLoopController:
                 self._watch_rest(r, z_r, e, command)
         self.last_command_pa = command
         if self.bank is not None:
-            self._bank_sample(stepped, z_y, command)
+            self._bank_sample(stepped, z_y, command, dt_s)
         return command
 
     # --- dead-time meter and scheduling (module doc) -------------------------------------

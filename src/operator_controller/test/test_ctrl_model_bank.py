@@ -70,8 +70,9 @@ def test_the_bank_finds_a_plant_of_its_class(period_s):
     worst = 0.0
     for k, u in enumerate(commands):
         if k > 0:
+            model.advance()
             worst = max(worst, abs(model.expected_pa() - z[k]))
-        model.run(u)
+        model.send(u)
     assert worst < 0.03 * max(z)
 
 
@@ -97,3 +98,41 @@ def test_no_fit_before_two_samples_and_bad_period():
         ModelBank(0.0)
     with pytest.raises(ValueError):
         ModelBank(math.nan)
+
+
+def _irregular_record(times_s, commands, kappa, dead_zone_pa, lag_s, delay_s, step_s=1e-4):
+    """Z(y) at each arrival time for commands applied at those times (no bending)."""
+    p = 0.0
+    trace = [(0.0, 0.0)]
+    t = 0.0
+    for k, u in enumerate(commands):
+        end = times_s[k + 1] if k + 1 < len(times_s) else times_s[k] + 0.1
+        while t < end:
+            p += step_s * (u - p) / lag_s
+            t += step_s
+            trace.append((t, kappa * max(p - dead_zone_pa, 0.0)))
+    ts = np.array([a for a, _ in trace])
+    zs = np.array([b for _, b in trace])
+    return [float(np.interp(tk - delay_s, ts, zs, left=0.0)) for tk in times_s]
+
+
+def test_a_stall_and_a_burst_advance_the_models_and_are_not_fitted():
+    """Samples off the period (0.6 s stalls at the steps, 4 queued angles at once) keep the fit."""
+    period_s = 0.1
+    times, t = [], 0.0
+    for k in range(80):
+        times.append(t)
+        t += 0.6 if k in (10, 50) else (0.001 if 11 <= k < 15 else period_s)
+    commands = [1000.0] * 10 + [6000.0] * 40 + [9000.0] * 30
+    truth = dict(kappa=0.9, dead_zone_pa=2000.0, lag_s=0.06, delay_s=0.2)
+    z = _irregular_record(times, commands, **truth)
+    timed, untimed = ModelBank(period_s), ModelBank(period_s)
+    for k, (u, zk) in enumerate(zip(commands, z)):
+        timed.add(u, zk, None if k == 0 else times[k] - times[k - 1])
+        untimed.add(u, zk)
+    assert not timed.regular(0.6) and not timed.regular(0.001) and timed.regular(0.12)
+    fit, bad = timed.best(), untimed.best()
+    assert fit.kappa == pytest.approx(0.9, rel=0.01)
+    assert fit.dead_zone_pa == pytest.approx(2000.0, abs=100.0)
+    # The same record taken as regular misfits.
+    assert fit.residual_pa2 < 0.1 * bad.residual_pa2

@@ -17,6 +17,7 @@
 Operators, composition, anti-windup, feed-forward calibration, scheduling.
 """
 
+import collections
 import math
 
 import numpy as np
@@ -25,7 +26,8 @@ import pytest
 from actuator_model import TABLE1, pressure_from_angle
 from operator_controller import (ControllerParameters, LinearisedPI, OperatorLoopController,
                                  make_controller)
-from operator_controller.model_bank import BENT_AT_REST_PA, SLOPE_BOUNDS, BankModel, ModelBank
+from operator_controller.model_bank import (BENT_AT_REST_PA, MEMORY_S, SLOPE_BOUNDS, BankModel,
+                                           ModelBank)
 from operator_controller.operator_loop import scheduled_design
 
 DEAD = TABLE1.replace(dead_zone_pa=2000.0)
@@ -106,14 +108,16 @@ def _check_composition(params, inputs):
     every (command, Z(y)); from the first step on, once the rest before it moved Z(y) by
     BENT_AT_REST_PA or model_bank_onset_samples after the first onset, F = the best
     fit's line (slope within SLOPE_BOUNDS), M = the fit's model run on the commands (F's
-    part of them after the switch) with the gain 1 / F's slope, the integral 0 at the
+    part of them after the switch; a new model replays the last MEMORY_S of them from rest
+    under the one before) with the gain 1 / F's slope, the integral 0 at the
     switch; refitted every sample, the fit's delay within [n - 2, n] periods of the
     earliest onset n.
     """
     ctrl = OperatorLoopController(params)
     bank = ModelBank(params.sample_period_s) if params.model_bank else None
     line = fit = bank_model = rest_z = since = onset_at = None
-    history, armed = [], False
+    history = collections.deque(maxlen=math.ceil(MEMORY_S / params.sample_period_s))
+    history_rest, armed = 0.0, False
     ops, period = ctrl.operators, params.sample_period_s
 
     def z(y):
@@ -152,6 +156,8 @@ def _check_composition(params, inputs):
         queue.append(zr)
         model += alpha * (queue.pop(0) - model)
         zf += beta * (zr - zf)
+        if bank_model is not None:
+            bank_model.advance()     # one period on: M at this sample
         e = (model if bank_model is None else bank_model.expected_pa()) - z(y)
         ff = (params.feedforward_gain * zf + params.feedforward_offset_pa if line is None
               else line[0] * zf + line[1])
@@ -178,11 +184,13 @@ def _check_composition(params, inputs):
         if bank is None:
             continue
         bank.add(got, z(y))
+        if len(history) == history.maxlen:
+            history_rest = history[0]    # M's memory: a new model replays the last MEMORY_S
         if bank_model is None:
             history.append(got)
         else:
             history.append(min(max(2000.0 + ff, low), high))
-            bank_model.run(history[-1])
+            bank_model.send(history[-1])
         if since is None and not step:
             rest_z = (min(rest_z[0], z(y)), max(rest_z[1], z(y))) if rest_z else (z(y), z(y))
             continue
@@ -201,9 +209,10 @@ def _check_composition(params, inputs):
         line = (min(max(new_fit.slope, SLOPE_BOUNDS[0]), SLOPE_BOUNDS[1]),
                 new_fit.dead_zone_pa - 2000.0)
         if fit is None or new_fit.index != fit.index:
-            bank_model = BankModel(bank, new_fit)
+            bank_model = BankModel(bank, new_fit, history_rest)
             for command in history:
-                bank_model.run(command)
+                bank_model.advance()
+                bank_model.send(command)
         bank_model.kappa = 1.0 / line[0]   # M at rest expects Z(r): F's inverse slope
         fit = new_fit
         assert ctrl.bank_fit == fit
