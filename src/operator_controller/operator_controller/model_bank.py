@@ -60,8 +60,9 @@ DELAY_STRIDE = 2
 FINE_STEP_S = 0.01
 #: The fitted slope alpha is used within these bounds (the set's E x0.6-1.4 with margin).
 SLOPE_BOUNDS = (0.55, 1.5)
-#: A rest at reference 0 that bent the plant to at least this Z(y) [Pa] (about 0.16 rad
-#: nominal) identifies it before the first step: the fit takes over at that step.
+#: A rest at reference 0 over which Z(y) moved by at least this [Pa] (about 0.16 rad
+#: nominal: the plant bent and was wound back) identifies it before the first step: the fit
+#: takes over at that step.
 BENT_AT_REST_PA = 800.0
 #: A model of the grid forgets its input within this time [s] (lag <= 0.15 s, bending
 #: >= 15 rad/s with damping >= 0.4: e^-6t; delay <= 0.45 s), so a BankModel made from the
