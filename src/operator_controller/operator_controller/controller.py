@@ -56,11 +56,9 @@ def state_values(controller) -> dict:
         if controller.bank is not None:
             # The model bank's fit in force (F's line and M's model), nan before it took over.
             fit = controller.bank_fit
-            values.update(model_bank_samples=controller.bank.samples,
-                          model_bank_slope=math.nan if fit is None else fit.slope,
-                          model_bank_dead_zone_pa=math.nan if fit is None else fit.dead_zone_pa,
-                          model_bank_lag_s=math.nan if fit is None else fit.lag_s,
-                          model_bank_delay_s=math.nan if fit is None else fit.delay_s)
+            values['model_bank_samples'] = controller.bank.samples
+            for name in ('slope', 'dead_zone_pa', 'lag_s', 'delay_s'):
+                values[f'model_bank_{name}'] = math.nan if fit is None else getattr(fit, name)
     return values
 
 

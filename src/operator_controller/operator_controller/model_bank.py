@@ -40,6 +40,7 @@ that starts from a held command, OperatorLoopController.track).
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,6 +89,18 @@ class BankFit:
         return 1.0 / self.kappa
 
 
+def _step(pressure, x0, x1, u, a_lag, dead_zone_pa, m, n):
+    """One internal step of the model class: lag, dead zone, bending (arrays or scalars).
+
+    Returns the new (pressure, bending output, its rate); m = (m00, m01, m10, m11) and
+    n = (n0, n1) the bending's exact step (_bending_matrices).
+    """
+    pressure = a_lag * pressure + (1.0 - a_lag) * u
+    effective = np.maximum(pressure - dead_zone_pa, 0.0)
+    return (pressure, m[0] * x0 + m[1] * x1 + n[0] * effective,
+            m[2] * x0 + m[3] * x1 + n[1] * effective)
+
+
 def _bending_matrices(dt_s: float):
     a_list, b_list, labels = [], [], []
     for w in BENDING_RAD_S:
@@ -122,16 +135,20 @@ class ModelBank:
         self.delay_step_s = self.dt_s * self.stride
         self.delays = int(round(MAX_DELAY_S / self.delay_step_s)) + 1
         shape = (len(DEAD_ZONES_PA), len(LAGS_S), len(self.bendings))
-        self._pressure = np.full(len(LAGS_S), self.rest_pa)
-        rest = np.maximum(self.rest_pa - self.dead_zones_pa, 0.0)[:, None, None]
+        # Grid axes: dead zone x lag x bending; the lag's pressure is shared by dead zones
+        # and bendings, every array broadcasts to `shape`.
+        self._pressure = np.full((1, len(LAGS_S), 1), self.rest_pa)
+        self._a_grid = self._a_lag[None, :, None]
+        self._dz_grid = self.dead_zones_pa[:, None, None]
+        rest = np.maximum(self.rest_pa - self._dz_grid, 0.0)
         self._x0 = np.broadcast_to(rest, shape).copy()   # bending output (unit kappa) [Pa]
         self._x1 = np.zeros(shape)   # its rate [Pa/s]
         # The bending's 2x2 step, one entry per model's bending (broadcast over the grid).
         self._m = [self._ab[:, i, j][None, None, :] for i in (0, 1) for j in (0, 1)]
         self._n = [self._bb[:, i][None, None, :] for i in (0, 1)]
         # Ring of the outputs, written twice (at pos and pos + size) so that the newest
-        # `delays` entries are always one contiguous slice.
-        self._size = (self.delays - 1) * self.stride + 1 + self.fine
+        # `delays` entries, at `stride`, are always one contiguous slice.
+        self._size = (self.delays - 1) * self.stride + 1
         self._ring = np.repeat(self._x0[..., None], 2 * self._size, axis=-1)
         self._pos = 0
         self._shh = np.zeros(shape + (self.delays,))
@@ -144,8 +161,7 @@ class ModelBank:
     def responses(self) -> np.ndarray:
         """Return h of every model at delays 0, stride, ... internal steps before now [Pa]."""
         end = self._pos + self._size
-        span = (self.delays - 1) * self.stride + 1
-        return self._ring[..., end - span:end][..., ::-1][..., ::self.stride]
+        return self._ring[..., self._pos:end][..., ::-1][..., ::self.stride]
 
     def steps(self, elapsed_s: float = None) -> int:
         """Return the internal steps in elapsed_s [s] (None: one period), MEMORY_S at most."""
@@ -183,15 +199,10 @@ class ModelBank:
         self.samples += 1
 
     def _simulate(self, u: float, steps: int) -> None:
-        m00, m01, m10, m11 = self._m
-        n0, n1 = self._n
         for _ in range(steps):
-            self._pressure = self._a_lag * self._pressure + (1.0 - self._a_lag) * u
-            effective = np.maximum(self._pressure[None, :] - self.dead_zones_pa[:, None],
-                                   0.0)[:, :, None]
-            x0, x1 = self._x0, self._x1
-            self._x0 = m00 * x0 + m01 * x1 + n0 * effective
-            self._x1 = m10 * x0 + m11 * x1 + n1 * effective
+            self._pressure, self._x0, self._x1 = _step(
+                self._pressure, self._x0, self._x1, u, self._a_grid, self._dz_grid, self._m,
+                self._n)
             self._ring[..., self._pos] = self._x0
             self._ring[..., self._pos + self._size] = self._x0
             self._pos = (self._pos + 1) % self._size
@@ -226,26 +237,24 @@ class BankModel:
     def __init__(self, bank: ModelBank, fit: BankFit, rest_pa: float = None):
         k, lag, bend, delay = fit.index
         self.kappa = fit.kappa
-        self._dead_zone = bank.dead_zones_pa[k]
-        self._a = bank._a_lag[lag]
-        self._ab = bank._ab[bend]
-        self._bb = bank._bb[bend]
+        self._dead_zone = float(bank.dead_zones_pa[k])
+        self._a = float(bank._a_lag[lag])
+        self._m = [float(bank._ab[bend, i, j]) for i in (0, 1) for j in (0, 1)]
+        self._n = [float(bank._bb[bend, i]) for i in (0, 1)]
         self._steps = bank.steps
         rest_pa = bank.rest_pa if rest_pa is None else float(rest_pa)
-        self._pending_pa = rest_pa
-        self._pressure = rest_pa
-        rest = max(rest_pa - self._dead_zone, 0.0)
-        self._x = np.array([rest, 0.0])
-        self._hist = [rest] * (delay * bank.stride + 1)
+        self._pending_pa = self._pressure = rest_pa
+        self._x0, self._x1 = max(rest_pa - self._dead_zone, 0.0), 0.0
+        # The bending's output over the fit's delay: the oldest is what the loop receives.
+        self._hist = deque([self._x0] * (delay * bank.stride + 1), maxlen=delay * bank.stride + 1)
 
     def advance(self, elapsed_s: float = None) -> None:
         """Hold the command sent last for elapsed_s [s] (None: one period)."""
-        u = self._pending_pa
         for _ in range(self._steps(elapsed_s)):
-            self._pressure = self._a * self._pressure + (1.0 - self._a) * u
-            self._x = self._ab @ self._x + self._bb * max(self._pressure - self._dead_zone, 0.0)
-            self._hist.append(float(self._x[0]))
-            self._hist.pop(0)
+            self._pressure, self._x0, self._x1 = _step(
+                self._pressure, self._x0, self._x1, self._pending_pa, self._a,
+                self._dead_zone, self._m, self._n)
+            self._hist.append(float(self._x0))
 
     def send(self, command_pa: float) -> None:
         """Send the command of this sample, held from now on [Pa]."""

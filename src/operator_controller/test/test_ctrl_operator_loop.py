@@ -23,7 +23,7 @@ import math
 import numpy as np
 import pytest
 
-from actuator_model import TABLE1, pressure_from_angle
+from actuator_model import TABLE1, angle_from_pressure_saturated, pressure_from_angle
 from operator_controller import (ControllerParameters, LinearisedPI, OperatorLoopController,
                                  make_controller)
 from operator_controller.model_bank import (BENT_AT_REST_PA, MEMORY_S, SLOPE_BOUNDS, BankModel,
@@ -490,14 +490,14 @@ def test_a_start_far_below_the_reference_approaches_it_through_m():
 
 
 def _z_plant_step(ctrl, state, command_pa, e_factor, dead_zone_pa, lag=0.6):
-    """One 10 Hz sample of a plant of the family: pressure lag, dead zone, static bend."""
+    """One 10 Hz sample of a plant of the family: pressure lag, dead zone, static bend.
+
+    The angle where Z(y) = (p - dead zone) / E factor: eq. (10) of the nominal model at
+    p_dead + that effective pressure.
+    """
     state['p'] += lag * (command_pa - state['p'])
     z_target = max(state['p'] - dead_zone_pa, 0.0) / e_factor
-    lo, hi = 0.0, ctrl.operators.theta_crit_rad
-    for _ in range(60):   # y with Z(y) = z_target (Z is increasing)
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if ctrl.z_pa(mid) < z_target else (lo, mid)
-    state['y'] = 0.5 * (lo + hi)
+    state['y'] = float(angle_from_pressure_saturated(DEAD.dead_zone_pa + z_target, DEAD).value)
     return state['y']
 
 
